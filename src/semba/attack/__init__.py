@@ -1,0 +1,1 @@
+"""The SEMBA attack: shortcut search (MSSA), triggers and poisoning (MTG), attack metrics."""

@@ -1,0 +1,249 @@
+"""The `semba` command: a thin layer over the Python API."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+from .config import ConfigError
+
+
+def _add_dataset(p, required=True):
+    p.add_argument("--dataset", required=required, help="dataset folder, in its native layout")
+    p.add_argument("--format", default=None, help="cornell, jacquard, ocid or rectangles (detected when omitted)")
+
+
+# -- data ------------------------------------------------------------------------------------
+def cmd_data_synth(a):
+    from .data.synth import SynthConfig, write_synth
+
+    out = write_synth(a.out, a.scenes, SynthConfig(mode=a.mode), seed=a.seed, format=a.format, progress=not a.quiet)
+    print(f"wrote {a.scenes} {a.mode} scenes ({a.format} layout) to {out}")
+
+
+def cmd_data_info(a):
+    from .data import open_dataset
+    from .data.info import dataset_info, format_info
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore" if a.json else "default")
+        ds = open_dataset(a.path, a.format, skip_bad=a.skip_bad)
+        info = dataset_info(ds, read_images=not a.labels_only, progress=not a.json)
+    print(json.dumps(info, indent=2) if a.json else format_info(info))
+
+
+def cmd_data_show(a):
+    from .data import open_dataset
+    from .report.draw import sample_figure
+
+    ds = open_dataset(a.path, a.format)
+    if not 0 <= a.index < len(ds):
+        raise ConfigError(f"--index must be in [0, {len(ds) - 1}], got {a.index}")
+    s = ds[a.index]
+    sample_figure(s.rgb, s.depth, s.grasps, f"{ds.format}: {s.id}", a.out)
+    print(f"wrote {a.out}")
+
+
+# -- models ----------------------------------------------------------------------------------
+def _train_config(a):
+    from .train import TrainConfig
+
+    return TrainConfig(dataset=a.dataset, format=a.format, model=a.model, modality=a.modality,
+                       channel_size=a.channel_size, epochs=a.epochs, batch_size=a.batch_size,
+                       input_size=a.input_size, crop_size=a.crop_size, lr=a.lr, seed=a.seed,
+                       split=a.split, batches_per_epoch=a.batches_per_epoch, workers=a.workers, device=a.device,
+                       width_scale_px=a.width_scale)
+
+
+def cmd_train(a):
+    from .train import train
+
+    res = train(_train_config(a), a.out, resume=a.resume, progress=not a.quiet)
+    print(f"best epoch {res.best_epoch}: validation accuracy {res.best_acc:.3f}; checkpoint {res.best_checkpoint}")
+
+
+def cmd_eval(a):
+    from .config import MetricConfig
+    from .data import open_dataset
+    from .data.splits import split_indices
+    from .inference import Predictor, evaluate
+
+    if bool(a.run) == bool(a.checkpoint):
+        raise ConfigError("pass exactly one of --run RUN or --checkpoint CKPT")
+    ckpt = Path(a.checkpoint) if a.checkpoint else Path(a.run) / "best"
+    pred = Predictor.from_checkpoint(ckpt, crop=a.crop, crop_size=a.crop_size)
+    ds = open_dataset(a.dataset, a.format)
+    if a.split == "all":
+        idx = list(range(len(ds)))
+    else:
+        seed, frac, by = 0, 0.1, "image"
+        if a.run:
+            run = json.loads((Path(a.run) / "run.json").read_text())["train"]
+            seed, frac, by = run["seed"], run["test_fraction"], run["split"]
+        tr, te = split_indices(ds, frac, seed, by)
+        idx = te if a.split == "test" else tr
+    metric = MetricConfig(iou_method=a.iou, top_k=a.top_k)
+    res, preds = evaluate(pred, ds, idx, metric, keep=True)
+    out = {"accuracy": res.accuracy, "n": len(idx), "checkpoint": str(ckpt), "crop": pred.input_cfg.crop,
+           "iou": a.iou, "top_k": a.top_k, "per_image": [{"id": r["id"], "correct": r["correct"]} for r in res.per_image]}
+    if a.out:
+        Path(a.out).mkdir(parents=True, exist_ok=True)
+        (Path(a.out) / "eval.json").write_text(json.dumps({**out, "per_image": res.per_image}, indent=2))
+    if a.show:
+        from .report.panels import prediction_panels
+
+        outdir = Path(a.out or ".")
+        for k, p in enumerate(preds[: a.show]):
+            prediction_panels(p, f"{res.per_image[k]['id']} ({'correct' if res.per_image[k]['correct'] else 'wrong'})",
+                              outdir / f"panel_{k:03d}.png")
+    if a.json:
+        print(json.dumps(out, indent=2))
+    else:
+        print(f"accuracy {res.accuracy:.3f} on {len(idx)} images ({a.split}; crop {pred.input_cfg.crop}, IoU {a.iou})")
+
+
+def cmd_predict(a):
+    import numpy as np
+
+    from .data.imageio import clean_depth, read_rgb, read_tiff
+    from .data.sample import Sample
+    from .inference import Predictor
+
+    pred = Predictor.from_checkpoint(a.checkpoint)
+    rgb = read_rgb(a.rgb)
+    if a.depth.lower().endswith((".tif", ".tiff")):
+        raw = read_tiff(a.depth)
+    elif a.depth.lower().endswith(".npy"):
+        raw = np.load(a.depth, allow_pickle=False)
+    else:
+        from .data.imageio import read_gray
+
+        raw = read_gray(a.depth).astype(np.float32) * a.depth_scale
+    meta: dict = {}
+    depth = clean_depth(raw, a.depth, meta)
+    s = Sample(id=Path(a.rgb).stem, rgb=rgb, depth=depth, grasps=[], meta=meta)
+    p = pred.predict_samples([s], num=a.num)[0]
+    grasps = [g.to_dict() for g in p.source_grasps()]
+    if a.out:
+        from .report.panels import prediction_panels
+
+        prediction_panels(p, s.id, a.out)
+    print(json.dumps({"grasps": grasps, "image": s.id}, indent=2))
+
+
+def cmd_checkpoint_import(a):
+    from .models.checkpoint import import_checkpoint
+
+    out = import_checkpoint(a.file, a.arch, a.modality, a.out, a.channel_size, a.input_size, a.width_scale)
+    print(f"imported {a.file} -> {out} (no code from the file was executed)")
+
+
+# ---------------------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="semba", description="Red-teaming vision-guided robot grasping.")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    data = sub.add_parser("data", help="datasets: synthesise, inspect, draw").add_subparsers(dest="sub", required=True)
+    p = data.add_parser("synth", help="generate the synthetic dataset")
+    p.add_argument("--out", required=True)
+    p.add_argument("--mode", choices=["single", "clutter"], default="single")
+    p.add_argument("--scenes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--format", choices=["cornell", "jacquard"], default="cornell")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_data_synth)
+    p = data.add_parser("info", help="counts, grasp statistics and unreadable files")
+    p.add_argument("path")
+    p.add_argument("--format", default=None)
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--skip-bad", action="store_true", help="warn about and list bad files instead of stopping")
+    p.add_argument("--labels-only", action="store_true", help="read annotations but not images")
+    p.set_defaults(fn=cmd_data_info)
+    p = data.add_parser("show", help="draw one sample's RGB and depth with its grasps")
+    p.add_argument("path")
+    p.add_argument("--index", type=int, default=0)
+    p.add_argument("--out", required=True)
+    p.add_argument("--format", default=None)
+    p.set_defaults(fn=cmd_data_show)
+
+    p = sub.add_parser("train", help="train a grasp detector")
+    _add_dataset(p)
+    p.add_argument("--model", default="grconvnet")
+    p.add_argument("--modality", choices=["rgbd", "rgb", "d"], default="rgbd")
+    p.add_argument("--channel-size", type=int, default=None)
+    p.add_argument("--epochs", type=int, default=50)
+    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--input-size", type=int, default=224)
+    p.add_argument("--crop-size", type=int, default=None, help="source pixels cropped before resizing (default: input size)")
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--split", choices=["image", "object"], default="image")
+    p.add_argument("--batches-per-epoch", type=int, default=None)
+    p.add_argument("--width-scale", type=float, default=150.0, help="width target normaliser in pixels")
+    p.add_argument("--workers", type=int, default=0)
+    p.add_argument("--device", default="auto")
+    p.add_argument("--out", required=True, help="run folder")
+    p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_train)
+
+    p = sub.add_parser("eval", help="O-Acc by the rectangle metric")
+    p.add_argument("--run", default=None)
+    p.add_argument("--checkpoint", default=None)
+    _add_dataset(p)
+    p.add_argument("--split", choices=["test", "train", "all"], default="test")
+    p.add_argument("--crop", choices=["center", "label"], default="center",
+                   help="label: centred on the ground truth, for parity with published numbers only")
+    p.add_argument("--crop-size", type=int, default=None)
+    p.add_argument("--iou", choices=["polygon", "raster"], default="polygon")
+    p.add_argument("--top-k", type=int, default=1)
+    p.add_argument("--show", type=int, default=0, help="write K prediction panels")
+    p.add_argument("--out", default=None, help="folder for eval.json and panels")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(fn=cmd_eval)
+
+    p = sub.add_parser("predict", help="grasps for one RGB-D image")
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--rgb", required=True)
+    p.add_argument("--depth", required=True, help=".tiff (metres), .npy (metres) or 16-bit .png (see --depth-scale)")
+    p.add_argument("--depth-scale", type=float, default=0.001)
+    p.add_argument("--num", type=int, default=5)
+    p.add_argument("--out", default=None, help="PNG with the maps and grasps")
+    p.set_defaults(fn=cmd_predict)
+
+    ck = sub.add_parser("checkpoint", help="checkpoints").add_subparsers(dest="sub", required=True)
+    p = ck.add_parser("import", help="convert a published torch checkpoint without executing it")
+    p.add_argument("file")
+    p.add_argument("--arch", required=True)
+    p.add_argument("--modality", choices=["rgbd", "rgb", "d"], required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--channel-size", type=int, default=None)
+    p.add_argument("--input-size", type=int, default=None)
+    p.add_argument("--width-scale", type=float, default=None)
+    p.set_defaults(fn=cmd_checkpoint_import)
+
+    from .attack.cli import add_attack_commands
+
+    add_attack_commands(sub)
+    return ap
+
+
+def main(argv=None) -> int:
+    from .data.sample import DatasetError
+    from .models.checkpoint import CheckpointError
+    from .models.safe_pickle import UnsafePickleError
+
+    args = build_parser().parse_args(argv)
+    try:
+        args.fn(args)
+    except (ConfigError, DatasetError, CheckpointError, UnsafePickleError, FileNotFoundError) as e:
+        print(f"semba: error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,132 @@
+"""The one sample type every reader yields, and the dataset protocol."""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..grasp import Grasp
+
+
+class DatasetError(ValueError):
+    """Bad dataset input; the message names the file (and line, where there is one)."""
+
+
+class DatasetWarning(UserWarning):
+    """Something in a dataset was skipped (a NaN rectangle, a bad file under --skip-bad)."""
+
+
+@dataclass
+class Problem:
+    """A file semba could not use, and why (listed by `semba data info`)."""
+
+    path: str
+    reason: str
+    line: int | None = None
+    skipped: str = "file"  # "file", "sample" or "rectangle"
+
+    def __str__(self) -> str:
+        loc = f"{self.path}:{self.line}" if self.line is not None else self.path
+        return f"{loc}: {self.reason} (skipped {self.skipped})"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"path": self.path, "line": self.line, "reason": self.reason, "skipped": self.skipped}
+
+
+@dataclass
+class Sample:
+    id: str
+    rgb: np.ndarray  # HxWx3 uint8
+    depth: np.ndarray  # HxW float32 metres, 0 = no reading
+    grasps: list[Grasp]
+    mask: np.ndarray | None = None  # HxW integer labels (0 = background) or bool
+    object_id: str | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.rgb.ndim != 3 or self.rgb.shape[2] != 3 or self.rgb.dtype != np.uint8:
+            raise DatasetError(f"sample {self.id}: rgb must be HxWx3 uint8, got {self.rgb.shape} {self.rgb.dtype}")
+        if self.depth.shape != self.rgb.shape[:2]:
+            raise DatasetError(
+                f"sample {self.id}: depth is {self.depth.shape[1]}x{self.depth.shape[0]} but rgb is "
+                f"{self.rgb.shape[1]}x{self.rgb.shape[0]}"
+            )
+        if self.depth.dtype != np.float32:
+            self.depth = self.depth.astype(np.float32)
+        if self.mask is not None and self.mask.shape != self.depth.shape:
+            raise DatasetError(f"sample {self.id}: mask shape {self.mask.shape} differs from image {self.depth.shape}")
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.depth.shape  # (H, W)
+
+
+class GraspDataset(Sequence):
+    """A sequence of samples, loaded lazily from files (or held in memory).
+
+    Subclasses implement `_load(i)` and `grasps_of(i)`; `ids`, `format`, `root` and
+    `problems` (what was skipped, and why) are common to all.
+    """
+
+    format: str = "memory"
+
+    def __init__(self, root: str | Path | None, ids: list[str], problems: list[Problem] | None = None):
+        self.root = Path(root) if root is not None else None
+        self.ids = list(ids)
+        self.problems: list[Problem] = list(problems or [])
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        n = len(self)
+        if not -n <= i < n:
+            raise IndexError(f"sample index {i} out of range for {n} samples")
+        return self._load(i % n)
+
+    def _load(self, i: int) -> Sample:
+        raise NotImplementedError
+
+    def grasps_of(self, i: int) -> list[Grasp]:
+        """Labels of sample i without reading its images (used for statistics and poisoning)."""
+        return self[i].grasps
+
+    def object_of(self, i: int) -> str | None:
+        return None
+
+    def describe(self) -> str:
+        return f"{self.format} dataset at {self.root} ({len(self)} samples)"
+
+
+class MemoryDataset(GraspDataset):
+    """Samples held in memory (synthetic scenes before writing, tests)."""
+
+    format = "memory"
+
+    def __init__(self, samples: Sequence[Sample], root=None):
+        super().__init__(root, [s.id for s in samples])
+        self._samples = list(samples)
+
+    def _load(self, i: int) -> Sample:
+        return self._samples[i]
+
+    def grasps_of(self, i: int) -> list[Grasp]:
+        return self._samples[i].grasps
+
+    def object_of(self, i: int) -> str | None:
+        return self._samples[i].object_id
+
+
+def report(problems: list[Problem], problem: Problem, skip_bad: bool) -> None:
+    """Record a problem: raise unless skipping bad input, in which case warn and list it."""
+    if not skip_bad:
+        raise DatasetError(f"{problem.path}{':' + str(problem.line) if problem.line else ''}: {problem.reason}")
+    problems.append(problem)
+    warnings.warn(str(problem), DatasetWarning, stacklevel=3)

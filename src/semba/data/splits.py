@@ -1,0 +1,47 @@
+"""Train/test splits (SPEC 3): image-wise (the paper's) and object-wise."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import ConfigError
+from .sample import GraspDataset
+
+SPLITS = ("image", "object")
+
+
+def split_indices(ds: GraspDataset, test_fraction: float = 0.1, seed: int = 0, by: str = "image"):
+    """(train, test) index lists: a seeded shuffle, test_fraction of the images in test.
+
+    by="object" keeps all images of an object (Jacquard object, OCID sequence,
+    synthetic scene) on one side.
+    """
+    if not 0 < test_fraction < 1:
+        raise ConfigError(f"test_fraction must be in (0, 1), got {test_fraction}")
+    n = len(ds)
+    if n < 2:
+        raise ConfigError(f"a split needs at least 2 samples, the dataset has {n}")
+    rng = np.random.default_rng(seed)
+    if by == "image":
+        perm = rng.permutation(n)
+        n_test = max(1, int(round(n * test_fraction)))
+        return sorted(perm[n_test:].tolist()), sorted(perm[:n_test].tolist())
+    if by == "object":
+        objs = [ds.object_of(i) for i in range(n)]
+        if any(o is None for o in objs):
+            raise ConfigError(f"an object-wise split needs object ids; the {ds.format} layout has none")
+        uniq = sorted(set(objs))
+        order = [uniq[i] for i in rng.permutation(len(uniq))]
+        test_objs: set[str] = set()
+        count = 0
+        for o in order:
+            if count >= n * test_fraction:
+                break
+            test_objs.add(o)
+            count += objs.count(o)
+        test = [i for i in range(n) if objs[i] in test_objs]
+        train = [i for i in range(n) if objs[i] not in test_objs]
+        if not train:
+            raise ConfigError("object-wise split left no training images (too few objects)")
+        return train, test
+    raise ConfigError(f"split must be one of {SPLITS}, got {by!r}")

@@ -1,0 +1,107 @@
+"""Running a detector: batched forward passes, post-processing, evaluation by the rectangle metric."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import torch
+
+from .config import InputConfig, MapConfig, MetricConfig, PostProcessConfig
+from .data.sample import GraspDataset, Sample
+from .data.transforms import CropWindow, prepare
+from .grasp import Grasp, image_correct, maps_to_grasps
+
+
+def pick_device(name: str = "auto") -> torch.device:
+    if name != "auto":
+        return torch.device(name)
+    if torch.cuda.is_available():
+        return torch.device("cuda")
+    if getattr(torch.backends, "mps", None) is not None and torch.backends.mps.is_available():
+        return torch.device("mps")
+    return torch.device("cpu")
+
+
+@dataclass
+class Prediction:
+    grasps: list[Grasp]  # in network-input pixels, best first
+    truths: list[Grasp]  # labels in network-input pixels
+    maps: np.ndarray  # 4xSxS raw outputs
+    x: np.ndarray  # the network input
+    window: CropWindow
+
+    def source_grasps(self) -> list[Grasp]:
+        return self.window.to_source(self.grasps)
+
+
+class Predictor:
+    """A model plus the conventions it was trained with."""
+
+    def __init__(self, model: torch.nn.Module, input_cfg: InputConfig, map_cfg: MapConfig = MapConfig(),
+                 post_cfg: PostProcessConfig | None = None, device: str | torch.device = "cpu"):
+        self.device = torch.device(device) if not isinstance(device, torch.device) else device
+        self.model = model.to(self.device).eval()
+        self.modality = model.spec.modality
+        self.input_cfg = input_cfg
+        self.map_cfg = map_cfg
+        self.post_cfg = post_cfg or PostProcessConfig(width_scale_px=map_cfg.width_scale_px)
+        if self.post_cfg.width_scale_px != map_cfg.width_scale_px:
+            raise ValueError("post-processing and targets must use the same width scale "
+                             f"({self.post_cfg.width_scale_px} vs {map_cfg.width_scale_px})")
+
+    @classmethod
+    def from_checkpoint(cls, path, device="cpu", **overrides) -> Predictor:
+        from .models.checkpoint import load_checkpoint
+
+        model, input_cfg, map_cfg, _ = load_checkpoint(path, device)
+        if overrides:
+            input_cfg = replace(input_cfg, **{k: v for k, v in overrides.items() if v is not None})
+        return cls(model, input_cfg, map_cfg, device=device)
+
+    @torch.no_grad()
+    def forward(self, xs: np.ndarray) -> np.ndarray:
+        t = torch.from_numpy(np.ascontiguousarray(xs)).to(self.device)
+        if self.device.type == "cpu":
+            t = t.contiguous(memory_format=torch.channels_last)
+        return self.model(t).float().cpu().numpy()
+
+    def predict_samples(self, samples: Sequence[Sample], batch_size: int = 8, num: int | None = None) -> list[Prediction]:
+        out: list[Prediction] = []
+        for b in range(0, len(samples), batch_size):
+            preps = [prepare(s, self.modality, self.input_cfg, None, self.map_cfg, with_targets=False)
+                     for s in samples[b : b + batch_size]]
+            maps = self.forward(np.stack([p.x for p in preps]))
+            for p, m in zip(preps, maps):
+                g = maps_to_grasps(m[0], m[1], m[2], m[3], self.post_cfg, num)
+                out.append(Prediction(g, p.grasps, m, p.x, p.window))
+        return out
+
+
+@dataclass
+class EvalResult:
+    accuracy: float
+    per_image: list[dict]
+
+    def to_dict(self) -> dict:
+        return {"accuracy": self.accuracy, "n": len(self.per_image), "per_image": self.per_image}
+
+
+def evaluate(predictor: Predictor, dataset: GraspDataset, indices: Sequence[int] | None = None,
+             metric: MetricConfig = MetricConfig(), batch_size: int = 8, keep: bool = False):
+    """O-Acc-style accuracy: an image is correct if its top-k prediction matches a label."""
+    idx = list(range(len(dataset))) if indices is None else list(indices)
+    per_image, kept = [], []
+    for b in range(0, len(idx), batch_size):
+        chunk = idx[b : b + batch_size]
+        preds = predictor.predict_samples([dataset[i] for i in chunk], batch_size, num=metric.top_k)
+        for i, p in zip(chunk, preds):
+            ok = bool(p.grasps) and image_correct(p.grasps, p.truths, metric)
+            top = p.grasps[0].to_dict() if p.grasps else None
+            per_image.append({"id": dataset.ids[i], "index": i, "correct": ok, "top": top})
+            if keep:
+                kept.append(p)
+    acc = float(np.mean([r["correct"] for r in per_image])) if per_image else 0.0
+    res = EvalResult(acc, per_image)
+    return (res, kept) if keep else res

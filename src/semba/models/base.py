@@ -1,0 +1,61 @@
+"""What every grasp detector shares: four output maps at input resolution."""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+OUTPUTS = ("quality", "cos2", "sin2", "width")
+
+
+class Heads(nn.Module):
+    """The four 1-channel output convolutions, named as in the published checkpoints."""
+
+    def __init__(self, channels: int, kernel_size: int, padding: int = 0, dropout: float = 0.0):
+        super().__init__()
+        self.pos_output = nn.Conv2d(channels, 1, kernel_size, padding=padding)
+        self.cos_output = nn.Conv2d(channels, 1, kernel_size, padding=padding)
+        self.sin_output = nn.Conv2d(channels, 1, kernel_size, padding=padding)
+        self.width_output = nn.Conv2d(channels, 1, kernel_size, padding=padding)
+        # One dropout per head (GR-ConvNet's layout); p = 0 makes them identities.
+        self.dropout_pos = nn.Dropout(dropout)
+        self.dropout_cos = nn.Dropout(dropout)
+        self.dropout_sin = nn.Dropout(dropout)
+        self.dropout_wid = nn.Dropout(dropout)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.cat(
+            [
+                self.pos_output(self.dropout_pos(x)),
+                self.cos_output(self.dropout_cos(x)),
+                self.sin_output(self.dropout_sin(x)),
+                self.width_output(self.dropout_wid(x)),
+            ],
+            dim=1,
+        )
+
+
+class GraspNet(nn.Module):
+    """Base class: forward(x: Bx C x S x S) -> B x 4 x S x S (quality, cos 2a, sin 2a, width)."""
+
+    loss_name = "smooth_l1"
+
+    def trunk(self, x: torch.Tensor) -> torch.Tensor:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        out = self.heads(self.trunk(x))
+        if out.shape[-2:] != x.shape[-2:]:
+            # Architectures made for one size (GG-CNN: 300 px) come back a few pixels off
+            # at others; resample so every model answers at input resolution.
+            out = F.interpolate(out, size=x.shape[-2:], mode="bilinear", align_corners=False)
+        return out
+
+
+def grasp_loss(pred: torch.Tensor, target: torch.Tensor, kind: str) -> tuple[torch.Tensor, dict[str, float]]:
+    """Sum over the four maps of the published per-map loss ('mse' or 'smooth_l1')."""
+    fn = {"mse": F.mse_loss, "smooth_l1": F.smooth_l1_loss}[kind]
+    parts = [fn(pred[:, k], target[:, k]) for k in range(4)]
+    total = parts[0] + parts[1] + parts[2] + parts[3]
+    return total, {name: float(p.detach()) for name, p in zip(OUTPUTS, parts)}

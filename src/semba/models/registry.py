@@ -1,0 +1,73 @@
+"""The model registry: name -> architecture, with its published defaults."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+from torch import nn
+
+from ..config import ConfigError, modality_channels
+from .fcgnet import FCGNet
+from .ggcnn import GGCNN
+from .ggcnn2 import GGCNN2
+from .grconvnet import GRConvNet
+from .seresunet import SEResUNet
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """Everything needed to rebuild a model (saved beside every checkpoint)."""
+
+    arch: str
+    modality: str = "rgbd"
+    channel_size: int | None = None  # None: the architecture's published width
+    dropout: float | None = None  # None: the published default
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class _Entry:
+    cls: Callable[..., nn.Module]
+    channel_size: int | None  # published width (None: fixed filters)
+    dropout: float | None
+    paper_input: int  # the input size the paper used
+
+
+MODELS: dict[str, _Entry] = {
+    "ggcnn": _Entry(GGCNN, None, None, 300),
+    "ggcnn2": _Entry(GGCNN2, None, None, 300),
+    "grconvnet": _Entry(GRConvNet, 32, 0.1, 224),
+    "fcgnet": _Entry(FCGNet, 32, 0.0, 224),
+    "seresunet": _Entry(SEResUNet, 32, 0.0, 224),
+}
+ALIASES = {"grconvnet3": "grconvnet", "gr-convnet": "grconvnet", "fcg-net": "fcgnet", "se-resunet": "seresunet",
+           "gg-cnn": "ggcnn", "gg-cnn2": "ggcnn2"}
+
+
+def canonical(arch: str) -> str:
+    a = ALIASES.get(arch.lower(), arch.lower())
+    if a not in MODELS:
+        raise ConfigError(f"unknown model {arch!r}; known: {sorted(MODELS)}")
+    return a
+
+
+def build_model(spec: ModelSpec | str, modality: str | None = None, **kw) -> nn.Module:
+    if isinstance(spec, str):
+        spec = ModelSpec(arch=spec, modality=modality or "rgbd", **kw)
+    e = MODELS[canonical(spec.arch)]
+    args = {"in_channels": modality_channels(spec.modality)}
+    if e.channel_size is not None:
+        args["channel_size"] = spec.channel_size or e.channel_size
+        args["dropout"] = e.dropout if spec.dropout is None else spec.dropout
+    elif spec.channel_size is not None:
+        raise ConfigError(f"{spec.arch} has fixed filter sizes; channel_size does not apply")
+    model = e.cls(**args)
+    model.spec = ModelSpec(canonical(spec.arch), spec.modality, args.get("channel_size"), args.get("dropout"))
+    return model
+
+
+def count_parameters(model: nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())

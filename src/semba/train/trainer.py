@@ -1,0 +1,385 @@
+"""The trainer: Adam, the per-model published loss, validation on un-augmented data.
+
+A run folder holds everything a later stage reads:
+
+    run.json         the configuration (a rerun with other settings is refused)
+    split.json       training and test sample ids
+    metrics.jsonl    one line per epoch (losses, accuracies, throughput)
+    epochs/epoch_NNN checkpoint after each epoch (safetensors + JSON)
+    best/            the checkpoint with the best validation accuracy
+    last/            the newest checkpoint plus optimiser and RNG state, for --resume
+    done.json        written when the last epoch is finished
+
+Determinism: weights are initialised from `seed`; batch order comes from a generator
+seeded by (seed, epoch) and augmentation from (seed, epoch, index); the RNG state is
+saved with each epoch, so a killed and resumed CPU run ends bit-identical to an
+uninterrupted one. Under torchrun each rank takes an interleaved share of the same
+order and gradients are averaged by DistributedDataParallel.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import torch
+import torch.distributed as dist
+from safetensors.torch import load_file, save_file
+from torch.utils.data import DataLoader
+from tqdm import tqdm
+
+from ..config import ConfigError, InputConfig, MapConfig, MetricConfig, modality_channels
+from ..data import open_dataset
+from ..data.sample import GraspDataset
+from ..data.splits import split_indices
+from ..data.torch_dataset import GraspTorchDataset
+from ..inference import Predictor, evaluate, pick_device
+from ..models import ModelSpec, build_model, grasp_loss
+from ..models.checkpoint import save_checkpoint
+from ..models.registry import canonical
+
+# Fields that do not change the result; a resumed run may differ in these.
+RUNTIME_FIELDS = {"workers", "device", "progress", "keep_epochs"}
+
+
+@dataclass
+class TrainConfig:
+    dataset: str | None = None
+    format: str | None = None
+    model: str = "grconvnet"
+    modality: str = "rgbd"
+    channel_size: int | None = None
+    dropout: float | None = None
+    epochs: int = 50
+    batch_size: int = 8
+    input_size: int = 224
+    crop_size: int | None = None
+    lr: float = 1e-3
+    seed: int = 0
+    test_fraction: float = 0.1
+    split: str = "image"
+    width_scale_px: float = MapConfig.width_scale_px
+    zoom_min: float = 0.5
+    batches_per_epoch: int | None = None  # None: the whole training set each epoch
+    val_iou: str = "polygon"
+    amp: bool = True  # mixed precision on cuda only
+    workers: int = 0
+    device: str = "auto"
+    keep_epochs: bool = True  # keep a checkpoint for every epoch (best/ and last/ are always kept)
+
+    def __post_init__(self) -> None:
+        canonical(self.model)
+        modality_channels(self.modality)
+        for name in ("epochs", "batch_size", "input_size"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ConfigError(f"--{name.replace('_', '-')} must be a positive integer, got {v!r}")
+        if not (self.lr > 0 and math.isfinite(self.lr)):
+            raise ConfigError(f"--lr must be positive, got {self.lr}")
+        if self.workers < 0:
+            raise ConfigError(f"--workers must be >= 0, got {self.workers}")
+
+    @property
+    def input_cfg(self) -> InputConfig:
+        return InputConfig(input_size=self.input_size, crop_size=self.crop_size, zoom_range=(self.zoom_min, 1.0))
+
+    @property
+    def map_cfg(self) -> MapConfig:
+        return MapConfig(width_scale_px=self.width_scale_px)
+
+    def semantic(self) -> dict[str, Any]:
+        return {k: v for k, v in asdict(self).items() if k not in RUNTIME_FIELDS}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> TrainConfig:
+        known = {f.name for f in fields(cls)}
+        bad = sorted(set(d) - known)
+        if bad:
+            raise ConfigError(f"unknown training option(s): {bad}")
+        return cls(**d)
+
+
+@dataclass
+class TrainResult:
+    run_dir: Path
+    best_epoch: int
+    best_acc: float
+    history: list[dict] = field(default_factory=list)
+
+    @property
+    def best_checkpoint(self) -> Path:
+        return self.run_dir / "best"
+
+    @property
+    def last_checkpoint(self) -> Path:
+        return self.run_dir / "last"
+
+
+# ---------------------------------------------------------------------------------------
+def _dist_info() -> tuple[int, int]:
+    if dist.is_available() and dist.is_initialized():
+        return dist.get_rank(), dist.get_world_size()
+    return 0, 1
+
+
+def _maybe_init_distributed(device: torch.device) -> bool:
+    """Join the process group torchrun describes in the environment; False when not under torchrun."""
+    if int(os.environ.get("WORLD_SIZE", "1")) <= 1 or (dist.is_available() and dist.is_initialized()):
+        return False
+    backend = "nccl" if device.type == "cuda" else "gloo"
+    dist.init_process_group(backend=backend)
+    if device.type == "cuda":
+        torch.cuda.set_device(int(os.environ.get("LOCAL_RANK", "0")))
+    return True
+
+
+def _epoch_order(n: int, seed: int, epoch: int) -> list[int]:
+    g = torch.Generator().manual_seed(int(hashlib.sha256(f"{seed}:{epoch}".encode()).hexdigest()[:15], 16))
+    return torch.randperm(n, generator=g).tolist()
+
+
+def _batches(order: list[int], batch_size: int, rank: int, world: int, limit: int | None) -> list[list[int]]:
+    share = order[rank::world][: len(order) // world] if world > 1 else order
+    batches = [share[i : i + batch_size] for i in range(0, len(share), batch_size)]
+    return batches[:limit] if limit else batches
+
+
+def _save_state(path: Path, optimizer: torch.optim.Optimizer, epoch: int, best: dict, scaler) -> None:
+    sd = optimizer.state_dict()
+    tensors: dict[str, torch.Tensor] = {"rng.torch": torch.get_rng_state()}
+    for pid, st in sd["state"].items():
+        for k, v in st.items():
+            t = v if isinstance(v, torch.Tensor) else torch.tensor(v)
+            tensors[f"opt.{pid}.{k}"] = t.detach().cpu().contiguous()
+    if torch.cuda.is_available():
+        tensors["rng.cuda"] = torch.cuda.get_rng_state()
+    meta = {"epoch": epoch, "param_groups": sd["param_groups"], "best": best,
+            "scaler": scaler.state_dict() if scaler is not None else None}
+    save_file(tensors, str(path / "state.safetensors.tmp"))
+    (path / "state.safetensors.tmp").replace(path / "state.safetensors")
+    (path / "state.json").write_text(json.dumps(meta, indent=2))
+
+
+def _load_state(path: Path, optimizer: torch.optim.Optimizer, scaler) -> tuple[int, dict]:
+    tensors = load_file(str(path / "state.safetensors"))
+    meta = json.loads((path / "state.json").read_text())
+    state: dict[int, dict] = {}
+    for key, t in tensors.items():
+        if key.startswith("opt."):
+            _, pid, name = key.split(".", 2)
+            state.setdefault(int(pid), {})[name] = t
+    optimizer.load_state_dict({"state": state, "param_groups": meta["param_groups"]})
+    torch.set_rng_state(tensors["rng.torch"])
+    if "rng.cuda" in tensors and torch.cuda.is_available():
+        torch.cuda.set_rng_state(tensors["rng.cuda"])
+    if scaler is not None and meta.get("scaler"):
+        scaler.load_state_dict(meta["scaler"])
+    return int(meta["epoch"]), meta["best"]
+
+
+def _write_json(path: Path, obj) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, sort_keys=True))
+    tmp.replace(path)
+
+
+def _read_metrics(path: Path, upto: int) -> list[dict]:
+    if not path.exists():
+        return []
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return [r for r in rows if r["epoch"] <= upto]
+
+
+# ---------------------------------------------------------------------------------------
+def train(cfg: TrainConfig, out: str | Path, dataset: GraspDataset | None = None,
+          train_indices: list[int] | None = None, test_indices: list[int] | None = None,
+          eval_sets: dict[str, tuple[GraspDataset, list[int] | None]] | None = None,
+          resume: bool = True, progress: bool = True,
+          on_epoch_end: Callable[[int, dict], None] | None = None) -> TrainResult:
+    """Train cfg.model on a dataset and write a run folder at `out`.
+
+    `dataset` overrides cfg.dataset (e.g. a poisoned view served without copying);
+    `eval_sets` are extra (dataset, indices) pairs scored by the rectangle metric
+    after every epoch and logged as acc_<name> (the attack's clean and triggered
+    test sets). Rerunning with resume=True continues a killed run, and returns at
+    once when the run is already finished.
+    """
+    out = Path(out)
+    device = pick_device(cfg.device)
+    started_dist = _maybe_init_distributed(device)
+    rank, world = _dist_info()
+    if device.type == "cuda" and world > 1:
+        device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
+    main = rank == 0
+    try:
+        return _train(cfg, out, device, rank, world, main, dataset, train_indices, test_indices, eval_sets or {},
+                      resume, progress and main, on_epoch_end)
+    finally:
+        if started_dist:
+            dist.destroy_process_group()
+
+
+def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, eval_sets, resume, progress,
+           on_epoch_end) -> TrainResult:
+    if dataset is None:
+        if not cfg.dataset:
+            raise ConfigError("no dataset: pass --dataset PATH")
+        dataset = open_dataset(cfg.dataset, cfg.format)
+    if train_idx is None or test_idx is None:
+        train_idx, test_idx = split_indices(dataset, cfg.test_fraction, cfg.seed, cfg.split)
+    run_cfg = {"train": cfg.semantic(), "n_train": len(train_idx), "n_test": len(test_idx),
+               "dataset": dataset.describe()}
+    if main:
+        out.mkdir(parents=True, exist_ok=True)
+        run_path = out / "run.json"
+        if run_path.exists():
+            old = json.loads(run_path.read_text())
+            if old.get("train") != run_cfg["train"]:
+                diff = sorted(k for k in run_cfg["train"] if old.get("train", {}).get(k) != run_cfg["train"][k])
+                raise ConfigError(f"{out} holds a run with other settings ({', '.join(diff)}); use a new --out")
+            if not resume and (out / "last").exists():
+                raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use a new --out")
+        _write_json(run_path, run_cfg)
+        _write_json(out / "split.json", {"train": [dataset.ids[i] for i in train_idx],
+                                          "test": [dataset.ids[i] for i in test_idx]})
+    done = out / "done.json"
+    if resume and done.exists():
+        d = json.loads(done.read_text())
+        return TrainResult(out, d["best_epoch"], d["best_acc"], _read_metrics(out / "metrics.jsonl", cfg.epochs))
+
+    torch.manual_seed(cfg.seed)
+    model = build_model(ModelSpec(cfg.model, cfg.modality, cfg.channel_size, cfg.dropout))
+    spec = model.spec
+    model = model.to(device)
+    if device.type == "cpu":
+        model = model.to(memory_format=torch.channels_last)  # 1.3-1.6x faster convolutions on CPU
+    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    use_amp = cfg.amp and device.type == "cuda"
+    scaler = torch.amp.GradScaler("cuda") if use_amp else None
+
+    start_epoch, best = 1, {"epoch": 0, "acc": -1.0, "loss": float("inf")}
+    last = out / "last"
+    if resume and (last / "state.json").exists():
+        from safetensors.torch import load_file as _lf
+
+        model.load_state_dict(_lf(str(last / "model.safetensors")))
+        done_epoch, best = _load_state(last, optimizer, scaler)
+        start_epoch = done_epoch + 1
+    history = _read_metrics(out / "metrics.jsonl", start_epoch - 1)
+    if main:  # drop lines of an epoch that was being written when the run was killed
+        (out / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in history))
+
+    net = model
+    if world > 1:
+        net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[device.index] if device.type == "cuda" else None)
+
+    tds = GraspTorchDataset(dataset, train_idx, cfg.modality, cfg.input_cfg, augment=True, seed=cfg.seed,
+                            map_cfg=cfg.map_cfg)
+    vds = GraspTorchDataset(dataset, test_idx, cfg.modality, cfg.input_cfg, augment=False, map_cfg=cfg.map_cfg)
+    metric = MetricConfig(iou_method=cfg.val_iou)
+    for epoch in range(start_epoch, cfg.epochs + 1):
+        tds.set_epoch(epoch)
+        net.train()
+        batches = _batches(_epoch_order(len(tds), cfg.seed, epoch), cfg.batch_size, rank, world, cfg.batches_per_epoch)
+        loader = DataLoader(tds, batch_sampler=batches, num_workers=cfg.workers,
+                            generator=torch.Generator().manual_seed(cfg.seed),
+                            persistent_workers=False, pin_memory=device.type == "cuda")
+        t0 = time.perf_counter()
+        total, count, parts_sum = 0.0, 0, dict.fromkeys(("quality", "cos2", "sin2", "width"), 0.0)
+        bar = tqdm(loader, desc=f"epoch {epoch}/{cfg.epochs}", disable=not progress, unit="batch", leave=False)
+        for x, y, _ in bar:
+            x, y = x.to(device, non_blocking=True), y.to(device, non_blocking=True)
+            if device.type == "cpu":
+                x = x.contiguous(memory_format=torch.channels_last)
+            optimizer.zero_grad(set_to_none=True)
+            with torch.autocast(device.type, dtype=torch.float16, enabled=use_amp):
+                pred = net(x)
+            loss, parts = grasp_loss(pred.float(), y, spec_loss(spec))
+            if scaler is not None:
+                scaler.scale(loss).backward()
+                scaler.step(optimizer)
+                scaler.update()
+            else:
+                loss.backward()
+                optimizer.step()
+            n = x.shape[0]
+            total += float(loss.detach()) * n
+            count += n
+            for k in parts_sum:
+                parts_sum[k] += parts[k] * n
+            bar.set_postfix(loss=f"{total / count:.4f}")
+        train_time = time.perf_counter() - t0
+        row = {"epoch": epoch, "train_loss": total / max(count, 1), "train_samples": count * world,
+               "samples_per_s": count * world / train_time if train_time > 0 else 0.0, "train_time_s": train_time,
+               **{f"loss_{k}": v / max(count, 1) for k, v in parts_sum.items()}}
+        if main:
+            model.eval()
+            row["val_loss"] = _val_loss(model, vds, cfg, device, spec)
+            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, device=device)
+            row["val_acc"] = evaluate(pred, dataset, test_idx, metric, cfg.batch_size).accuracy
+            for name, (ds, idx) in eval_sets.items():
+                row[f"acc_{name}"] = evaluate(pred, ds, idx, metric, cfg.batch_size).accuracy
+            if device.type == "cpu":
+                model.to(memory_format=torch.channels_last)
+            improved = row["val_acc"] > best["acc"]
+            if improved:
+                best = {"epoch": epoch, "acc": row["val_acc"], "loss": row["val_loss"]}
+            extra = {"epoch": epoch, "metrics": row, "train": cfg.semantic()}
+            if cfg.keep_epochs:
+                save_checkpoint(model, out / "epochs" / f"epoch_{epoch:03d}", cfg.input_cfg, cfg.map_cfg, extra)
+            if improved:
+                save_checkpoint(model, out / "best.tmp", cfg.input_cfg, cfg.map_cfg, extra)
+                if (out / "best").exists():
+                    shutil.rmtree(out / "best")
+                (out / "best.tmp").replace(out / "best")
+            save_checkpoint(model, last, cfg.input_cfg, cfg.map_cfg, extra)
+            _save_state(last, optimizer, epoch, best, scaler)
+            with open(out / "metrics.jsonl", "a") as f:
+                f.write(json.dumps(row) + "\n")
+            history.append(row)
+            if progress:
+                accs = " ".join(f"{k}={v:.3f}" for k, v in row.items() if k.startswith("acc_") or k == "val_acc")
+                tqdm.write(f"epoch {epoch}: loss {row['train_loss']:.4f} val_loss {row['val_loss']:.4f} {accs}")
+            if on_epoch_end is not None:
+                on_epoch_end(epoch, row)
+        if world > 1:
+            dist.barrier()
+    if main:
+        _write_json(out / "done.json", {"best_epoch": best["epoch"], "best_acc": best["acc"], "epochs": cfg.epochs})
+    return TrainResult(out, best["epoch"], best["acc"], history)
+
+
+def spec_loss(spec: ModelSpec) -> str:
+    from ..models.registry import MODELS
+
+    return MODELS[spec.arch].cls.loss_name
+
+
+@torch.no_grad()
+def _val_loss(model, vds: GraspTorchDataset, cfg: TrainConfig, device, spec) -> float:
+    if len(vds) == 0:
+        return float("nan")
+    total, n = 0.0, 0
+    for b in range(0, len(vds), cfg.batch_size):
+        items = [vds[k] for k in range(b, min(b + cfg.batch_size, len(vds)))]
+        x = torch.stack([it[0] for it in items]).to(device)
+        y = torch.stack([it[1] for it in items]).to(device)
+        loss, _ = grasp_loss(model(x).float(), y, spec_loss(spec))
+        total += float(loss) * len(items)
+        n += len(items)
+    return total / n
+
+
+def load_history(run_dir: str | Path) -> list[dict]:
+    return _read_metrics(Path(run_dir) / "metrics.jsonl", 10**9)
+
+
+__all__ = ["TrainConfig", "TrainResult", "load_history", "train"]

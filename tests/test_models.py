@@ -1,0 +1,147 @@
+import io
+import os
+import pickle
+
+import pytest
+import torch
+
+from semba.config import ConfigError, MetricConfig
+from semba.data import open_dataset
+from semba.inference import Predictor, evaluate
+from semba.models import build_model, count_parameters
+from semba.models.checkpoint import CheckpointError, import_checkpoint, load_checkpoint, save_checkpoint
+from semba.models.safe_pickle import UnsafePickleError, safe_load
+
+PUBLISHED_COUNTS = [
+    ("ggcnn", "d", None, 62_420),
+    ("ggcnn2", "d", None, 66_676),
+    ("grconvnet", "rgbd", 32, 1_900_900),
+    ("grconvnet", "d", 32, 1_893_124),
+    ("grconvnet", "rgbd", 16, 479_156),
+    ("fcgnet", "rgbd", 32, 2_194_180),
+    ("fcgnet", "d", 32, 2_186_404),
+]
+
+
+@pytest.mark.parametrize("arch,modality,c,count", PUBLISHED_COUNTS)
+def test_parameter_counts_match_published(arch, modality, c, count):
+    assert count_parameters(build_model(arch, modality, channel_size=c)) == count
+
+
+def test_seresunet_size():
+    n = count_parameters(build_model("seresunet", "rgbd"))
+    assert abs(n - 16.3e6) / 16.3e6 < 0.01
+
+
+@pytest.mark.parametrize("arch", ["ggcnn", "ggcnn2", "grconvnet", "fcgnet", "seresunet"])
+@pytest.mark.parametrize("modality", ["rgbd", "rgb", "d"])
+def test_outputs_at_input_resolution(arch, modality):
+    c = 8 if arch in ("grconvnet", "fcgnet", "seresunet") else None
+    net = build_model(arch, modality, channel_size=c).eval()
+    ch = {"rgbd": 4, "rgb": 3, "d": 1}[modality]
+    for size in (64, 96):
+        out = net(torch.zeros(2, ch, size, size))
+        assert tuple(out.shape) == (2, 4, size, size)
+
+
+def test_unknown_model_and_modality():
+    with pytest.raises(ConfigError, match="unknown model"):
+        build_model("resnet50")
+    with pytest.raises(ConfigError, match="modality"):
+        build_model("grconvnet", "ir")
+
+
+def test_safetensors_round_trip(tmp_path):
+    torch.manual_seed(0)
+    net = build_model("grconvnet", "rgb", channel_size=8)
+    save_checkpoint(net, tmp_path / "ck")
+    assert sorted(p.name for p in (tmp_path / "ck").iterdir()) == ["config.json", "model.safetensors"]
+    back, input_cfg, map_cfg, cfg = load_checkpoint(tmp_path / "ck")
+    x = torch.randn(1, 3, 64, 64)
+    assert torch.equal(net.eval()(x), back(x))
+    assert back.spec == net.spec and cfg["model"]["arch"] == "grconvnet"
+    with pytest.raises(CheckpointError, match="not a semba checkpoint"):
+        load_checkpoint(tmp_path)
+    (tmp_path / "ck" / "model.safetensors").write_bytes(b"garbage")
+    with pytest.raises(CheckpointError, match="cannot read weights"):
+        load_checkpoint(tmp_path / "ck")
+
+
+def test_import_published_state_dicts(weights_dir, tmp_path):
+    for arch, name in (("ggcnn", "ggcnn_cornell_statedict.pt"), ("ggcnn2", "ggcnn2_cornell_statedict.pt")):
+        out = import_checkpoint(weights_dir / name, arch, "d", tmp_path / arch)
+        model, *_ = load_checkpoint(out)
+        ref = torch.load(weights_dir / name, weights_only=True, map_location="cpu")
+        ours = model.state_dict()
+        for k, v in ref.items():
+            key = "heads." + k if k.split(".")[0].endswith("_output") else k
+            assert torch.equal(ours[key], v)
+
+
+def test_import_whole_module_pickle_and_parity(weights_dir, cornell_dir, tmp_path):
+    out = import_checkpoint(weights_dir / "grconvnet3_cornell_rgbd_ch16_epoch30.pickle", "grconvnet", "rgbd",
+                            tmp_path / "gr")
+    model, input_cfg, map_cfg, cfg = load_checkpoint(out)
+    assert model.spec.channel_size == 16 and count_parameters(model) == 479_156
+    assert cfg["source_class"] == "inference.models.grconvnet3.GenerativeResnet"
+    # Parity mode: label-centred 224 crop, rasterised IoU, top-1 -> all five right, as published.
+    pred = Predictor.from_checkpoint(out, crop="label")
+    res = evaluate(pred, open_dataset(cornell_dir), metric=MetricConfig(iou_method="raster"))
+    assert [r["correct"] for r in res.per_image] == [True] * 5
+
+
+class _Evil:
+    def __reduce__(self):
+        return (os.system, ("touch /tmp/semba-pwned",))
+
+
+def _legacy_file(obj) -> bytes:
+    buf = io.BytesIO()
+    for header in (0x1950A86A20F9469CFC6C, 1001, {"protocol_version": 1001}):
+        pickle.dump(header, buf, protocol=2)
+    pickle.dump(obj, buf, protocol=2)
+    pickle.dump([], buf, protocol=2)
+    return buf.getvalue()
+
+
+def test_restricted_unpickler_refuses_code(tmp_path):
+    marker = "/tmp/semba-pwned"
+    if os.path.exists(marker):
+        os.remove(marker)
+    bad = tmp_path / "evil.pt"
+    bad.write_bytes(_legacy_file({"conv1.weight": _Evil()}))
+    with pytest.raises(UnsafePickleError, match="refused global 'posix.system'"):
+        safe_load(bad)
+    torch.save({"x": _Evil()}, tmp_path / "evil_zip.pt")  # the modern zip layout
+    with pytest.raises(UnsafePickleError, match="system"):
+        safe_load(tmp_path / "evil_zip.pt")
+    assert not os.path.exists(marker)
+    with pytest.raises(UnsafePickleError):
+        import_checkpoint(bad, "ggcnn", "d", tmp_path / "out")
+
+
+def test_import_cli_refuses_and_converts(weights_dir, tmp_path, capsys):
+    from semba.cli import main
+
+    bad = tmp_path / "evil.pt"
+    bad.write_bytes(_legacy_file(_Evil()))
+    assert main(["checkpoint", "import", str(bad), "--arch", "ggcnn", "--modality", "d", "--out",
+                 str(tmp_path / "o")]) == 2
+    assert "refused global" in capsys.readouterr().err
+    assert main(["checkpoint", "import", str(weights_dir / "ggcnn_cornell_statedict.pt"), "--arch", "ggcnn",
+                 "--modality", "d", "--out", str(tmp_path / "g")]) == 0
+    # A state dict for one modality does not silently load into another.
+    assert main(["checkpoint", "import", str(weights_dir / "ggcnn_cornell_statedict.pt"), "--arch", "ggcnn",
+                 "--modality", "rgbd", "--out", str(tmp_path / "g2")]) == 2
+    assert "shape mismatch" in capsys.readouterr().err
+
+
+def test_zip_state_dict_import(tmp_path):
+    torch.manual_seed(1)
+    net = build_model("ggcnn", "d")
+    sd = {k.replace("heads.", ""): v for k, v in net.state_dict().items()}
+    torch.save(sd, tmp_path / "sd.pt")
+    out = import_checkpoint(tmp_path / "sd.pt", "ggcnn", "d", tmp_path / "ck")
+    back, *_ = load_checkpoint(out)
+    x = torch.randn(1, 1, 300, 300)
+    assert torch.equal(net.eval()(x), back(x))
