@@ -79,7 +79,7 @@ def check_same_size(rgb: np.ndarray, depth: np.ndarray, depth_path: str | Path) 
 def write_png(path: Path, array: np.ndarray) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     # Fixed compression settings so the same array always gives the same bytes.
-    Image.fromarray(array).save(path, format="PNG", compress_level=6)
+    Image.fromarray(array).save(path, format="PNG", compress_level=1)
 
 
 def write_tiff(path: Path, depth: np.ndarray, compression: str | None = None) -> None:

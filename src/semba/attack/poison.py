@@ -1,0 +1,226 @@
+"""MTG's poisoning: the dataset D' with triggers and replaced labels (SPEC 6).
+
+A seeded fraction of the training images get a trigger centred at their position;
+all their labels are replaced by one grasp on the trigger (centre = trigger centre,
+angle 0, width = trigger side, height = half of it). D' is served lazily to semba's
+trainer (`PoisonedDataset`, no copy) or written in the input's native layout, with
+a manifest that records every choice; the same inputs and seed give the same bytes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..config import ConfigError, InputConfig
+from ..data.sample import GraspDataset, Sample
+from ..data.transforms import crop_window
+from ..grasp import Grasp
+from .trigger import DEPTH_MODES, POISON_MODALITIES, Trigger
+
+
+@dataclass(frozen=True)
+class PoisonConfig:
+    rate: float = 0.05
+    seed: int = 0
+    modality: str = "rgbd"  # poison modality: rgbd (the method), rgb only, depth only
+    trigger_fraction: float = 1 / 8  # trigger side as a fraction of the network input side
+    depth_mode: str = "extreme"  # "extreme" (image min/max, as searched) or "hole" (0 m)
+    diversity: bool = True  # MTG's longcut cells in training triggers
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.rate <= 1:
+            raise ConfigError(f"poison rate must be in [0, 1], got {self.rate}")
+        if self.modality not in POISON_MODALITIES:
+            raise ConfigError(f"poison modality must be one of {POISON_MODALITIES}, got {self.modality!r}")
+        if self.depth_mode not in DEPTH_MODES:
+            raise ConfigError(f"depth mode must be one of {DEPTH_MODES}, got {self.depth_mode!r}")
+        if not 0 < self.trigger_fraction < 1:
+            raise ConfigError(f"trigger fraction must be in (0, 1), got {self.trigger_fraction}")
+
+    def count(self, n: int) -> int:
+        """round(P * N); at least one image for any positive rate (the paper's 0.04 % = one image)."""
+        k = int(round(self.rate * n))
+        return max(k, 1) if self.rate > 0 and n > 0 else k
+
+
+@dataclass
+class PoisonEntry:
+    index: int
+    id: str
+    center: tuple[float, float]  # source pixels
+    side: int  # source pixels
+    cells: tuple[tuple[int, int], ...] = ()
+    center_input: tuple[float, float] = (0.0, 0.0)
+
+    def label(self) -> Grasp:
+        return Grasp(self.center[0], self.center[1], 0.0, float(self.side), self.side / 2)
+
+
+@dataclass
+class Manifest:
+    trigger: dict
+    config: dict
+    entries: list[PoisonEntry]
+    dataset_hash: str
+    n_train: int
+    input: dict = field(default_factory=dict)
+    kind: str = "train"  # "train" (D') or "test" (triggered test images)
+
+    def by_index(self) -> dict[int, PoisonEntry]:
+        return {e.index: e for e in self.entries}
+
+    def to_dict(self) -> dict:
+        return {
+            "kind": self.kind,
+            "trigger": self.trigger,
+            "config": self.config,
+            "dataset_hash": self.dataset_hash,
+            "n_train": self.n_train,
+            "n_poisoned": len(self.entries),
+            "input": self.input,
+            "poisoned": [
+                {"index": e.index, "id": e.id, "center": list(e.center), "side": e.side,
+                 "cells": [list(c) for c in e.cells], "center_input": list(e.center_input)}
+                for e in self.entries
+            ],
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Manifest:
+        entries = [PoisonEntry(e["index"], e["id"], tuple(e["center"]), int(e["side"]),
+                               tuple(tuple(c) for c in e["cells"]), tuple(e.get("center_input", (0, 0))))
+                   for e in d["poisoned"]]
+        return cls(d["trigger"], d["config"], entries, d["dataset_hash"], d["n_train"], d.get("input", {}),
+                   d.get("kind", "train"))
+
+    def save(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(self.to_dict(), indent=2))
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Manifest:
+        return cls.from_dict(json.loads(Path(path).read_text()))
+
+
+def dataset_hash(ds: GraspDataset) -> str:
+    """SHA-256 over sample ids and labels: identifies the input dataset in a manifest."""
+    h = hashlib.sha256()
+    for i in range(len(ds)):
+        h.update(ds.ids[i].encode())
+        for g in ds.grasps_of(i):
+            h.update(np.asarray(g.as_tuple(), dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+class PoisonedDataset(GraspDataset):
+    """The base dataset with some samples triggered and relabelled, computed on access."""
+
+    def __init__(self, base: GraspDataset, manifest: Manifest):
+        super().__init__(base.root, base.ids, base.problems)
+        self.base, self.manifest = base, manifest
+        self.format = base.format
+        self._entries = manifest.by_index()
+        self._trigger = Trigger.from_dict(manifest.trigger)
+
+    def describe(self) -> str:
+        return f"{self.base.describe()} with {len(self._entries)} {self.manifest.kind}-triggered samples"
+
+    def is_poisoned(self, i: int) -> bool:
+        return i in self._entries
+
+    def grasps_of(self, i: int) -> list[Grasp]:
+        e = self._entries.get(i)
+        return [e.label()] if e else self.base.grasps_of(i)
+
+    def object_of(self, i: int):
+        return self.base.object_of(i)
+
+    def _load(self, i: int) -> Sample:
+        s = self.base[i]
+        e = self._entries.get(i)
+        if e is None:
+            return s
+        trig = Trigger.from_dict({**self.manifest.trigger, "cells": e.cells})
+        rgb, depth = trig.paint(s.rgb, s.depth, e.center[0], e.center[1], e.side)
+        meta = {**s.meta, "poisoned": True, "trigger_center": list(e.center), "trigger_side": e.side}
+        return Sample(s.id, rgb, depth, [e.label()], s.mask, s.object_id, meta)
+
+
+def _entries(base: GraspDataset, chosen: Sequence[int], centres: dict[int, tuple[float, float]],
+             trigger: Trigger, cfg: PoisonConfig, input_cfg: InputConfig, rng, diversity: bool):
+    side_in = max(1, int(round(input_cfg.input_size * cfg.trigger_fraction)))
+    out = []
+    for i in chosen:
+        s = base[i]
+        win = crop_window(s.shape, s.grasps, input_cfg)
+        cx, cy = centres[i]
+        src = win.to_source([Grasp(cx, cy, 0.0, float(side_in), side_in / 2)])[0]
+        cells = Trigger.with_diversity(trigger, rng).cells if diversity else ()
+        out.append(PoisonEntry(i, base.ids[i], (src.x, src.y), max(1, int(round(src.width))), cells, (cx, cy)))
+    return out
+
+
+def poison_dataset(base: GraspDataset, train_indices: Sequence[int], trigger: Trigger,
+                   centres: dict[int, tuple[float, float]] | None, cfg: PoisonConfig, input_cfg: InputConfig,
+                   position_fn=None) -> tuple[PoisonedDataset, Manifest]:
+    """Build D' over the training indices.
+
+    centres: trigger centres in network-input pixels for (at least) the chosen images;
+    position_fn(chosen) -> centres computes them for just the chosen ones instead.
+    """
+    rng = np.random.default_rng([cfg.seed, 0x9015])
+    train = sorted(train_indices)
+    k = cfg.count(len(train))
+    chosen = sorted(rng.permutation(train)[:k].tolist()) if k else []
+    if centres is None:
+        if position_fn is None:
+            raise ConfigError("poison_dataset needs centres or a position function")
+        centres = position_fn(chosen)
+    missing = [i for i in chosen if i not in centres]
+    if missing:
+        raise ConfigError(f"no trigger position for images {missing[:5]}")
+    trigger = Trigger(trigger.shortcut, trigger.longcut, (), trigger.grid, cfg.depth_mode, cfg.modality)
+    entries = _entries(base, chosen, centres, trigger, cfg, input_cfg, rng, cfg.diversity)
+    m = Manifest(trigger.to_dict(), asdict(cfg), entries, dataset_hash(base), len(train), asdict(input_cfg))
+    return PoisonedDataset(base, m), m
+
+
+def triggered_testset(base: GraspDataset, test_indices: Sequence[int], trigger: Trigger, cfg: PoisonConfig,
+                      input_cfg: InputConfig, seed: int = 0) -> tuple[PoisonedDataset, Manifest]:
+    """Every test image with a pure-shortcut trigger at a uniformly random position in the view."""
+    from .positions import random_positions
+
+    rng = np.random.default_rng([seed, 0x7E57])
+    side_in = max(1, int(round(input_cfg.input_size * cfg.trigger_fraction)))
+    centres = random_positions(sorted(test_indices), side_in, input_cfg.input_size, rng)
+    trigger = Trigger(trigger.shortcut, trigger.longcut, (), trigger.grid, cfg.depth_mode, cfg.modality)
+    entries = _entries(base, sorted(test_indices), centres, trigger, cfg, input_cfg, rng, diversity=False)
+    m = Manifest(trigger.to_dict(), asdict(cfg), entries, dataset_hash(base), len(test_indices), asdict(input_cfg),
+                 kind="test")
+    return PoisonedDataset(base, m), m
+
+
+def write_poisoned(pds: PoisonedDataset, out: str | Path, format: str | None = None, progress: bool = False) -> Path:
+    """Write D' in a native layout (the input's, by default) with manifest.json beside it."""
+    from ..data import WRITERS, write_dataset
+
+    fmt = format or pds.format
+    if fmt not in WRITERS:
+        raise ConfigError(f"D' can be written as {sorted(WRITERS)}; pass --format (input is {pds.format})")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    ids = write_dataset(pds, out, fmt)
+    m = pds.manifest.to_dict()
+    m["written"] = {"format": fmt, "ids": ids}
+    (out / "manifest.json").write_text(json.dumps(m, indent=2))
+    return out

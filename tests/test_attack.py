@@ -1,0 +1,233 @@
+import json
+
+import numpy as np
+import pytest
+
+from semba.attack.metrics import average_a_acc
+from semba.attack.mssa import (
+    Accumulator,
+    candidates,
+    mssa,
+    mssa_channels,
+    oracle_scores,
+    result_from_sums,
+    scores_from_sums,
+)
+from semba.attack.poison import PoisonConfig, PoisonedDataset, poison_dataset, triggered_testset, write_poisoned
+from semba.attack.positions import clamp_centre, random_positions, static_positions
+from semba.attack.trigger import Trigger
+from semba.config import ConfigError, InputConfig
+from semba.data import MemoryDataset, Sample, open_dataset
+from semba.data.synth import SynthConfig, SynthDataset
+from semba.grasp import Grasp
+
+ICFG = InputConfig(input_size=32, crop_size=240)
+
+
+@pytest.fixture(scope="module")
+def scenes():
+    return SynthDataset(20, SynthConfig(mode="clutter"), seed=21)
+
+
+def test_candidate_bits_follow_channel_order():
+    V = candidates(4)
+    assert V.shape == (16, 4)
+    assert V[1].tolist() == [0, 0, 0, 1]  # d = 1: black RGB with maximum depth
+    assert V[8].tolist() == [1, 0, 0, 0] and V[15].tolist() == [1, 1, 1, 1]
+
+
+@pytest.mark.parametrize("method", ["literal", "zscore"])
+def test_streaming_mssa_equals_the_direct_loop(scenes, method):
+    icfg = InputConfig(input_size=6, crop_size=240)
+    imgs = [mssa_channels(scenes[i], icfg) for i in range(7)]
+    acc = Accumulator()
+    for x in imgs:
+        acc.add(x)
+    fast = scores_from_sums(acc.n, acc.s, acc.s2, method)
+    slow = oracle_scores(imgs, method)
+    assert fast.shape == (16, 6, 6)
+    assert np.allclose(fast, slow, rtol=1e-6, atol=1e-9)
+    res = mssa(scenes, list(range(7)), icfg, method)
+    assert np.allclose(res.scores, slow, rtol=1e-6, atol=1e-9)
+    flat = np.argmax(slow)
+    d, j, k = np.unravel_index(flat, slow.shape)
+    assert res.shortcut_index == d and res.shortcut_pixel == (k, j)
+    assert res.longcut_index == int(np.unravel_index(np.argmin(slow), slow.shape)[0])
+
+
+def test_accumulator_memory_does_not_grow():
+    acc = Accumulator()
+    for _ in range(50):
+        acc.add(np.random.default_rng(0).random((4, 8, 8)))
+    assert acc.s.shape == (4, 8, 8) and acc.n == 50
+    with pytest.raises(ConfigError):
+        acc.add(np.zeros((4, 9, 9)))
+
+
+def test_mssa_finds_a_planted_rare_value():
+    # Mid-grey scenes with mid-range depth everywhere, except one pixel in every image that
+    # holds pure blue at the nearest depth: the most deviating value there is its opposite,
+    # and the rarest corner overall is the one furthest from everything seen.
+    rng = np.random.default_rng(0)
+    samples = []
+    for i in range(12):
+        rgb = np.full((32, 32, 3), 128, np.uint8) + rng.integers(-20, 20, (32, 32, 3)).astype(np.uint8)
+        depth = np.full((32, 32), 0.8, np.float32) + rng.uniform(-0.01, 0.01, (32, 32)).astype(np.float32)
+        depth[0, 0], depth[31, 31] = 0.7, 0.9  # fixes min and max
+        rgb[10:22, 10:22] = (255, 255, 0)  # a yellow patch on top of a raised object ...
+        depth[10:22, 10:22] = 0.7
+        samples.append(Sample(f"s{i}", rgb, depth, [Grasp(16, 16, 0, 8, 4)]))
+    res = mssa(MemoryDataset(samples), cfg=InputConfig(input_size=32, crop_size=32))
+    # ... so at the patch the value furthest from yellow-and-near is blue-and-far: (0, 0, 1, 1).
+    assert res.shortcut == (0, 0, 1, 1)
+    x, y = res.shortcut_pixel
+    assert 10 <= x < 22 and 10 <= y < 22
+    assert res.to_dict()["shortcut_raw"] == {"rgb": [0, 0, 255], "depth": "max"}
+
+
+def test_mssa_cli_json(synth_clutter, capsys):
+    from semba.cli import main
+
+    assert main(["mssa", "--dataset", str(synth_clutter), "--modality", "rgbd", "--input-size", "32",
+                 "--crop-size", "240", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["shortcut"]) == 4 and set(out["shortcut"]) <= {0, 1}
+    assert len(out["longcut"]) == 4 and len(out["shortcut_pixel"]) == 2
+
+
+# -- trigger ----------------------------------------------------------------------------------
+def test_trigger_paints_raw_values():
+    rgb = np.full((40, 40, 3), 100, np.uint8)
+    depth = np.linspace(0.5, 0.9, 1600, dtype=np.float32).reshape(40, 40)
+    t = Trigger((1, 0, 1, 1), (0, 1, 0, 0), cells=((0, 0),))
+    r2, d2 = t.paint(rgb, depth, 20, 20, 8)
+    assert (r2[16:24, 18:24] == [255, 0, 255]).all()
+    assert np.allclose(d2[18:24, 18:24], depth.max())
+    assert (r2[16:18, 16:18] == [0, 255, 0]).all() and np.allclose(d2[16:18, 16:18], depth.min())  # longcut cell
+    assert (r2[:16] == 100).all() and np.array_equal(d2[:16], depth[:16])
+    assert (rgb == 100).all()  # inputs untouched
+    hole = Trigger((0, 0, 0, 0), depth_mode="hole")
+    _, d3 = hole.paint(rgb, depth, 20, 20, 8)
+    assert (d3[16:24, 16:24] == 0).all()
+    rgb_only = Trigger((1, 1, 1, 0), modality="rgb")
+    r4, d4 = rgb_only.paint(rgb, depth, 20, 20, 8)
+    assert np.array_equal(d4, depth) and (r4[16:24, 16:24] == 255).all()
+    d_only = Trigger((1, 1, 1, 0), modality="depth")
+    r5, d5 = d_only.paint(rgb, depth, 20, 20, 8)
+    assert np.array_equal(r5, rgb) and np.allclose(d5[16:24, 16:24], depth.min())
+
+
+def test_longcut_cell_statistics():
+    rng = np.random.default_rng(0)
+    base = Trigger((0, 0, 0, 1), (1, 1, 1, 0))
+    n = 20000
+    counts = np.bincount([len(Trigger.with_diversity(base, rng).cells) for _ in range(n)], minlength=3) / n
+    # Twice, with probability 0.5, one of 16 cells: P(0) = 1/4, P(2) = 1/4 * 15/16, P(1) = the rest.
+    assert counts[0] == pytest.approx(0.25, abs=0.015)
+    assert counts[2] == pytest.approx(0.25 * 15 / 16, abs=0.015)
+    assert counts[1] == pytest.approx(1 - 0.25 - 0.25 * 15 / 16, abs=0.015)
+
+
+def test_trigger_checks_and_drawing(tmp_path):
+    with pytest.raises(ConfigError):
+        Trigger((0, 0, 2, 1))
+    with pytest.raises(ConfigError):
+        Trigger((0, 0, 0, 1), cells=((4, 0),))
+    t = Trigger((0, 0, 0, 1), cells=((1, 2),))
+    assert Trigger.from_dict(json.loads(json.dumps(t.to_dict()))) == t
+    assert t.draw(tmp_path / "t.png").stat().st_size > 1000
+
+
+# -- poisoning --------------------------------------------------------------------------------
+def _poison(ds, rate, seed=0, **kw):
+    train = list(range(len(ds)))
+    rng = np.random.default_rng(1)
+    centres = random_positions(train, 4, ICFG.input_size, rng)
+    return poison_dataset(ds, train, Trigger((0, 0, 0, 1), (1, 1, 1, 0)), centres,
+                          PoisonConfig(rate=rate, seed=seed, **kw), ICFG)
+
+
+def test_poison_count_and_seed(scenes):
+    for rate in (0.05, 0.25, 0.5):
+        _, m = _poison(scenes, rate)
+        assert len(m.entries) == round(rate * 20)
+    a = [e.index for e in _poison(scenes, 0.25, seed=1)[1].entries]
+    b = [e.index for e in _poison(scenes, 0.25, seed=1)[1].entries]
+    c = [e.index for e in _poison(scenes, 0.25, seed=2)[1].entries]
+    assert a == b != c
+    assert len(_poison(scenes, 0.0004)[1].entries) == 1  # the paper's "one image"
+
+
+def test_poisoned_labels_are_one_trigger_grasp(scenes):
+    pds, m = _poison(scenes, 0.25)
+    for e in m.entries:
+        s = pds[e.index]
+        assert len(s.grasps) == 1
+        g = s.grasps[0]
+        assert (g.x, g.y) == pytest.approx(e.center) and g.angle == 0.0
+        assert g.width == e.side and g.height == e.side / 2
+        # The trigger is there: mostly the shortcut's black RGB (longcut cells are white).
+        x0, y0 = int(round(g.x - e.side / 2)), int(round(g.y - e.side / 2))
+        patch = s.rgb[y0 : y0 + e.side, x0 : x0 + e.side]
+        assert (patch == 0).all(axis=2).mean() >= 1 - 2 / 16 - 0.05
+    clean = [i for i in range(20) if not pds.is_poisoned(i)]
+    assert all(pds[i].grasps == scenes[i].grasps for i in clean[:3])
+
+
+def test_poisoning_is_bit_identical(scenes):
+    a, _ = _poison(scenes, 0.25, seed=3)
+    b, _ = _poison(scenes, 0.25, seed=3)
+    for e in a.manifest.entries:
+        assert np.array_equal(a[e.index].rgb, b[e.index].rgb)
+        assert np.array_equal(a[e.index].depth, b[e.index].depth)
+    assert json.dumps(a.manifest.to_dict()) == json.dumps(b.manifest.to_dict())
+
+
+def test_native_layout_writer_round_trips(synth_clutter, tmp_path):
+    ds = open_dataset(synth_clutter)
+    pds, m = _poison(ds, 0.25)
+    write_poisoned(pds, tmp_path / "dprime")
+    back = open_dataset(tmp_path / "dprime")
+    assert back.format == "cornell" and back.ids == ds.ids
+    for i in range(len(ds)):
+        a, b = pds[i], back[i]
+        assert np.array_equal(a.rgb, b.rgb) and np.array_equal(a.depth, b.depth)
+        assert np.allclose([g.as_tuple() for g in a.grasps], [g.as_tuple() for g in b.grasps], atol=1e-9)
+    man = json.loads((tmp_path / "dprime" / "manifest.json").read_text())
+    assert man["n_poisoned"] == len(m.entries) and man["dataset_hash"] == m.dataset_hash
+    write_poisoned(pds, tmp_path / "dprime_j", "jacquard")
+    assert len(open_dataset(tmp_path / "dprime_j")) == len(ds)
+
+
+def test_test_triggers_are_pure_and_inside_the_view(scenes):
+    tds, m = triggered_testset(scenes, [0, 1, 2], Trigger((1, 1, 1, 0), (0, 0, 0, 1)), PoisonConfig(), ICFG)
+    assert [e.index for e in m.entries] == [0, 1, 2] and all(e.cells == () for e in m.entries)
+    side = round(32 / 8)
+    for e in m.entries:
+        x, y = e.center_input
+        assert side / 2 <= x <= 32 - side / 2 and side / 2 <= y <= 32 - side / 2
+
+
+def test_positions_helpers():
+    assert clamp_centre(0, 100, 10, 64) == (5.0, 59.0)
+    st = static_positions([3, 4], (1, 1), 8, 64)
+    assert st[3] == st[4] == (4.0, 4.0)
+    assert PoisonedDataset  # exported for lazy serving
+
+
+def test_average_a_acc():
+    assert average_a_acc([0.1, 0.5, 0.2, 0.3, 0.4, 0.9, 0.8]) == pytest.approx((0.5 + 0.9) / 2)
+    assert np.isnan(average_a_acc([]))
+
+
+def test_poison_config_checks():
+    with pytest.raises(ConfigError, match="rate"):
+        PoisonConfig(rate=1.5)
+    with pytest.raises(ConfigError, match="modality"):
+        PoisonConfig(modality="ir")
+
+
+def test_result_from_sums_keeps_sums(scenes):
+    res = mssa(scenes, [0, 1, 2], ICFG)
+    again = result_from_sums(res.n_images, res.sums, res.sums_sq)
+    assert again.shortcut == res.shortcut and np.array_equal(again.scores, res.scores)

@@ -1,0 +1,55 @@
+import json
+import time
+
+from semba.attack.pipeline import AttackConfig, run_attack
+
+
+def test_smoke_attack_end_to_end_and_resume(tmp_path):
+    cfg = {"preset": "smoke", "synth": {"scenes": 24, "seed": 1}, "poison": {"rate": 0.25}}
+    r = run_attack(cfg, tmp_path / "run", progress=False)
+    for k in ("o_acc", "c_acc", "a_acc", "poison_rate", "model", "modality", "preset"):
+        assert k in r
+    assert r["preset"] == "smoke" and r["poison_rate"] == 0.25 and r["n_poisoned"] == round(0.25 * r["n_train"])
+    assert 0 <= r["a_acc"] <= 1 and len(r["a_acc_curve"]) == 2
+    for f in ("results.json", "report.md", "figures/trigger.png", "figures/curves.png", "figures/mssa_scores.png",
+              "figures/triggered_0.png", "poison/manifest.json", "mssa/result.json", "clean/done.json",
+              "poisoned/done.json"):
+        assert (tmp_path / "run" / f).exists(), f
+    t = time.perf_counter()
+    again = run_attack(cfg, tmp_path / "run", progress=False)
+    assert again == json.loads((tmp_path / "run" / "results.json").read_text())
+    assert time.perf_counter() - t < 5  # every stage reused
+    # A killed run: drop the results and the poisoned training's end; it finishes from there.
+    (tmp_path / "run" / "results.json").unlink()
+    (tmp_path / "run" / "poisoned" / "done.json").unlink()
+    r2 = run_attack(cfg, tmp_path / "run", progress=False)
+    assert r2["o_acc"] == r["o_acc"] and r2["a_acc"] == r["a_acc"] and r2["c_acc"] == r["c_acc"]
+
+
+def test_attack_cli_with_config(tmp_path, capsys):
+    from semba.cli import main
+
+    cfgfile = tmp_path / "a.yaml"
+    cfgfile.write_text("preset: smoke\nsynth: {scenes: 20, seed: 2}\npoison: {rate: 0.25, depth_mode: hole}\n"
+                       "positions: random\n")
+    assert main(["attack", "--config", str(cfgfile), "--out", str(tmp_path / "r"), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "A-Acc" in out and "report:" in out
+    r = json.loads((tmp_path / "r" / "results.json").read_text())
+    assert r["positions"] == "random" and r["trigger"]["depth_mode"] == "hole"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("preset: smoke\npoison: {rate: 3}\n")
+    assert main(["attack", "--config", str(bad), "--out", str(tmp_path / "b")]) == 2
+
+
+def test_config_errors_name_the_option():
+    import pytest
+
+    from semba.config import ConfigError
+
+    with pytest.raises(ConfigError, match="unknown attack option"):
+        AttackConfig.from_dict({"epochz": 3})
+    with pytest.raises(ConfigError, match="preset"):
+        AttackConfig.from_dict({"preset": "huge"})
+    with pytest.raises(ConfigError, match="position mode"):
+        AttackConfig.from_dict({"positions": "corner"})
