@@ -52,6 +52,7 @@ class SynthConfig:
     labels_per_object: tuple[int, int] = (2, 5)
     candidates_per_object: int = 24
     grasp_margin_m: float = 0.012  # opening beyond the object's width, each label
+    label_spread: float = 0.4  # labels lie within this fraction of a part's half-length from its middle
     depth_noise_m_at_1m: float = 0.002  # stereo depth error grows with the square of distance
     edge_hole_prob: float = 0.35
     dropout_blobs: tuple[int, int] = (0, 6)
@@ -83,12 +84,6 @@ class _Object:
     t: float  # metres: arm width (L, T) or wall (ring)
     color: np.ndarray
     base: float = 0.0  # height of its support above the table (stacking)
-
-
-def _lowfreq(rng: np.random.Generator, shape: tuple[int, int], cells: tuple[int, int]) -> np.ndarray:
-    """Smooth noise in [-1, 1]: a small random grid upsampled bilinearly (cheap)."""
-    g = rng.uniform(-1, 1, size=(cells[1], cells[0])).astype(np.float32)
-    return np.asarray(Image.fromarray(g, mode="F").resize((shape[1], shape[0]), Image.BILINEAR))
 
 
 def _hsv_to_rgb(h: float, s: float, v: float) -> np.ndarray:
@@ -144,7 +139,8 @@ def _footprint(o: _Object, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np
     raise ValueError(o.shape)
 
 
-def _grasp_candidates(o: _Object, rng: np.random.Generator, gripper: GripperConfig, margin: float, n: int):
+def _grasp_candidates(o: _Object, rng: np.random.Generator, gripper: GripperConfig, margin: float, n: int,
+                      cfg_spread: float = 0.4):
     """Antipodal grasps in object coordinates: (u, v, angle about the object axis, span in metres).
 
     Only spans the stroke can open around (plus finger clearance) are returned.
@@ -157,7 +153,8 @@ def _grasp_candidates(o: _Object, rng: np.random.Generator, gripper: GripperConf
         # Close across `width` at positions along `length` (the jaws must stay on the part).
         if width > fit or length < gripper.jaw_m * 0.8:
             return
-        lim = max(length / 2 - half_jaw, 0.0)
+        # Annotators favour the middle of a part: positions spread over its central stretch.
+        lim = min(max(length / 2 - half_jaw, 0.0), cfg_spread * length / 2)
         for s in rng.uniform(-lim, lim, size=k):
             if axis_angle == 0.0:
                 out.append((u0 + s, v0, math.pi / 2, width))
@@ -323,8 +320,10 @@ class SceneGenerator:
             win = top > height[sl]
             height[sl][win] = top[win]
             label[sl][win] = k
-            tex_o = 1 + 0.04 * _lowfreq(rng, (y1 - y0, x1 - x0), (4, 4))
-            albedo[sl][win] = np.clip(o.color[None, :] * tex_o[win][:, None], 0, 1)
+            # A linear tint across the object (cheap, and enough to vary its shade).
+            gx_, gy_ = rng.uniform(-0.04, 0.04, 2) / max(x1 - x0, y1 - y0)
+            tint = 1 + gx_ * (self._xs[:, x0:x1] - o.cx) + gy_ * (self._ys[y0:y1, :] - o.cy)
+            albedo[sl][win] = np.clip(o.color[None, :] * tint[win][:, None], 0, 1)
             placed.append((o, sl, inside))
 
         depth_clean = (table_z - height).astype(np.float32)
@@ -404,7 +403,7 @@ class SceneGenerator:
             top = o.base + o.h
             s = self.f / max(zc - top, 0.2)
             grip_z = top - min(o.h / 2, 0.02)  # fingers reach this height above the table
-            cands = _grasp_candidates(o, rng, g, cfg.grasp_margin_m, cfg.candidates_per_object)
+            cands = _grasp_candidates(o, rng, g, cfg.grasp_margin_m, cfg.candidates_per_object, cfg.label_spread)
             if not cands:
                 continue
             u, v, ang, span = np.array(cands, dtype=np.float64).T

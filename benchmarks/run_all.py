@@ -1,0 +1,200 @@
+"""semba's benchmarks, side by side with the published figures they are measured against.
+
+    python benchmarks/run_all.py [--quick] [--out benchmarks/results.json]
+
+Each figure is measured here, in one run, on this machine; the published figures are
+the ones measured on the same kind of machine (2 CPU cores) and are quoted, not rerun.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared" / "data"
+
+# Published reference figures (same kind of machine: 2 cores, CPU).
+PUBLISHED = {
+    "sample_prep_ms": 47.6,  # GR-ConvNet's Cornell loader, one augmented 224 px sample
+    "train_sps_c16": 4.7,  # GR-ConvNet training samples/s, 224 px, batch 8, channel size 16
+    "train_sps_c32": 1.41,
+    "infer_ms_c16": 94.5,  # load, prepare, forward, post-process; channel size 16
+}
+TARGETS = {"synth_scenes_per_s": 50, "sample_prep_speedup": 3.0, "train_speedup": 1.5, "infer_speedup": 1.3,
+           "mssa_vs_oracle": 20.0, "mssa_vs_read": 1.25, "poison_images_per_s": 500}
+
+
+def timeit(fn, n, warmup=1):
+    for _ in range(warmup):
+        fn()
+    t = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t) / n
+
+
+def bench_synth(quick):
+    from semba.data.synth import SceneGenerator, SynthConfig
+
+    out = {}
+    for mode in ("single", "clutter"):
+        g = SceneGenerator(SynthConfig(mode=mode))
+        n = 20 if quick else 100
+        it = iter(range(10**6))
+        dt = timeit(lambda g=g, it=it: g.render(0, next(it)), n, warmup=2)
+        out[mode] = 1 / dt
+    return {"synth_scenes_per_s": out}
+
+
+def cornell():
+    from semba.data import open_dataset
+
+    if not (SHARED / "cornell").exists():
+        return None
+    return open_dataset(SHARED / "cornell")
+
+
+def bench_sample_prep(quick):
+    from semba.config import InputConfig
+    from semba.data.torch_dataset import GraspTorchDataset
+
+    ds = cornell()
+    if ds is None:
+        return {"sample_prep_ms": None, "note": "shared/data/cornell not found"}
+    td = GraspTorchDataset(ds, modality="rgbd", cfg=InputConfig(224), augment=True, seed=0)
+    n = 0
+    t = time.perf_counter()
+    for e in range(10 if quick else 40):
+        td.set_epoch(e)
+        for k in range(len(td)):
+            td[k]
+            n += 1
+    ms = (time.perf_counter() - t) / n * 1000
+    return {"sample_prep_ms": ms, "sample_prep_speedup": PUBLISHED["sample_prep_ms"] / ms}
+
+
+def bench_train_infer(quick):
+    import torch
+    from torch.utils.data import DataLoader
+
+    from semba.config import InputConfig
+    from semba.data.torch_dataset import GraspTorchDataset
+    from semba.inference import Predictor
+    from semba.models import build_model, grasp_loss
+
+    ds = cornell()
+    if ds is None:
+        return {"note": "shared/data/cornell not found"}
+    res = {}
+    steps = 3 if quick else 8
+    for C in (16, 32):
+        torch.manual_seed(0)
+        model = build_model("grconvnet", "rgbd", channel_size=C).to(memory_format=torch.channels_last).train()
+        opt = torch.optim.Adam(model.parameters())
+        # Read from the Cornell files every step, as training does (5 images, cycled).
+        td = GraspTorchDataset(ds, [i % len(ds) for i in range(8 * (steps + 1))], "rgbd", InputConfig(224),
+                               augment=True)
+        loader = DataLoader(td, batch_size=8, num_workers=0)
+        it = iter(loader)
+        x, y, _ = next(it)  # warm-up step
+        for first in (True, False):
+            if not first:
+                t = time.perf_counter()
+            batches = [next(it)] if first else list(it)
+            if first:
+                batches = [(x, y, None)]
+            for x, y, _ in batches:
+                x = x.contiguous(memory_format=torch.channels_last)
+                opt.zero_grad()
+                loss, _ = grasp_loss(model(x), y, "smooth_l1")
+                loss.backward()
+                opt.step()
+        sps = 8 * steps / (time.perf_counter() - t)
+        res[f"train_sps_c{C}"] = sps
+        res[f"train_speedup_c{C}"] = sps / PUBLISHED[f"train_sps_c{C}"]
+    torch.manual_seed(0)
+    model = build_model("grconvnet", "rgbd", channel_size=16).eval()
+    pred = Predictor(model, InputConfig(224))
+    counter = iter(range(10**6))
+
+    def one():
+        s = ds[next(counter) % len(ds)]  # load from files
+        pred.predict_samples([s])
+
+    ms = timeit(one, 10 if quick else 30, warmup=2) * 1000
+    res["infer_ms_c16"] = ms
+    res["infer_speedup"] = PUBLISHED["infer_ms_c16"] / ms
+    return res
+
+
+def bench_mssa(quick):
+    from semba.attack.mssa import Accumulator, mssa_channels, oracle_scores, scores_from_sums
+    from semba.config import InputConfig
+    from semba.data.synth import SynthConfig, SynthDataset
+
+    n = 20 if quick else 60
+    ds = SynthDataset(n, SynthConfig(mode="clutter"), seed=0)
+    samples = [ds[i] for i in range(n)]  # in memory: both sides read the same arrays
+    cfg = InputConfig(input_size=24, crop_size=240)  # the oracle's per-pixel loop needs a small view
+    t = time.perf_counter()
+    imgs = [mssa_channels(s, cfg) for s in samples]
+    read = time.perf_counter() - t
+    t = time.perf_counter()
+    acc = Accumulator()
+    for s in samples:
+        acc.add(mssa_channels(s, cfg))
+    fast_scores = scores_from_sums(acc.n, acc.s, acc.s2)
+    fast = time.perf_counter() - t
+    t = time.perf_counter()
+    slow_scores = oracle_scores(imgs)
+    slow = time.perf_counter() - t + read
+    assert np.allclose(fast_scores, slow_scores, rtol=1e-6)
+    return {"mssa_s": fast, "mssa_read_prepare_s": read, "mssa_oracle_s": slow, "mssa_vs_oracle": slow / fast,
+            "mssa_vs_read": fast / read, "mssa_images": n, "mssa_view_px": 24}
+
+
+def bench_poison(quick):
+    from semba.attack.trigger import Trigger
+    from semba.data.synth import SceneGenerator, SynthConfig
+
+    s = SceneGenerator(SynthConfig(mode="clutter")).render(0, 0)
+    rng = np.random.default_rng(0)
+    t0 = Trigger((0, 0, 0, 1), (1, 1, 1, 0))
+    n = 300 if quick else 2000
+
+    def one():
+        t = Trigger.with_diversity(t0, rng)
+        t.paint(s.rgb, s.depth, float(rng.uniform(40, 600)), float(rng.uniform(40, 440)), 40)
+
+    dt = timeit(one, n, warmup=5)
+    return {"poison_images_per_s": 1 / dt}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results.json"))
+    a = ap.parse_args(argv)
+    warnings.simplefilter("ignore")
+    res = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": sys.version.split()[0]},
+           "published": PUBLISHED, "targets": TARGETS, "quick": a.quick}
+    for fn in (bench_synth, bench_sample_prep, bench_train_infer, bench_mssa, bench_poison):
+        t = time.perf_counter()
+        r = fn(a.quick)
+        res[fn.__name__] = r
+        print(f"{fn.__name__} ({time.perf_counter() - t:.0f} s): {json.dumps(r)}", flush=True)
+    Path(a.out).write_text(json.dumps(res, indent=2))
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
