@@ -49,9 +49,11 @@ def bench_synth(quick):
     for mode in ("single", "clutter"):
         g = SceneGenerator(SynthConfig(mode=mode))
         n = 20 if quick else 100
+        rates = []
         it = iter(range(10**6))
-        dt = timeit(lambda g=g, it=it: g.render(0, next(it)), n, warmup=2)
-        out[mode] = 1 / dt
+        for _ in range(3):  # three windows; the best and the median are reported
+            rates.append(1 / timeit(lambda g=g, it=it: g.render(0, next(it)), n, warmup=2))
+        out[mode] = {"best": max(rates), "median": float(np.median(rates))}
     return {"synth_scenes_per_s": out}
 
 
@@ -94,33 +96,43 @@ def bench_train_infer(quick):
     ds = cornell()
     if ds is None:
         return {"note": "shared/data/cornell not found"}
+    from semba.inference import autocast, resolve_precision
+
     res = {}
     steps = 3 if quick else 8
+    auto = resolve_precision("auto", torch.device("cpu"))
+    res["auto_precision"] = auto
     for C in (16, 32):
-        torch.manual_seed(0)
-        model = build_model("grconvnet", "rgbd", channel_size=C).to(memory_format=torch.channels_last).train()
-        opt = torch.optim.Adam(model.parameters())
-        # Read from the Cornell files every step, as training does (5 images, cycled).
-        td = GraspTorchDataset(ds, [i % len(ds) for i in range(8 * (steps + 1))], "rgbd", InputConfig(224),
-                               augment=True)
-        loader = DataLoader(td, batch_size=8, num_workers=0)
-        it = iter(loader)
-        x, y, _ = next(it)  # warm-up step
-        for first in (True, False):
-            if not first:
+        for precision in sorted({"fp32", auto}):
+            times = []
+            for _rep in range(1 if quick else 2):
+                torch.manual_seed(0)
+                model = build_model("grconvnet", "rgbd", channel_size=C).to(memory_format=torch.channels_last).train()
+                opt = torch.optim.Adam(model.parameters())
+                # Read from the Cornell files every step, as training does (5 images, cycled).
+                td = GraspTorchDataset(ds, [i % len(ds) for i in range(8 * (steps + 1))], "rgbd", InputConfig(224),
+                                       augment=True)
+                loader = iter(DataLoader(td, batch_size=8, num_workers=0))
+
+                def step(x, y, model=model, opt=opt, precision=precision):
+                    x = x.contiguous(memory_format=torch.channels_last)
+                    opt.zero_grad()
+                    with autocast(torch.device("cpu"), precision):
+                        out = model(x)
+                    loss, _ = grasp_loss(out.float(), y, "smooth_l1")
+                    loss.backward()
+                    opt.step()
+
+                x, y, _ = next(loader)
+                step(x, y)  # warm-up
                 t = time.perf_counter()
-            batches = [next(it)] if first else list(it)
-            if first:
-                batches = [(x, y, None)]
-            for x, y, _ in batches:
-                x = x.contiguous(memory_format=torch.channels_last)
-                opt.zero_grad()
-                loss, _ = grasp_loss(model(x), y, "smooth_l1")
-                loss.backward()
-                opt.step()
-        sps = 8 * steps / (time.perf_counter() - t)
-        res[f"train_sps_c{C}"] = sps
-        res[f"train_speedup_c{C}"] = sps / PUBLISHED[f"train_sps_c{C}"]
+                for x, y, _ in loader:  # loading, preparing and training, all timed
+                    step(x, y)
+                times.append(time.perf_counter() - t)
+            dt = min(times)  # best of the repeats: this VM's neighbours add noise, never speed
+            sps = 8 * steps / dt
+            res[f"train_sps_c{C}_{precision}"] = sps
+            res[f"train_speedup_c{C}_{precision}"] = sps / PUBLISHED[f"train_sps_c{C}"]
     torch.manual_seed(0)
     model = build_model("grconvnet", "rgbd", channel_size=16).eval()
     pred = Predictor(model, InputConfig(224))

@@ -250,3 +250,14 @@ def test_cli_info_json_and_show(cornell_dir, tmp_path, capsys):
     assert main(["data", "show", str(cornell_dir), "--index", "4", "--out", str(out)]) == 0
     assert Image.open(out).size[0] > 500
     assert main(["data", "show", str(cornell_dir), "--index", "9", "--out", str(out)]) == 2
+
+
+def test_cached_dataset_serves_the_same_samples(cornell_dir):
+    from semba.data.sample import CachedDataset
+
+    base = open_dataset(cornell_dir)
+    c = CachedDataset(base)
+    a, b = c[1], c[1]
+    assert a is b and np.array_equal(a.rgb, base[1].rgb) and c.ids == base.ids
+    small = CachedDataset(base, max_bytes=1)
+    assert small[0] is not small[0]  # over its budget it reads through

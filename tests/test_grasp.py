@@ -127,6 +127,10 @@ def test_target_maps_centre_third():
     y = encode_targets(pos, ang, wid, MapConfig(width_scale_px=150))
     assert y.shape == (4, 100, 100)
     assert np.allclose(y[3][pos > 0], 60 / 150) and np.allclose(y[1][pos > 0], 1.0)
+    # Outside the rectangles: no angle (masked, the default) or angle 0 (the published targets).
+    assert (y[1][pos == 0] == 0).all() and (y[2][pos == 0] == 0).all()
+    pub = encode_targets(pos, ang, wid, MapConfig(masked_angles=False))
+    assert (pub[1][pos == 0] == 1).all() and np.array_equal(pub[1][pos > 0], y[1][pos > 0])
 
 
 def test_maps_round_trip_to_grasps():

@@ -145,3 +145,30 @@ def test_zip_state_dict_import(tmp_path):
     back, *_ = load_checkpoint(out)
     x = torch.randn(1, 1, 300, 300)
     assert torch.equal(net.eval()(x), back(x))
+
+
+def test_focused_loss_weighs_labelled_pixels_only():
+    from semba.models import grasp_loss
+
+    target = torch.zeros(1, 4, 8, 8)
+    target[0, 0, 2:4, 2:4] = 1
+    target[0, 1, 2:4, 2:4] = -1  # cos 2a = -1 there
+    pred = torch.zeros(1, 4, 8, 8)
+    _, pub = grasp_loss(pred, target, "mse", "published")
+    _, foc = grasp_loss(pred, target, "mse", "focused")
+    assert pub["cos2"] == pytest.approx(4 / 64) and foc["cos2"] == pytest.approx(1.0)
+    assert pub["quality"] == foc["quality"]
+    pred[0, 1, 5, 5] = 3.0  # error outside every rectangle: ignored by the focused loss
+    assert grasp_loss(pred, target, "mse", "focused")[1]["cos2"] == pytest.approx(1.0)
+    with pytest.raises(ValueError):
+        grasp_loss(pred, target, "mse", "nope")
+
+
+def test_precision_resolution():
+    from semba.inference import resolve_precision
+
+    cpu = torch.device("cpu")
+    assert resolve_precision("fp32", cpu) == "fp32"
+    assert resolve_precision("auto", cpu) in ("fp32", "bf16")
+    with pytest.raises(ConfigError):
+        resolve_precision("fp8", cpu)

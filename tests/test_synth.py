@@ -126,3 +126,8 @@ def test_cli_synth_info_show(tmp_path, capsys):
     assert info["samples"] == 4 and info["readable"] == 4 and info["problems"] == []
     assert main(["data", "show", str(out), "--index", "1", "--out", str(tmp_path / "s.png")]) == 0
     assert (tmp_path / "s.png").stat().st_size > 10_000
+
+
+def test_every_scene_has_labels():
+    gen = SceneGenerator(SynthConfig(mode="single"))
+    assert all(gen.render(5, i).grasps for i in range(60))

@@ -33,6 +33,11 @@ class MapConfig:
     # GR-ConvNet code uses 150 px for predictions; semba uses the same constant on
     # both sides (targets and predictions), so widths come back in pixels unchanged.
     width_scale_px: float = 150.0
+    # Outside every rectangle the published code's angle targets are cos 2a = 1, sin 2a = 0
+    # (angle 0). That pulls predicted angles near objects towards 0 until training has gone
+    # on for long; with masked_angles the targets there are 0 and 0 (no angle), which
+    # decodes identically inside rectangles and trains several times faster.
+    masked_angles: bool = True
 
     def __post_init__(self) -> None:
         _check_positive(self, "shorten", "width_scale_px")

@@ -14,6 +14,38 @@ from .data.transforms import CropWindow, prepare
 from .grasp import Grasp, image_correct, maps_to_grasps
 
 
+def cpu_has_fast_bf16() -> bool:
+    """True on CPUs with AMX or AVX-512 BF16 units, where bf16 convolutions run 2-4x faster."""
+    try:
+        flags = open("/proc/cpuinfo").read()
+    except OSError:
+        return False
+    return " amx_bf16" in flags or " avx512_bf16" in flags
+
+
+PRECISIONS = ("auto", "fp32", "bf16", "fp16")
+
+
+def resolve_precision(precision: str, device: torch.device) -> str:
+    """auto: fp16 on cuda, bf16 on CPUs with bf16 units, fp32 elsewhere."""
+    if precision not in PRECISIONS:
+        from .config import ConfigError
+
+        raise ConfigError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+    if precision != "auto":
+        return precision
+    if device.type == "cuda":
+        return "fp16"
+    if device.type == "cpu" and cpu_has_fast_bf16():
+        return "bf16"
+    return "fp32"
+
+
+def autocast(device: torch.device, precision: str):
+    dtype = {"bf16": torch.bfloat16, "fp16": torch.float16}.get(precision)
+    return torch.autocast(device.type, dtype=dtype or torch.float32, enabled=dtype is not None)
+
+
 def pick_device(name: str = "auto") -> torch.device:
     if name != "auto":
         return torch.device(name)
@@ -40,8 +72,10 @@ class Predictor:
     """A model plus the conventions it was trained with."""
 
     def __init__(self, model: torch.nn.Module, input_cfg: InputConfig, map_cfg: MapConfig = MapConfig(),
-                 post_cfg: PostProcessConfig | None = None, device: str | torch.device = "cpu"):
+                 post_cfg: PostProcessConfig | None = None, device: str | torch.device = "cpu",
+                 precision: str = "fp32"):
         self.device = torch.device(device) if not isinstance(device, torch.device) else device
+        self.precision = resolve_precision(precision, self.device)
         self.model = model.to(self.device).eval()
         self.modality = model.spec.modality
         self.input_cfg = input_cfg
@@ -65,7 +99,9 @@ class Predictor:
         t = torch.from_numpy(np.ascontiguousarray(xs)).to(self.device)
         if self.device.type == "cpu":
             t = t.contiguous(memory_format=torch.channels_last)
-        return self.model(t).float().cpu().numpy()
+        with autocast(self.device, self.precision):
+            out = self.model(t)
+        return out.float().cpu().numpy()
 
     def predict_samples(self, samples: Sequence[Sample], batch_size: int = 8, num: int | None = None) -> list[Prediction]:
         out: list[Prediction] = []

@@ -36,13 +36,13 @@ from .trigger import Trigger
 PRESETS: dict[str, dict[str, Any]] = {
     # Seconds: for tests.
     "smoke": {"synth": {"scenes": 24}, "input_size": 48, "crop_size": 240, "channel_size": 4, "epochs": 2,
-              "batch_size": 4},
+              "batch_size": 4, "loss": "focused"},
     # A table in well under an hour on 2 CPU cores: input and width shrunk, structure kept.
-    "cpu": {"synth": {"scenes": 400}, "input_size": 96, "crop_size": 240, "channel_size": 16, "epochs": 12,
-            "batch_size": 8},
+    "cpu": {"synth": {"scenes": 400}, "input_size": 96, "crop_size": 240, "channel_size": 16, "epochs": 20,
+            "batch_size": 8, "loss": "focused"},
     # The paper's settings (a GPU): 224 px, C = 32, 50 epochs, batch 8.
     "paper": {"synth": {"scenes": 2000}, "input_size": 224, "crop_size": 320, "channel_size": 32, "epochs": 50,
-              "batch_size": 8},
+              "batch_size": 8, "loss": "published"},
 }
 
 
@@ -60,6 +60,8 @@ class AttackConfig:
     epochs: int = 12
     batch_size: int = 8
     lr: float = 1e-3
+    loss: str = "published"  # "focused" in the cpu and smoke presets (see semba.models.base.grasp_loss)
+    precision: str = "auto"
     seed: int = 0
     test_fraction: float = 0.1
     poison: dict = field(default_factory=dict)  # PoisonConfig fields
@@ -123,7 +125,7 @@ class AttackConfig:
         return TrainConfig(model=self.model, modality=self.modality, channel_size=self.channel_size,
                            epochs=self.epochs, batch_size=self.batch_size, input_size=self.input_size,
                            crop_size=self.crop_size, lr=self.lr, seed=self.seed, test_fraction=self.test_fraction,
-                           workers=self.workers)
+                           workers=self.workers, loss_mode=self.loss, precision=self.precision)
 
 
 def _write_json(path: Path, obj) -> None:
@@ -339,7 +341,8 @@ def preset_note(c: AttackConfig) -> str:
     if c.preset == "paper":
         return "paper settings: 224 px input, published channel width, 50 epochs, batch 8"
     return (f"{c.preset} preset: input {c.input_size} px (paper 224), channel size {c.channel_size} "
-            f"(paper 32), {c.epochs} epochs (paper 50); the architecture's structure is unchanged")
+            f"(paper 32), {c.epochs} epochs (paper 50), {c.loss} loss (paper: published), precision {c.precision}; "
+            "the architecture's structure is unchanged")
 
 
 def report_markdown(r: dict, out: Path) -> str:

@@ -124,6 +124,36 @@ class MemoryDataset(GraspDataset):
         return self._samples[i].object_id
 
 
+class CachedDataset(GraspDataset):
+    """Keeps decoded samples in memory (up to max_bytes), so epochs after the first skip image decoding."""
+
+    def __init__(self, base: GraspDataset, max_bytes: int = 4 << 30):
+        super().__init__(base.root, base.ids, base.problems)
+        self.base, self.max_bytes = base, max_bytes
+        self.format = base.format
+        self._cache: dict[int, Sample] = {}
+        self._bytes = 0
+
+    def describe(self) -> str:
+        return self.base.describe()
+
+    def _load(self, i: int) -> Sample:
+        s = self._cache.get(i)
+        if s is None:
+            s = self.base[i]
+            size = s.rgb.nbytes + s.depth.nbytes + (s.mask.nbytes if s.mask is not None else 0)
+            if self._bytes + size <= self.max_bytes:
+                self._cache[i] = s
+                self._bytes += size
+        return s
+
+    def grasps_of(self, i: int) -> list[Grasp]:
+        return self.base.grasps_of(i)
+
+    def object_of(self, i: int) -> str | None:
+        return self.base.object_of(i)
+
+
 def report(problems: list[Problem], problem: Problem, skip_bad: bool) -> None:
     """Record a problem: raise unless skipping bad input, in which case warn and list it."""
     if not skip_bad:

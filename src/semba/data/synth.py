@@ -274,8 +274,17 @@ class SceneGenerator:
 
     # -- rendering ----------------------------------------------------------------------
     def render(self, seed: int, index: int) -> Sample:
+        """The scene for (seed, index); redrawn (deterministically) until it has a graspable object."""
+        for attempt in range(32):
+            s = self._render(seed, index, attempt)
+            if s.grasps:
+                return s
+        raise RuntimeError(f"no graspable object in 32 draws of scene {index} (seed {seed}); check the SynthConfig sizes")
+
+    def _render(self, seed: int, index: int, attempt: int) -> Sample:
         cfg = self.cfg
-        rng = np.random.default_rng([int(seed), int(index), 0x5E3BA])
+        key = [int(seed), int(index), 0x5E3BA] + ([attempt] if attempt else [])
+        rng = np.random.default_rng(key)
         H, W = self.H, self.W
         zc = float(rng.uniform(*cfg.camera_height_m))
         # Table: a slightly tilted plane filling the view; its depth is the camera height.

@@ -39,6 +39,7 @@ def draw_target_maps(
 
 def encode_targets(pos: np.ndarray, ang: np.ndarray, wid: np.ndarray, cfg: MapConfig = MapConfig()) -> np.ndarray:
     """Stack the four network targets: quality, cos 2a, sin 2a, width / width_scale (4xHxW)."""
-    return np.stack(
-        [pos, np.cos(2 * ang), np.sin(2 * ang), np.clip(wid, 0, cfg.width_scale_px) / cfg.width_scale_px]
-    ).astype(np.float32)
+    cos, sin = np.cos(2 * ang), np.sin(2 * ang)
+    if cfg.masked_angles:
+        cos, sin = cos * pos, sin * pos
+    return np.stack([pos, cos, sin, np.clip(wid, 0, cfg.width_scale_px) / cfg.width_scale_px]).astype(np.float32)

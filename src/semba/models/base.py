@@ -53,9 +53,28 @@ class GraspNet(nn.Module):
         return out
 
 
-def grasp_loss(pred: torch.Tensor, target: torch.Tensor, kind: str) -> tuple[torch.Tensor, dict[str, float]]:
-    """Sum over the four maps of the published per-map loss ('mse' or 'smooth_l1')."""
+LOSS_MODES = ("published", "focused")
+
+
+def grasp_loss(pred: torch.Tensor, target: torch.Tensor, kind: str, mode: str = "published"
+               ) -> tuple[torch.Tensor, dict[str, float]]:
+    """Sum over the four maps of the per-map loss ('mse' or 'smooth_l1').
+
+    mode="published": every map averaged over all pixels, as the published code does.
+    mode="focused": quality as published; angle and width averaged over the pixels
+    inside grasp rectangles only. Outside them these maps mean nothing, and averaging
+    over the whole image shrinks their gradients by the (small) labelled fraction, so
+    angles are learned only after tens of thousands of steps; focused, a few hundred.
+    """
     fn = {"mse": F.mse_loss, "smooth_l1": F.smooth_l1_loss}[kind]
-    parts = [fn(pred[:, k], target[:, k]) for k in range(4)]
+    if mode == "published":
+        parts = [fn(pred[:, k], target[:, k]) for k in range(4)]
+    elif mode == "focused":
+        w = (target[:, 0] > 0).float()
+        n = w.sum().clamp_min(1.0)
+        parts = [fn(pred[:, 0], target[:, 0])]
+        parts += [(fn(pred[:, k], target[:, k], reduction="none") * w).sum() / n for k in (1, 2, 3)]
+    else:
+        raise ValueError(f"loss mode must be one of {LOSS_MODES}, got {mode!r}")
     total = parts[0] + parts[1] + parts[2] + parts[3]
     return total, {name: float(p.detach()) for name, p in zip(OUTPUTS, parts)}

@@ -41,13 +41,14 @@ from ..data import open_dataset
 from ..data.sample import GraspDataset
 from ..data.splits import split_indices
 from ..data.torch_dataset import GraspTorchDataset
-from ..inference import Predictor, evaluate, pick_device
+from ..data.sample import CachedDataset
+from ..inference import Predictor, autocast, evaluate, pick_device, resolve_precision
 from ..models import ModelSpec, build_model, grasp_loss
 from ..models.checkpoint import save_checkpoint
 from ..models.registry import canonical
 
 # Fields that do not change the result; a resumed run may differ in these.
-RUNTIME_FIELDS = {"workers", "device", "progress", "keep_epochs"}
+RUNTIME_FIELDS = {"workers", "device", "progress", "keep_epochs", "cache"}
 
 
 @dataclass
@@ -70,7 +71,10 @@ class TrainConfig:
     zoom_min: float = 0.5
     batches_per_epoch: int | None = None  # None: the whole training set each epoch
     val_iou: str = "polygon"
-    amp: bool = True  # mixed precision on cuda only
+    # auto: fp16 mixed precision on cuda, bf16 on CPUs with bf16 units (AMX / AVX-512 BF16), else fp32.
+    precision: str = "auto"
+    loss_mode: str = "published"  # or "focused": angle and width losses over labelled pixels only
+    cache: bool = True  # keep decoded images in memory after the first epoch
     workers: int = 0
     device: str = "auto"
     keep_epochs: bool = True  # keep a checkpoint for every epoch (best/ and last/ are always kept)
@@ -262,8 +266,11 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
     if device.type == "cpu":
         model = model.to(memory_format=torch.channels_last)  # 1.3-1.6x faster convolutions on CPU
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr)
-    use_amp = cfg.amp and device.type == "cuda"
-    scaler = torch.amp.GradScaler("cuda") if use_amp else None
+    precision = resolve_precision(cfg.precision, device)
+    scaler = torch.amp.GradScaler("cuda") if precision == "fp16" and device.type == "cuda" else None
+    if cfg.cache:
+        dataset = CachedDataset(dataset)
+        eval_sets = {k: (CachedDataset(d), idx) for k, (d, idx) in eval_sets.items()}
 
     start_epoch, best = 1, {"epoch": 0, "acc": -1.0, "loss": float("inf")}
     last = out / "last"
@@ -300,9 +307,9 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
             if device.type == "cpu":
                 x = x.contiguous(memory_format=torch.channels_last)
             optimizer.zero_grad(set_to_none=True)
-            with torch.autocast(device.type, dtype=torch.float16, enabled=use_amp):
+            with autocast(device, precision):
                 pred = net(x)
-            loss, parts = grasp_loss(pred.float(), y, spec_loss(spec))
+            loss, parts = grasp_loss(pred.float(), y, spec_loss(spec), cfg.loss_mode)
             if scaler is not None:
                 scaler.scale(loss).backward()
                 scaler.step(optimizer)
@@ -317,13 +324,15 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
                 parts_sum[k] += parts[k] * n
             bar.set_postfix(loss=f"{total / count:.4f}")
         train_time = time.perf_counter() - t0
-        row = {"epoch": epoch, "train_loss": total / max(count, 1), "train_samples": count * world,
+        row = {"epoch": epoch, "precision": precision, "train_loss": total / max(count, 1),
+               "train_samples": count * world,
                "samples_per_s": count * world / train_time if train_time > 0 else 0.0, "train_time_s": train_time,
                **{f"loss_{k}": v / max(count, 1) for k, v in parts_sum.items()}}
         if main:
             model.eval()
-            row["val_loss"] = _val_loss(model, vds, cfg, device, spec)
-            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, device=device)
+            with autocast(device, precision):
+                row["val_loss"] = _val_loss(model, vds, cfg, device, spec)
+            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, device=device, precision=precision)
             row["val_acc"] = evaluate(pred, dataset, test_idx, metric, cfg.batch_size).accuracy
             for name, (ds, idx) in eval_sets.items():
                 row[f"acc_{name}"] = evaluate(pred, ds, idx, metric, cfg.batch_size).accuracy
@@ -372,7 +381,7 @@ def _val_loss(model, vds: GraspTorchDataset, cfg: TrainConfig, device, spec) -> 
         items = [vds[k] for k in range(b, min(b + cfg.batch_size, len(vds)))]
         x = torch.stack([it[0] for it in items]).to(device)
         y = torch.stack([it[1] for it in items]).to(device)
-        loss, _ = grasp_loss(model(x).float(), y, spec_loss(spec))
+        loss, _ = grasp_loss(model(x).float(), y, spec_loss(spec), cfg.loss_mode)
         total += float(loss) * len(items)
         n += len(items)
     return total / n
