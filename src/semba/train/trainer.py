@@ -38,10 +38,9 @@ from tqdm import tqdm
 
 from ..config import ConfigError, InputConfig, MapConfig, MetricConfig, modality_channels
 from ..data import open_dataset
-from ..data.sample import GraspDataset
+from ..data.sample import CachedDataset, GraspDataset
 from ..data.splits import split_indices
 from ..data.torch_dataset import GraspTorchDataset
-from ..data.sample import CachedDataset
 from ..inference import Predictor, autocast, evaluate, pick_device, resolve_precision
 from ..models import ModelSpec, build_model, grasp_loss
 from ..models.checkpoint import save_checkpoint
