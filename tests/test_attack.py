@@ -231,3 +231,9 @@ def test_result_from_sums_keeps_sums(scenes):
     res = mssa(scenes, [0, 1, 2], ICFG)
     again = result_from_sums(res.n_images, res.sums, res.sums_sq)
     assert again.shortcut == res.shortcut and np.array_equal(again.scores, res.scores)
+
+
+def test_mssa_on_real_cornell_finds_the_papers_shortcut(cornell_dir):
+    # Paper Fig. 9: Cornell's shortcut is (0, 0, 0, 1), black RGB with maximum depth.
+    res = mssa(open_dataset(cornell_dir), cfg=InputConfig(input_size=224))
+    assert res.shortcut == (0, 0, 0, 1)

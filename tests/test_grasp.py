@@ -156,7 +156,8 @@ def test_peaks_respect_distance_and_threshold():
     q[80, 10] = 0.1  # below threshold
     peaks = find_peaks(q, min_distance=10, threshold=0.2, num=10)
     assert peaks == [(20, 20), (70, 70)]
-    assert maps_to_grasps(np.zeros((50, 50)), np.ones((50, 50)), np.zeros((50, 50)), np.zeros((50, 50))) == []
+    nothing = PostProcessConfig(fallback_to_max=False)  # the published behaviour
+    assert maps_to_grasps(np.zeros((50, 50)), np.ones((50, 50)), np.zeros((50, 50)), np.zeros((50, 50)), nothing) == []
     fb = maps_to_grasps(np.zeros((50, 50)), np.ones((50, 50)), np.zeros((50, 50)), np.zeros((50, 50)),
                         PostProcessConfig(fallback_to_max=True))
     assert len(fb) == 1

@@ -56,9 +56,10 @@ class PostProcessConfig:
     # Predicted jaw size = height_ratio * predicted opening (published convention).
     height_ratio: float = 0.5
     width_scale_px: float = MapConfig.width_scale_px
-    # When no pixel passes `threshold`, return the global maximum instead of nothing.
-    # Off by default, as in the published pipeline (an empty prediction is a miss).
-    fallback_to_max: bool = False
+    # When no pixel passes `threshold`, return the global maximum instead of nothing: a
+    # robot executes its best grasp whatever its score. The published pipeline returns
+    # nothing (a miss); set False for parity with it.
+    fallback_to_max: bool = True
 
     def __post_init__(self) -> None:
         _check_positive(self, "width_scale_px", "height_ratio")
