@@ -29,7 +29,7 @@ def mssa_heatmap(res, out: str | Path) -> Path:
             continue
         im = ax.imshow(res.scores[d], cmap="magma", vmin=vmin, vmax=vmax)
         tag = " (shortcut)" if d == res.shortcut_index else " (longcut)" if d == res.longcut_index else ""
-        ax.set_title(f"{tuple(V[d])}{tag}", fontsize=8, color="red" if tag else "black")
+        ax.set_title(f"{tuple(int(v) for v in V[d])}{tag}", fontsize=8, color="red" if tag else "black")
         if d == res.shortcut_index:
             ax.plot(*res.shortcut_pixel, "c+", ms=10)
         if d == res.longcut_index:
