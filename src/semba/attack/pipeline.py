@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..config import ConfigError, InputConfig, MapConfig
+from ..config import ConfigError, InputConfig
 from ..data import open_dataset
 from ..data.sample import GraspDataset
 from ..data.splits import split_indices
@@ -388,4 +388,4 @@ def run_attack(cfg: AttackConfig | dict | str | Path, out: str | Path, progress:
     return AttackRun(cfg, out, progress).run()
 
 
-__all__ = ["AttackConfig", "AttackRun", "MapConfig", "PRESETS", "run_attack"]
+__all__ = ["AttackConfig", "AttackRun", "PRESETS", "run_attack"]

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..config import ConfigError, InputConfig
+from ..config import ConfigError
 from ..data.sample import GraspDataset
 from ..grasp import filter_maps
 
@@ -62,5 +62,5 @@ def check_mode(mode: str) -> str:
     return mode
 
 
-__all__ = ["InputConfig", "POSITION_MODES", "check_mode", "clamp_centre", "random_positions", "searched_positions",
+__all__ = ["POSITION_MODES", "check_mode", "clamp_centre", "random_positions", "searched_positions",
            "static_positions"]
