@@ -237,3 +237,20 @@ def test_mssa_on_real_cornell_finds_the_papers_shortcut(cornell_dir):
     # Paper Fig. 9: Cornell's shortcut is (0, 0, 0, 1), black RGB with maximum depth.
     res = mssa(open_dataset(cornell_dir), cfg=InputConfig(input_size=224))
     assert res.shortcut == (0, 0, 0, 1)
+
+
+def test_poison_cli_writes_native_layout(synth_clutter, tmp_path, capsys):
+    from semba.cli import main
+
+    out = tmp_path / "dprime"
+    assert main(["poison", "--dataset", str(synth_clutter), "--rate", "0.25", "--out", str(out), "--format", "jacquard",
+                 "--input-size", "32", "--crop-size", "240", "--positions", "random"]) == 0
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["n_poisoned"] == round(0.25 * 24) and man["written"]["format"] == "jacquard"
+    back = open_dataset(out)
+    assert back.format == "jacquard" and len(back) == 24
+    poisoned = {e["index"] for e in man["poisoned"]}
+    assert all(len(back[i].grasps) == 1 for i in poisoned)
+    assert main(["poison", "--dataset", str(synth_clutter), "--rate", "0.25", "--out", str(tmp_path / "x"),
+                 "--positions", "searched"]) == 2  # needs --agent
+    assert "--agent" in capsys.readouterr().err

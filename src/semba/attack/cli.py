@@ -37,7 +37,7 @@ def cmd_poison(a):
     from .positions import random_positions, searched_positions, static_positions
     from .trigger import Trigger
 
-    ds = open_dataset(a.dataset, a.format)
+    ds = open_dataset(a.dataset, a.input_format)
     icfg = InputConfig(input_size=a.input_size, crop_size=a.crop_size)
     pc = PoisonConfig(rate=a.rate, seed=a.seed, modality=a.poison_modality, depth_mode=a.depth_mode,
                       trigger_fraction=a.trigger_fraction, diversity=not a.no_diversity)
@@ -60,7 +60,7 @@ def cmd_poison(a):
         return random_positions(chosen, side, a.input_size, np.random.default_rng([a.seed, 0x3A4D]))
 
     pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=positions)
-    write_poisoned(pds, a.out, a.out_format)
+    write_poisoned(pds, a.out, a.format)
     print(f"poisoned {len(m.entries)} of {len(train_idx)} images with trigger {trig.shortcut}; "
           f"wrote D' and manifest.json to {a.out}")
 
@@ -124,11 +124,11 @@ def add_attack_commands(sub) -> None:
 
     p = sub.add_parser("poison", help="build the poisoned dataset D' (MTG) and its manifest")
     p.add_argument("--dataset", required=True)
-    p.add_argument("--format", default=None)
+    p.add_argument("--input-format", default=None, help="the input's format (detected when omitted)")
     p.add_argument("--rate", type=float, required=True, help="poison rate, a fraction (0.05 = 5 %%)")
     p.add_argument("--out", required=True)
-    p.add_argument("--out-format", dest="out_format", choices=["cornell", "jacquard"], default=None,
-                   help="layout of D' (default: the input's)")
+    p.add_argument("--format", choices=["cornell", "jacquard"], default=None,
+                   help="layout D' is written in (default: the input's)")
     p.add_argument("--poison-modality", choices=["rgbd", "rgb", "depth"], default="rgbd")
     p.add_argument("--depth-mode", choices=["extreme", "hole"], default="extreme")
     p.add_argument("--positions", choices=["searched", "static", "random"], default="static")
