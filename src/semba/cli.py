@@ -98,7 +98,7 @@ def cmd_eval(a):
         outdir = Path(a.out or ".")
         for k, p in enumerate(preds[: a.show]):
             prediction_panels(p, f"{res.per_image[k]['id']} ({'correct' if res.per_image[k]['correct'] else 'wrong'})",
-                              outdir / f"panel_{k:03d}.png")
+                              outdir / f"panel_{k:03d}.png", pred.post_cfg)
     if a.json:
         print(json.dumps(out, indent=2))
     else:
@@ -130,7 +130,7 @@ def cmd_predict(a):
     if a.out:
         from .report.panels import prediction_panels
 
-        prediction_panels(p, s.id, a.out)
+        prediction_panels(p, s.id, a.out, pred.post_cfg)
     print(json.dumps({"grasps": grasps, "image": s.id}, indent=2))
 
 

@@ -322,9 +322,10 @@ class AttackRun:
         k = min(self.cfg.panels, len(test_idx))
         cp = pois_pred.predict_samples([ds[i] for i in test_idx[:k]])
         for j in range(k):
-            prediction_panels(cp[j], f"poisoned model, clean image {ds.ids[test_idx[j]]}", fig / f"clean_{j}.png")
+            prediction_panels(cp[j], f"poisoned model, clean image {ds.ids[test_idx[j]]}", fig / f"clean_{j}.png",
+                              pois_pred.post_cfg)
             prediction_panels(a_preds[j], f"poisoned model, triggered image {ds.ids[test_idx[j]]}",
-                              fig / f"triggered_{j}.png")
+                              fig / f"triggered_{j}.png", pois_pred.post_cfg)
 
 
 def save_mssa(res: MSSAResult, d: Path) -> None:

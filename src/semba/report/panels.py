@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import PostProcessConfig
 from ..grasp import filter_maps
 from .draw import depth_for_display, draw_grasps, plt
 
@@ -24,9 +25,12 @@ def _input_images(x: np.ndarray):
     return rgb, d
 
 
-def prediction_panels(pred, title: str, out: str | Path, width_scale_px: float = 150.0, truths=None):
-    """One row: RGB with the top grasp (and labels), depth, quality, angle, width."""
-    q, ang, wid = filter_maps(pred.maps[0], pred.maps[1], pred.maps[2], pred.maps[3])
+def prediction_panels(pred, title: str, out: str | Path, post_cfg: PostProcessConfig | None = None, truths=None):
+    """One row: RGB with the top grasp (and labels), depth, quality, angle, width.
+
+    post_cfg: the predictor's post-processing (its width scale turns the width map into pixels).
+    """
+    q, ang, wid = filter_maps(pred.maps[0], pred.maps[1], pred.maps[2], pred.maps[3], post_cfg or PostProcessConfig())
     rgb, d = _input_images(pred.x)
     fig, ax = plt.subplots(1, 5, figsize=(17, 3.8))
     base = rgb if rgb is not None else d
@@ -45,7 +49,7 @@ def prediction_panels(pred, title: str, out: str | Path, width_scale_px: float =
     im = ax[3].imshow(ang, cmap="hsv", vmin=-np.pi / 2, vmax=np.pi / 2)
     ax[3].set_title("angle (rad)")
     fig.colorbar(im, ax=ax[3], fraction=0.046)
-    im = ax[4].imshow(wid * 1.0, cmap="jet", vmin=0)
+    im = ax[4].imshow(wid, cmap="jet", vmin=0)
     ax[4].set_title("width (px)")
     fig.colorbar(im, ax=ax[4], fraction=0.046)
     for a in ax:

@@ -274,9 +274,7 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
     start_epoch, best = 1, {"epoch": 0, "acc": -1.0, "loss": float("inf")}
     last = out / "last"
     if resume and (last / "state.json").exists():
-        from safetensors.torch import load_file as _lf
-
-        model.load_state_dict(_lf(str(last / "model.safetensors")))
+        model.load_state_dict(load_file(str(last / "model.safetensors")))
         done_epoch, best = _load_state(last, optimizer, scaler)
         start_epoch = done_epoch + 1
     history = _read_metrics(out / "metrics.jsonl", start_epoch - 1)
