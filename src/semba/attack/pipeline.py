@@ -176,8 +176,13 @@ class AttackRun:
             path = self.out / "data"
             if not (path / "synth.json").exists() or len(list(path.glob("*/pcd*cpos.txt"))) < s["scenes"]:
                 self.log(f"generating {s['scenes']} synthetic {s['mode']} scenes")
-                write_synth(path, int(s["scenes"]), SynthConfig(mode=s["mode"]), seed=int(s["seed"]),
-                            progress=self.progress)
+                # Any other SynthConfig field may be set in the `synth` mapping (e.g. dropout_blobs).
+                opts = {k: tuple(v) if isinstance(v, list) else v for k, v in s.items() if k not in ("scenes", "seed")}
+                try:
+                    scfg = SynthConfig(**opts)
+                except TypeError as e:
+                    raise ConfigError(f"synth: {e}") from None
+                write_synth(path, int(s["scenes"]), scfg, seed=int(s["seed"]), progress=self.progress)
             return open_dataset(path, "cornell")
         return open_dataset(c.dataset, c.format)
 
