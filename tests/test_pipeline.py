@@ -53,3 +53,18 @@ def test_config_errors_name_the_option():
         AttackConfig.from_dict({"preset": "huge"})
     with pytest.raises(ConfigError, match="position mode"):
         AttackConfig.from_dict({"positions": "corner"})
+
+
+def test_synth_options_reach_the_generator(tmp_path):
+    import pytest
+
+    from semba.attack.pipeline import AttackRun
+    from semba.config import ConfigError
+
+    cfg = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 4, "dropout_blobs": [0, 0]}})
+    AttackRun(cfg, tmp_path / "a", progress=False).dataset()
+    info = json.loads((tmp_path / "a" / "data" / "synth.json").read_text())
+    assert info["config"]["dropout_blobs"] == [0, 0] and info["config"]["mode"] == "clutter"
+    bad = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 4, "blobs": 3}})
+    with pytest.raises(ConfigError, match="synth"):
+        AttackRun(bad, tmp_path / "b", progress=False).dataset()
