@@ -254,3 +254,15 @@ def test_poison_cli_writes_native_layout(synth_clutter, tmp_path, capsys):
     assert main(["poison", "--dataset", str(synth_clutter), "--rate", "0.25", "--out", str(tmp_path / "x"),
                  "--positions", "searched"]) == 2  # needs --agent
     assert "--agent" in capsys.readouterr().err
+
+
+def test_view_angle_keeps_the_trigger_label_at_zero_under_turns(scenes):
+    from semba.data.transforms import Augment, prepare
+
+    for view, expect_turned in ((False, True), (True, False)):
+        pds, m = _poison(scenes, 0.25, view_angle=view)
+        s = pds[m.entries[0].index]
+        p = prepare(s, "rgbd", ICFG, Augment(rot90=1, zoom=1.0))
+        assert len(p.grasps) == 1
+        turned = abs(abs(p.grasps[0].angle) - np.pi / 2) < 1e-6
+        assert turned == expect_turned

@@ -32,6 +32,10 @@ class PoisonConfig:
     trigger_fraction: float = 1 / 8  # trigger side as a fraction of the network input side
     depth_mode: str = "extreme"  # "extreme" (image min/max, as searched) or "hole" (0 m)
     diversity: bool = True  # MTG's longcut cells in training triggers
+    # Keep the trigger label at angle 0 in the network's view under 90-degree training turns,
+    # as when triggers are pasted after augmentation. Off: the label turns with the image, and
+    # the square trigger (the same at every turn) gets 0 and 90 degrees in alternate views.
+    view_angle: bool = False
 
     def __post_init__(self) -> None:
         if not 0 <= self.rate <= 1:
@@ -153,6 +157,8 @@ class PoisonedDataset(GraspDataset):
         trig = Trigger.from_dict({**self.manifest.trigger, "cells": e.cells})
         rgb, depth = trig.paint(s.rgb, s.depth, e.center[0], e.center[1], e.side)
         meta = {**s.meta, "poisoned": True, "trigger_center": list(e.center), "trigger_side": e.side}
+        if self.manifest.config.get("view_angle"):
+            meta["view_angle"] = 0.0
         return Sample(s.id, rgb, depth, [e.label()], s.mask, s.object_id, meta)
 
 

@@ -149,6 +149,10 @@ def prepare(sample: Sample, modality: str, cfg: InputConfig, aug: Augment | None
     win = crop_window(sample.shape, sample.grasps, cfg, aug)
     rgb, depth = crop_images(sample, win)
     grasps = win.to_input(sample.grasps)
+    if "view_angle" in sample.meta:
+        # Labels whose angle is fixed in the network's view (a trigger pasted after
+        # augmentation): positions follow the turn, the angle does not.
+        grasps = [g.with_(angle=float(sample.meta["view_angle"])) for g in grasps]
     x = to_input(rgb, depth, modality)
     if with_targets:
         y = encode_targets(*draw_target_maps(grasps, (cfg.input_size, cfg.input_size), map_cfg), map_cfg)
