@@ -7,7 +7,7 @@ hiding numbers in code, so a user can see and change each one.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 
@@ -96,8 +96,6 @@ class InputConfig:
     crop: str = "center"  # "center" (honest) or "label" (centred on the ground truth, for parity)
     zoom_range: tuple[float, float] = (0.5, 1.0)  # training augmentation
     rotations: bool = True  # training augmentation by multiples of 90 degrees
-    include_rgb: bool = True
-    include_depth: bool = True
 
     def __post_init__(self) -> None:
         _check_positive(self, "input_size")
@@ -179,7 +177,5 @@ __all__ = [
     "PostProcessConfig",
     "config_from_dict",
     "config_to_dict",
-    "field",
     "modality_channels",
-    "replace",
 ]

@@ -25,6 +25,7 @@ from ..data import open_dataset
 from ..data.sample import GraspDataset
 from ..data.splits import split_indices
 from ..inference import Predictor, evaluate
+from ..jsonio import write_json
 from ..models.checkpoint import load_checkpoint
 from ..train import TrainConfig, train
 from .metrics import attack_summary
@@ -128,13 +129,6 @@ class AttackConfig:
                            workers=self.workers, loss_mode=self.loss, precision=self.precision)
 
 
-def _write_json(path: Path, obj) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2))
-    tmp.replace(path)
-
-
 def machine() -> dict:
     import os
 
@@ -160,7 +154,7 @@ class AttackRun:
                 raise ConfigError(f"{self.out} holds an attack run with other settings ({', '.join(diff)}); "
                                   "use a new --out")
         else:
-            _write_json(cpath, cdict)
+            write_json(cpath, cdict)
 
     def log(self, msg: str) -> None:
         if self.progress:
@@ -192,7 +186,7 @@ class AttackRun:
             d = json.loads(p.read_text())
             return d["train"], d["test"]
         tr, te = split_indices(ds, self.cfg.test_fraction, self.cfg.seed)
-        _write_json(p, {"train": tr, "test": te, "train_ids": [ds.ids[i] for i in tr],
+        write_json(p, {"train": tr, "test": te, "train_ids": [ds.ids[i] for i in tr],
                         "test_ids": [ds.ids[i] for i in te]})
         return tr, te
 
@@ -313,7 +307,7 @@ class AttackRun:
             "per_image": {"o": o.per_image, "c": cc.per_image, "a": a.per_image},
         }
         self.figures(ds, tds, test_idx, clean_pred, pois_pred, res, hist, a_preds)
-        _write_json(rpath, results)
+        write_json(rpath, results)
         (self.out / "report.md").write_text(report_markdown(results, self.out))
         return results
 
@@ -338,7 +332,7 @@ def save_mssa(res: MSSAResult, d: Path) -> None:
 
     d.mkdir(parents=True, exist_ok=True)
     np.savez(d / "sums.npz", n=res.n_images, s=res.sums, s2=res.sums_sq)
-    _write_json(d / "result.json", res.to_dict())
+    write_json(d / "result.json", res.to_dict())
     np.save(d / "scores.npy", res.scores, allow_pickle=False)
     mssa_heatmap(res, d / "scores.png")
 

@@ -21,6 +21,7 @@ from ..config import ConfigError, InputConfig
 from ..data.sample import GraspDataset, Sample
 from ..data.transforms import crop_window
 from ..grasp import Grasp
+from ..jsonio import write_json
 from .trigger import DEPTH_MODES, POISON_MODALITIES, Trigger
 
 
@@ -104,12 +105,7 @@ class Manifest:
                    d.get("kind", "train"))
 
     def save(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=2))
-        tmp.replace(path)
-        return path
+        return write_json(path, self.to_dict())
 
     @classmethod
     def load(cls, path: str | Path) -> Manifest:

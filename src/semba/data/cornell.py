@@ -54,9 +54,6 @@ class CornellDataset(GraspDataset):
     def grasps_of(self, i: int) -> list[Grasp]:
         return parse_rect_file(f"{self._bases[i]}cpos.txt", self.problems)
 
-    def object_of(self, i: int) -> str | None:
-        return None  # the distributed layout has no object ids beside the images
-
     def _load(self, i: int) -> Sample:
         base = self._bases[i]
         meta = {"source": str(base) + "r.png"}

@@ -63,9 +63,6 @@ class CropWindow:
         return [Grasp(self.x0 + g.x * s, self.y0 + g.y * s, g.angle, g.width * s, g.height * s, g.quality)
                 for g in grasps]
 
-    def to_dict(self) -> dict:
-        return {"x0": self.x0, "y0": self.y0, "side": self.side, "size": self.size, "rot90": self.rot90}
-
 
 def crop_window(sample_shape: tuple[int, int], grasps: list[Grasp], cfg: InputConfig, aug: Augment | None = None,
                 center: tuple[float, float] | None = None) -> CropWindow:

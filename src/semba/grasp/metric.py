@@ -18,7 +18,7 @@ def _polygon_iou(a: Grasp, b: Grasp) -> float:
     return float(inter / union) if union > 0 else 0.0
 
 
-def raster_mask(corners: np.ndarray, shape: tuple[int, int] | None = None, offset=(0, 0)) -> tuple[np.ndarray, int, int]:
+def raster_mask(corners: np.ndarray, shape: tuple[int, int] | None = None) -> tuple[np.ndarray, int, int]:
     """Pixels whose integer centre lies inside a convex quadrilateral.
 
     Returns (mask, x0, y0): the boolean mask of the bounding box whose top-left pixel

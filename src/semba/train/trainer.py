@@ -42,6 +42,7 @@ from ..data.sample import CachedDataset, GraspDataset
 from ..data.splits import split_indices
 from ..data.torch_dataset import GraspTorchDataset
 from ..inference import Predictor, autocast, evaluate, pick_device, resolve_precision
+from ..jsonio import write_json
 from ..models import ModelSpec, build_model, grasp_loss
 from ..models.checkpoint import save_checkpoint
 from ..models.registry import canonical
@@ -188,12 +189,6 @@ def _load_state(path: Path, optimizer: torch.optim.Optimizer, scaler) -> tuple[i
     return int(meta["epoch"]), meta["best"]
 
 
-def _write_json(path: Path, obj) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, sort_keys=True))
-    tmp.replace(path)
-
-
 def _read_metrics(path: Path, upto: int) -> list[dict]:
     if not path.exists():
         return []
@@ -250,8 +245,8 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
                 raise ConfigError(f"{out} holds a run with other settings ({', '.join(diff)}); use a new --out")
             if not resume and (out / "last").exists():
                 raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use a new --out")
-        _write_json(run_path, run_cfg)
-        _write_json(out / "split.json", {"train": [dataset.ids[i] for i in train_idx],
+        write_json(run_path, run_cfg, sort_keys=True)
+        write_json(out / "split.json", {"train": [dataset.ids[i] for i in train_idx],
                                           "test": [dataset.ids[i] for i in test_idx]})
     done = out / "done.json"
     if resume and done.exists():
@@ -359,7 +354,8 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
         if world > 1:
             dist.barrier()
     if main:
-        _write_json(out / "done.json", {"best_epoch": best["epoch"], "best_acc": best["acc"], "epochs": cfg.epochs})
+        write_json(out / "done.json", {"best_epoch": best["epoch"], "best_acc": best["acc"], "epochs": cfg.epochs},
+                   sort_keys=True)
     return TrainResult(out, best["epoch"], best["acc"], history)
 
 
