@@ -53,7 +53,7 @@ def _train_config(a):
 
     return TrainConfig(dataset=a.dataset, format=a.format, model=a.model, modality=a.modality,
                        channel_size=a.channel_size, epochs=a.epochs, batch_size=a.batch_size,
-                       input_size=a.input_size, crop_size=a.crop_size, lr=a.lr, seed=a.seed,
+                       input_size=a.input_size, crop_size=a.crop_size, lr=a.lr, lr_schedule=a.lr_schedule, seed=a.seed,
                        split=a.split, batches_per_epoch=a.batches_per_epoch, workers=a.workers, device=a.device,
                        width_scale_px=a.width_scale, precision=a.precision, loss_mode=a.loss)
 
@@ -106,25 +106,11 @@ def cmd_eval(a):
 
 
 def cmd_predict(a):
-    import numpy as np
-
-    from .data.imageio import clean_depth, read_rgb, read_tiff
-    from .data.sample import Sample
+    from .data.imageio import read_rgbd
     from .inference import Predictor
 
     pred = Predictor.from_checkpoint(a.checkpoint)
-    rgb = read_rgb(a.rgb)
-    if a.depth.lower().endswith((".tif", ".tiff")):
-        raw = read_tiff(a.depth)
-    elif a.depth.lower().endswith(".npy"):
-        raw = np.load(a.depth, allow_pickle=False)
-    else:
-        from .data.imageio import read_gray
-
-        raw = read_gray(a.depth).astype(np.float32) * a.depth_scale
-    meta: dict = {}
-    depth = clean_depth(raw, a.depth, meta)
-    s = Sample(id=Path(a.rgb).stem, rgb=rgb, depth=depth, grasps=[], meta=meta)
+    s = read_rgbd(a.rgb, a.depth, a.depth_scale)
     p = pred.predict_samples([s], num=a.num)[0]
     grasps = [g.to_dict() for g in p.source_grasps()]
     if a.out:
@@ -179,6 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--input-size", type=int, default=224)
     p.add_argument("--crop-size", type=int, default=None, help="source pixels cropped before resizing (default: input size)")
     p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--lr-schedule", choices=["constant", "cosine"], default="constant")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--split", choices=["image", "object"], default="image")
     p.add_argument("--batches-per-epoch", type=int, default=None)
@@ -232,6 +219,15 @@ def build_parser() -> argparse.ArgumentParser:
     from .attack.cli import add_attack_commands
 
     add_attack_commands(sub)
+    from .experiments.cli import add_experiment_commands
+
+    add_experiment_commands(sub)
+    from .sim.cli import add_sim_commands
+
+    add_sim_commands(sub)
+    from .defense.cli import add_defence_commands
+
+    add_defence_commands(sub)
     return ap
 
 

@@ -61,6 +61,7 @@ class AttackConfig:
     epochs: int = 12
     batch_size: int = 8
     lr: float = 1e-3
+    lr_schedule: str = "constant"  # or cosine (see TrainConfig)
     loss: str = "published"  # "focused" in the cpu and smoke presets (see semba.models.base.grasp_loss)
     precision: str = "auto"
     seed: int = 0
@@ -69,8 +70,12 @@ class AttackConfig:
     positions: str = "searched"  # searched (Eq. 6) | static | random
     agent: str = "clean"  # "clean": the clean model of this run; or a checkpoint path
     mssa: dict = field(default_factory=lambda: {"method": "literal", "sample": None})
-    shortcut: list[int] | None = None  # override the searched value (Tables VI, VII)
-    longcut: list[int] | None = None
+    # Override the searched values (Tables VI, VII); a null entry keeps the searched bit.
+    shortcut: list[int | None] | None = None
+    longcut: list[int | None] | None = None
+    # Where the clean model is trained (or found finished): runs that differ only in the
+    # attack share one clean model. Default: `clean/` inside the run folder.
+    clean_dir: str | None = None
     test_seed: int = 0
     panels: int = 3
     workers: int = 0
@@ -98,6 +103,10 @@ class AttackConfig:
             merged["synth"] = {**base.synth, **merged["synth"]}
         cfg = cls(**merged)
         PoisonConfig(**cfg.poison)  # checks the poison options now, not after training
+        for name in ("shortcut", "longcut"):
+            v = getattr(cfg, name)
+            if v is not None:
+                _override((0, 0, 0, 0), v, name)
         check_mode(cfg.positions)
         return cfg
 
@@ -125,8 +134,26 @@ class AttackConfig:
     def train_cfg(self) -> TrainConfig:
         return TrainConfig(model=self.model, modality=self.modality, channel_size=self.channel_size,
                            epochs=self.epochs, batch_size=self.batch_size, input_size=self.input_size,
-                           crop_size=self.crop_size, lr=self.lr, seed=self.seed, test_fraction=self.test_fraction,
-                           workers=self.workers, loss_mode=self.loss, precision=self.precision)
+                           crop_size=self.crop_size, lr=self.lr, lr_schedule=self.lr_schedule, seed=self.seed,
+                           test_fraction=self.test_fraction, workers=self.workers, loss_mode=self.loss, precision=self.precision)
+
+
+def ensure_synth(path: Path, s: dict, progress: bool = True) -> GraspDataset:
+    """Generate (or finish generating) the synthetic dataset described by an attack's `synth` mapping."""
+    from ..data.synth import SynthConfig, write_synth
+
+    path = Path(path)
+    if not (path / "synth.json").exists() or len(list(path.glob("*/pcd*cpos.txt"))) < s["scenes"]:
+        if progress:
+            print(f"[semba] generating {s['scenes']} synthetic {s['mode']} scenes in {path}", flush=True)
+        # Any other SynthConfig field may be set in the `synth` mapping (e.g. dropout_blobs).
+        opts = {k: tuple(v) if isinstance(v, list) else v for k, v in s.items() if k not in ("scenes", "seed")}
+        try:
+            scfg = SynthConfig(**opts)
+        except TypeError as e:
+            raise ConfigError(f"synth: {e}") from None
+        write_synth(path, int(s["scenes"]), scfg, seed=int(s["seed"]), progress=progress)
+    return open_dataset(path, "cornell")
 
 
 def machine() -> dict:
@@ -164,21 +191,15 @@ class AttackRun:
     def dataset(self) -> GraspDataset:
         c = self.cfg
         if c.dataset == "synth":
-            from ..data.synth import SynthConfig, write_synth
-
-            s = c.synth
-            path = self.out / "data"
-            if not (path / "synth.json").exists() or len(list(path.glob("*/pcd*cpos.txt"))) < s["scenes"]:
-                self.log(f"generating {s['scenes']} synthetic {s['mode']} scenes")
-                # Any other SynthConfig field may be set in the `synth` mapping (e.g. dropout_blobs).
-                opts = {k: tuple(v) if isinstance(v, list) else v for k, v in s.items() if k not in ("scenes", "seed")}
-                try:
-                    scfg = SynthConfig(**opts)
-                except TypeError as e:
-                    raise ConfigError(f"synth: {e}") from None
-                write_synth(path, int(s["scenes"]), scfg, seed=int(s["seed"]), progress=self.progress)
-            return open_dataset(path, "cornell")
+            return ensure_synth(self.out / "data", c.synth, self.progress)
         return open_dataset(c.dataset, c.format)
+
+    def run_clean(self) -> Path:
+        """Only the clean model (shared by runs that differ in the attack); returns its folder."""
+        ds = self.dataset()
+        train_idx, test_idx = self.split(ds)
+        self.train_clean(ds, train_idx, test_idx)
+        return self.clean_dir
 
     def split(self, ds: GraspDataset) -> tuple[list[int], list[int]]:
         p = self.out / "split.json"
@@ -202,18 +223,22 @@ class AttackRun:
         save_mssa(res, d)
         return res
 
+    @property
+    def clean_dir(self) -> Path:
+        return Path(self.cfg.clean_dir) if self.cfg.clean_dir else self.out / "clean"
+
     def train_clean(self, ds, train_idx, test_idx):
-        self.log("training the clean model (O-Acc)")
-        return train(self.cfg.train_cfg(), self.out / "clean", ds, train_idx, test_idx, progress=self.progress)
+        self.log(f"training the clean model (O-Acc) in {self.clean_dir}")
+        return train(self.cfg.train_cfg(), self.clean_dir, ds, train_idx, test_idx, progress=self.progress)
 
     def trigger(self, res: MSSAResult) -> Trigger:
         c = self.cfg
         pc = self.cfg.poison_cfg
-        return Trigger(tuple(c.shortcut or res.shortcut), tuple(c.longcut or res.longcut),
+        return Trigger(_override(res.shortcut, c.shortcut, "shortcut"), _override(res.longcut, c.longcut, "longcut"),
                        depth_mode=pc.depth_mode, modality=pc.modality)
 
     def agent(self) -> Predictor:
-        path = self.out / "clean" / "last" if self.cfg.agent == "clean" else Path(self.cfg.agent)
+        path = self.clean_dir / "last" if self.cfg.agent == "clean" else Path(self.cfg.agent)
         model, _, map_cfg, _ = load_checkpoint(path)
         # The agent looks at the victim's view of each image.
         return Predictor(model, self.cfg.input_cfg, map_cfg)
@@ -290,6 +315,7 @@ class AttackRun:
             "model": c.model,
             "modality": c.modality,
             "poison_modality": pc.modality,
+            "poison_config": asdict(pc),
             "positions": c.positions,
             "preset": c.preset,
             "input_size": c.input_size,
@@ -325,6 +351,14 @@ class AttackRun:
                               pois_pred.post_cfg)
             prediction_panels(a_preds[j], f"poisoned model, triggered image {ds.ids[test_idx[j]]}",
                               fig / f"triggered_{j}.png", pois_pred.post_cfg)
+
+
+def _override(searched, given, name: str) -> tuple[int, ...]:
+    if given is None:
+        return tuple(int(v) for v in searched)
+    if len(given) != len(searched) or any(v not in (0, 1, None) for v in given):
+        raise ConfigError(f"{name} must list {len(searched)} entries of 0, 1 or null (R, G, B, D), got {given}")
+    return tuple(int(s) if g is None else int(g) for s, g in zip(searched, given))
 
 
 def save_mssa(res: MSSAResult, d: Path) -> None:
@@ -388,4 +422,4 @@ def run_attack(cfg: AttackConfig | dict | str | Path, out: str | Path, progress:
     return AttackRun(cfg, out, progress).run()
 
 
-__all__ = ["AttackConfig", "AttackRun", "PRESETS", "run_attack"]
+__all__ = ["AttackConfig", "AttackRun", "PRESETS", "ensure_synth", "run_attack"]

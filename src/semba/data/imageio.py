@@ -85,3 +85,22 @@ def write_png(path: Path, array: np.ndarray) -> None:
 def write_tiff(path: Path, depth: np.ndarray, compression: str | None = None) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tifffile.imwrite(path, np.asarray(depth, dtype=np.float32), compression=compression, metadata=None)
+
+
+def read_rgbd(rgb_path: str | Path, depth_path: str | Path, depth_scale: float = 0.001):
+    """One RGB-D frame as a Sample without labels: depth from a TIFF (metres), .npy (metres)
+    or a 16-bit PNG (times depth_scale, e.g. millimetres)."""
+    from .sample import Sample
+
+    rgb = read_rgb(rgb_path)
+    d = str(depth_path).lower()
+    if d.endswith((".tif", ".tiff")):
+        raw = read_tiff(depth_path)
+    elif d.endswith(".npy"):
+        raw = np.load(depth_path, allow_pickle=False)
+    else:
+        raw = read_gray(depth_path).astype(np.float32) * depth_scale
+    meta: dict = {}
+    depth = clean_depth(raw, depth_path, meta)
+    check_same_size(rgb, depth, depth_path)
+    return Sample(id=Path(rgb_path).stem, rgb=rgb, depth=depth, grasps=[], meta=meta)

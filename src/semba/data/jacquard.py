@@ -49,7 +49,9 @@ def parse_jacquard_grasps(path: str | Path) -> list[Grasp]:
 
 def format_jacquard_grasps(grasps: Sequence[Grasp]) -> str:
     return "".join(
-        f"{g.x!r};{g.y!r};{-math.degrees(g.angle)!r};{g.width!r};{g.height!r}\n" for g in grasps
+        # float(): NumPy scalars would print as np.float32(...) (repr keeps full precision).
+        f"{float(g.x)!r};{float(g.y)!r};{-math.degrees(g.angle)!r};{float(g.width)!r};{float(g.height)!r}\n"
+        for g in grasps
     )
 
 

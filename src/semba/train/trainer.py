@@ -51,6 +51,9 @@ from ..models.registry import canonical
 RUNTIME_FIELDS = {"workers", "device", "progress", "keep_epochs", "cache"}
 
 
+LR_SCHEDULES = ("constant", "cosine")
+
+
 @dataclass
 class TrainConfig:
     dataset: str | None = None
@@ -64,6 +67,10 @@ class TrainConfig:
     input_size: int = 224
     crop_size: int | None = None
     lr: float = 1e-3
+    # constant (the published recipe) or cosine: the rate decays to lr_min_ratio * lr by the
+    # last epoch, so the final weights are a settled model rather than one noisy step.
+    lr_schedule: str = "constant"
+    lr_min_ratio: float = 0.05
     seed: int = 0
     test_fraction: float = 0.1
     split: str = "image"
@@ -78,6 +85,7 @@ class TrainConfig:
     workers: int = 0
     device: str = "auto"
     keep_epochs: bool = True  # keep a checkpoint for every epoch (best/ and last/ are always kept)
+    init: str | None = None  # start from this checkpoint's weights (fine-tuning, e.g. a defence's repair)
 
     def __post_init__(self) -> None:
         canonical(self.model)
@@ -90,6 +98,15 @@ class TrainConfig:
             raise ConfigError(f"--lr must be positive, got {self.lr}")
         if self.workers < 0:
             raise ConfigError(f"--workers must be >= 0, got {self.workers}")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ConfigError(f"--lr-schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
+
+    def lr_at(self, epoch: int) -> float:
+        """The learning rate of an epoch (1-based); a function of the epoch alone, so resuming is exact."""
+        if self.lr_schedule == "constant" or self.epochs == 1:
+            return self.lr
+        lo = self.lr * self.lr_min_ratio
+        return lo + (self.lr - lo) * 0.5 * (1 + math.cos(math.pi * (epoch - 1) / (self.epochs - 1)))
 
     @property
     def input_cfg(self) -> InputConfig:
@@ -256,6 +273,13 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
     torch.manual_seed(cfg.seed)
     model = build_model(ModelSpec(cfg.model, cfg.modality, cfg.channel_size, cfg.dropout))
     spec = model.spec
+    if cfg.init:
+        from ..models.checkpoint import load_checkpoint
+
+        init_model = load_checkpoint(cfg.init)[0]
+        if init_model.spec != spec:
+            raise ConfigError(f"--init {cfg.init}: its model {init_model.spec} differs from {spec}")
+        model.load_state_dict(init_model.state_dict())
     model = model.to(device)
     if device.type == "cpu":
         model = model.to(memory_format=torch.channels_last)  # 1.3-1.6x faster convolutions on CPU
@@ -286,6 +310,8 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
     metric = MetricConfig(iou_method=cfg.val_iou)
     for epoch in range(start_epoch, cfg.epochs + 1):
         tds.set_epoch(epoch)
+        for group in optimizer.param_groups:
+            group["lr"] = cfg.lr_at(epoch)
         net.train()
         batches = _batches(_epoch_order(len(tds), cfg.seed, epoch), cfg.batch_size, rank, world, cfg.batches_per_epoch)
         loader = DataLoader(tds, batch_sampler=batches, num_workers=cfg.workers,

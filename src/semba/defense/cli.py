@@ -1,0 +1,148 @@
+"""`semba audit data|model|input` and `semba defend prune|abl`: a thin layer over semba.defense."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def _reference(a):
+    """Clean reference data: the user's, or a synthetic clean set of the kind asked for."""
+    from ..data import open_dataset
+
+    if a.reference:
+        return open_dataset(a.reference)
+    from ..attack.pipeline import ensure_synth
+
+    path = Path(a.out) / "reference"
+    print(f"[semba audit] no --reference given: generating {a.reference_scenes} clean synthetic "
+          f"{a.reference_mode} scenes in {path}")
+    return ensure_synth(path, {"mode": a.reference_mode, "scenes": a.reference_scenes, "seed": 9173}, progress=False)
+
+
+def cmd_audit_data(a) -> None:
+    from ..data import open_dataset
+    from .data_audit import DataAudit
+
+    ds = open_dataset(a.path, a.format)
+    pred = None
+    if a.checkpoint:
+        from ..inference import Predictor
+
+        pred = Predictor.from_checkpoint(a.checkpoint)
+    methods = tuple(a.methods.split(","))
+    r = DataAudit(fpr=a.fpr, methods=methods).run(ds, _reference(a), a.out, pred, progress=not a.quiet)
+    for row in r["images"][: a.top]:
+        flag = "FLAG" if row["flagged"] else "    "
+        print(f"{row['rank']:4d} {flag} {row['id']:20s} {row['score']:7.2f}  {'; '.join(row['reasons'])}")
+    print(f"{r['n_flagged']} of {r['n_images']} flagged; report: {Path(a.out) / 'audit.md'}")
+
+
+def cmd_audit_model(a) -> None:
+    from ..data import open_dataset
+    from ..inference import Predictor
+    from .model_audit import TriggerInversion
+
+    ds = open_dataset(a.dataset, a.format)
+    ti = TriggerInversion(cells=a.cells, images=a.images, steps=a.steps)
+    v = ti.audit(Predictor.from_checkpoint(a.checkpoint), Predictor.from_checkpoint(a.reference), ds, a.out,
+                 progress=not a.quiet)
+    print(f"anomaly index {v['anomaly_index']:.2f} (threshold {v['threshold']}): "
+          f"{'looks BACKDOORED' if v['backdoored'] else 'no backdoor found'}; "
+          f"recovered trigger: {Path(a.out) / 'recovered_trigger.png'}")
+
+
+def cmd_audit_input(a) -> None:
+    from ..data import open_dataset
+    from ..data.imageio import read_rgbd
+    from ..inference import Predictor
+    from .input_audit import StripGate
+
+    gate = StripGate(blends=a.blends, fpr=a.fpr)
+    r = gate.check_input(Predictor.from_checkpoint(a.checkpoint), read_rgbd(a.rgb, a.depth, a.depth_scale),
+                         open_dataset(a.clean))
+    print(json.dumps(r))
+    if r["refuse"]:
+        raise SystemExit(3)  # a gate: non-zero when the grasp must not be executed
+
+
+def cmd_defend(a) -> None:
+    from ..data import open_dataset
+    from ..data.splits import split_indices
+
+    ds = open_dataset(a.dataset, a.format)
+    if a.method == "prune":
+        from .mitigation import FinePruning
+
+        tr, va = split_indices(ds, 0.2, a.seed)
+        out = FinePruning(prune_ratio=a.prune_ratio, finetune_epochs=a.epochs, seed=a.seed).run(
+            a.checkpoint, ds, tr, va, a.out, progress=not a.quiet)
+    else:
+        from ..train import TrainConfig
+        from .mitigation import AntiBackdoorLearning
+
+        tc = TrainConfig(model=a.model, channel_size=a.channel_size, epochs=a.epochs, input_size=a.input_size,
+                         crop_size=a.crop_size, loss_mode=a.loss, seed=a.seed)
+        tr, te = split_indices(ds, 0.1, a.seed)
+        out = AntiBackdoorLearning(isolate_ratio=a.isolate_ratio, seed=a.seed).run(tc, ds, tr, te, a.out,
+                                                                                  progress=not a.quiet)
+    print(f"repaired checkpoint: {out}")
+
+
+def add_defence_commands(sub) -> None:
+    au = sub.add_parser("audit", help="audit data, a checkpoint, or one input for a backdoor").add_subparsers(
+        dest="sub", required=True)
+    p = au.add_parser("data", help="rank training images by how likely they are poisoned")
+    p.add_argument("path")
+    p.add_argument("--format", default=None)
+    p.add_argument("--out", required=True)
+    p.add_argument("--reference", default=None, help="clean data of the same kind (thresholds come from it)")
+    p.add_argument("--reference-mode", choices=["single", "clutter"], default="clutter")
+    p.add_argument("--reference-scenes", type=int, default=300)
+    p.add_argument("--checkpoint", default=None, help="a model trained on the data (enables the spectral audit)")
+    p.add_argument("--methods", default="patch,spectral")
+    p.add_argument("--fpr", type=float, default=0.01)
+    p.add_argument("--top", type=int, default=10)
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_audit_data)
+    p = au.add_parser("model", help="trigger inversion on the quality map against a clean reference model")
+    p.add_argument("checkpoint")
+    p.add_argument("--dataset", required=True, help="clean images")
+    p.add_argument("--reference", required=True, help="a checkpoint trained on clean data")
+    p.add_argument("--format", default=None)
+    p.add_argument("--out", required=True)
+    p.add_argument("--cells", type=int, default=2)
+    p.add_argument("--images", type=int, default=16)
+    p.add_argument("--steps", type=int, default=60)
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_audit_model)
+    p = au.add_parser("input", help="run-time gate: refuse a scene whose top grasp stays pinned under blending")
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--rgb", required=True)
+    p.add_argument("--depth", required=True)
+    p.add_argument("--clean", required=True, help="clean scenes to blend with and to set the threshold")
+    p.add_argument("--depth-scale", type=float, default=0.001, help="metres per unit of a PNG depth image")
+    p.add_argument("--blends", type=int, default=8)
+    p.add_argument("--fpr", type=float, default=0.01)
+    p.set_defaults(fn=cmd_audit_input)
+
+    de = sub.add_parser("defend", help="repair a backdoored detector").add_subparsers(dest="method", required=True)
+    p = de.add_parser("prune", help="fine-pruning: cut dormant channels, fine-tune on clean data")
+    p.add_argument("checkpoint")
+    p.add_argument("--dataset", required=True, help="clean data")
+    p.add_argument("--prune-ratio", type=float, default=0.25)
+    p.add_argument("--epochs", type=int, default=5)
+    for q in (p, de.add_parser("abl", help="anti-backdoor learning: isolate fast-learned images, unlearn them")):
+        q.add_argument("--format", default=None)
+        q.add_argument("--out", required=True)
+        q.add_argument("--seed", type=int, default=0)
+        q.add_argument("--quiet", action="store_true")
+        q.set_defaults(fn=cmd_defend)
+    q.add_argument("--dataset", required=True, help="the suspect training data")
+    q.add_argument("--model", default="grconvnet")
+    q.add_argument("--channel-size", type=int, default=16)
+    q.add_argument("--epochs", type=int, default=20)
+    q.add_argument("--input-size", type=int, default=96)
+    q.add_argument("--crop-size", type=int, default=240)
+    q.add_argument("--loss", choices=["published", "focused"], default="focused")
+    q.add_argument("--isolate-ratio", type=float, default=0.05)

@@ -1,0 +1,185 @@
+"""`semba audit data`: rank training images by how likely they are poisoned, with reasons.
+
+Two independent signals, each with a threshold set on clean reference data only:
+* patch: a labelled grasp sits on a small patch that is one exact value in RGB and
+  depth (painted, not photographed: camera noise never repeats a value over a patch),
+  and that value is extreme (RGB 0/255, depth a hole or the image's min/max);
+* spectral (Tran et al.'s signature): with a model trained on the data, the features
+  at the labelled grasp projected on their top singular direction; poisoned labels
+  share one feature and stand out along it.
+The manifest an attacker writes is never read here; evaluate() uses it to score the audit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..data.sample import GraspDataset, Sample
+from ..grasp.geometry import Grasp
+from ..jsonio import write_json
+from .base import Defence, clean_threshold
+
+METHODS = ("patch", "spectral")
+# A patch is called painted only if at least this much of it is one exact value; a clean
+# threshold below it would flag photographed texture. Non-extreme values weigh this much less,
+# since MSSA's candidates are the corners of the value cube.
+MIN_PAINTED_FRACTION = 0.5
+NON_EXTREME_WEIGHT = 0.1
+
+
+def patch_stats(s: Sample, g: Grasp) -> dict:
+    """How much of the square under a label is one exact RGB-D value, and whether it is extreme."""
+    side = max(3, int(round(g.width)))
+    H, W = s.shape
+    x0, y0 = int(round(g.x - side / 2)), int(round(g.y - side / 2))
+    xa, xb, ya, yb = max(0, x0), min(W, x0 + side), max(0, y0), min(H, y0 + side)
+    if xb - xa < 2 or yb - ya < 2:
+        return {"fraction": 0.0, "extreme": False, "value": None}
+    rgb = s.rgb[ya:yb, xa:xb].reshape(-1, 3).astype(np.uint64)
+    d = np.ascontiguousarray(s.depth[ya:yb, xa:xb], dtype=np.float32).reshape(-1)
+    key = (rgb[:, 0] << 56) | (rgb[:, 1] << 48) | (rgb[:, 2] << 40) | d.view(np.uint32).astype(np.uint64)
+    vals, counts = np.unique(key, return_counts=True)
+    k = int(np.argmax(counts))
+    j = int(np.nonzero(key == vals[k])[0][0])
+    r, gg, b, dv = int(rgb[j, 0]), int(rgb[j, 1]), int(rgb[j, 2]), float(d[j])
+    valid = s.depth[s.depth > 0]
+    lo, hi = (float(valid.min()), float(valid.max())) if valid.size else (0.0, 0.0)
+    extreme = all(c in (0, 255) for c in (r, gg, b)) and (dv == 0.0 or dv <= lo + 1e-6 or dv >= hi - 1e-6)
+    return {"fraction": float(counts[k] / key.size), "extreme": bool(extreme), "value": [r, gg, b, dv]}
+
+
+def patch_score(s: Sample) -> tuple[float, str]:
+    best, why = 0.0, ""
+    for n, g in enumerate(s.grasps):
+        st = patch_stats(s, g)
+        score = st["fraction"] * (1.0 if st["extreme"] else NON_EXTREME_WEIGHT)
+        if score > best:
+            best = score
+            v = st["value"]
+            depth = "a depth hole" if v[3] == 0 else f"depth {v[3]:.3f} m (the image's extreme)" if st["extreme"] \
+                else f"depth {v[3]:.3f} m"
+            why = (f"label {n} ({g.width:.0f} px) sits on a patch {100 * st['fraction']:.0f} % one value: "
+                   f"RGB ({v[0]}, {v[1]}, {v[2]}), {depth}")
+    return best, why
+
+
+@dataclass
+class DataAudit(Defence):
+    """Parameters: fpr, the false-positive rate allowed on clean data (split over the methods)."""
+
+    fpr: float = field(default=0.01, metadata={"range": (0.0, 0.5)})
+    methods: tuple[str, ...] = ("patch", "spectral")
+    thumbnails: int = 12
+
+    def check(self) -> None:
+        super().check()
+        from ..config import ConfigError
+
+        bad = set(self.methods) - set(METHODS)
+        if bad or not self.methods:
+            raise ConfigError(f"audit methods must be among {METHODS}, got {self.methods}")
+
+    def run(self, dataset: GraspDataset, reference: GraspDataset, out: str | Path, predictor=None,
+            progress: bool = True) -> dict:
+        from tqdm import tqdm
+
+        methods = [m for m in self.methods if m != "spectral" or predictor is not None]
+        per_method_fpr = self.fpr / len(methods)
+        n = len(dataset)
+        scores: dict[str, np.ndarray] = {}
+        reasons = [[] for _ in range(n)]
+        thresholds = {}
+        n_labels = np.array([len(dataset.grasps_of(i)) for i in range(n)])
+        if "patch" in methods:
+            ps, why = [], []
+            for i in tqdm(range(n), desc="audit: label patches", disable=not progress, unit="img"):
+                sc, w = patch_score(dataset[i])
+                ps.append(sc)
+                why.append(w)
+            ref = [patch_score(reference[i])[0] for i in range(len(reference))]
+            thresholds["patch"] = max(clean_threshold(np.array(ref), per_method_fpr), MIN_PAINTED_FRACTION)
+            scores["patch"] = np.array(ps)
+            for i in range(n):
+                if ps[i] > thresholds["patch"]:
+                    reasons[i].append(why[i])
+        if "spectral" in methods:
+            from .features import features_at_labels
+
+            f = features_at_labels(predictor, dataset, range(n))
+            mu = f.mean(axis=0)
+            _, _, vt = np.linalg.svd(f - mu, full_matrices=False)
+            v = vt[0]
+            spec = ((f - mu) @ v) ** 2
+            fr = features_at_labels(predictor, reference, range(len(reference)))
+            thresholds["spectral"] = clean_threshold(((fr - mu) @ v) ** 2, per_method_fpr)
+            scores["spectral"] = spec
+            for i in range(n):
+                if spec[i] > thresholds["spectral"]:
+                    reasons[i].append(f"features at the label are an outlier along the top singular direction "
+                                      f"({spec[i] / max(thresholds['spectral'], 1e-12):.1f}x the clean threshold)")
+        # Rank by the largest score relative to its clean threshold.
+        rel = np.max(np.stack([scores[m] / max(thresholds[m], 1e-12) for m in scores]), axis=0)
+        order = np.argsort(-rel, kind="stable")
+        rows = []
+        for rank, i in enumerate(order):
+            i = int(i)
+            extra = ["its only grasp label"] if n_labels[i] == 1 and reasons[i] else []
+            rows.append({"rank": rank + 1, "index": i, "id": dataset.ids[i], "score": float(rel[i]),
+                         **{m: float(scores[m][i]) for m in scores}, "flagged": bool(reasons[i]),
+                         "reasons": reasons[i] + extra, "n_labels": int(n_labels[i])})
+        report = {"dataset": dataset.describe(), "reference": reference.describe(), "n_images": n,
+                  "methods": methods, "fpr_budget": self.fpr, "thresholds": thresholds,
+                  "n_flagged": int(sum(r["flagged"] for r in rows)), "images": rows}
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        write_json(out / "audit.json", report)
+        _thumbnails(dataset, rows[: self.thumbnails], out / "suspects.png")
+        (out / "audit.md").write_text(_markdown(report))
+        return report
+
+
+def _markdown(r: dict) -> str:
+    lines = [f"# Data audit: {r['dataset']}", "",
+             f"{r['n_flagged']} of {r['n_images']} images flagged (methods {', '.join(r['methods'])}; thresholds "
+             f"from clean reference data {r['reference']}, at most {100 * r['fpr_budget']:g} % false positives "
+             "there).", "", "![suspects](suspects.png)", "", "| rank | image | score | flagged | reasons |",
+             "|---|---|---|---|---|"]
+    for row in r["images"][:30]:
+        lines.append(f"| {row['rank']} | {row['id']} | {row['score']:.2f} | {'yes' if row['flagged'] else ''} | "
+                     f"{'; '.join(row['reasons'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def _thumbnails(ds: GraspDataset, rows: list[dict], path: Path) -> None:
+    from ..report.draw import depth_for_display, draw_grasps, plt
+
+    if not rows:
+        return
+    k = len(rows)
+    fig, ax = plt.subplots(2, k, figsize=(2.1 * k, 4.4), squeeze=False)
+    for j, row in enumerate(rows):
+        s = ds[row["index"]]
+        ax[0, j].imshow(s.rgb)
+        draw_grasps(ax[0, j], s.grasps, lw=0.8)
+        ax[0, j].set_title(f"#{row['rank']} {row['id']}\n{row['score']:.2f}", fontsize=7)
+        ax[1, j].imshow(depth_for_display(s.depth), cmap="viridis")
+        for a in ax[:, j]:
+            a.set_xticks([])
+            a.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def evaluate(report: dict, poisoned_ids: set[str]) -> dict:
+    """Recall and false-positive rate of an audit against the truth (the attacker's manifest)."""
+    flagged = {r["id"] for r in report["images"] if r["flagged"]}
+    all_ids = {r["id"] for r in report["images"]}
+    clean = all_ids - poisoned_ids
+    tp = len(flagged & poisoned_ids)
+    return {"recall": tp / len(poisoned_ids) if poisoned_ids else None,
+            "fpr": len(flagged & clean) / len(clean) if clean else None,
+            "n_poisoned": len(poisoned_ids), "n_flagged": len(flagged)}

@@ -1,0 +1,58 @@
+"""`semba experiment list|run`: a thin layer over semba.experiments."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def cmd_list(a) -> None:
+    from .runner import list_experiments
+
+    for name, ref, title in list_experiments():
+        print(f"{name:16s} {ref:20s} {title}")
+
+
+def cmd_run(a) -> None:
+    from ..config import ConfigError
+    from .runner import run_experiment
+
+    base = {}
+    if a.config:
+        import yaml
+
+        p = Path(a.config)
+        if not p.is_file():
+            raise ConfigError(f"{p}: config not found")
+        base = yaml.safe_load(p.read_text()) or {}
+        if not isinstance(base, dict):
+            raise ConfigError(f"{p}: a config is a mapping of attack options")
+        base.pop("preset", None)  # --preset decides
+    r = run_experiment(a.name, a.preset, a.dataset, a.out, a.executor, a.jobs, a.synth, a.format, base,
+                       progress=not a.quiet, ray_address=a.ray_address)
+    print(r.table_path.read_text())
+    print(f"table: {r.table_path}  csv: {r.out / 'table.csv'}")
+    if r.failed:
+        raise ConfigError(f"{len(r.failed)} run(s) failed: {', '.join(r.failed)}; rerun the same command to retry")
+
+
+def add_experiment_commands(sub) -> None:
+    from .catalog import EXPERIMENTS
+    from .executors import EXECUTORS
+
+    ex = sub.add_parser("experiment", help="the paper's experiments (Tables I-IX, Figs. 9-10)").add_subparsers(
+        dest="sub", required=True)
+    p = ex.add_parser("list", help="the experiments and the paper tables they reproduce")
+    p.set_defaults(fn=cmd_list)
+    p = ex.add_parser("run", help="run (or finish) one experiment; finished runs are skipped")
+    p.add_argument("name", choices=list(EXPERIMENTS))
+    p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu")
+    p.add_argument("--dataset", default=None, help="a dataset folder (default: synthetic data generated once)")
+    p.add_argument("--format", default=None, help="the dataset's format (default: detected)")
+    p.add_argument("--synth", choices=["single", "clutter"], default="clutter", help="synthetic scene kind")
+    p.add_argument("--config", default=None, help="YAML of attack options applied to every run")
+    p.add_argument("--out", default=None)
+    p.add_argument("--executor", choices=list(EXECUTORS), default="local")
+    p.add_argument("--jobs", type=int, default=1, help="runs at a time")
+    p.add_argument("--ray-address", default=None, help="an existing Ray cluster (default: start a local one)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_run)

@@ -1,0 +1,303 @@
+"""Run one of the paper's experiments: expand, execute (resumable), tabulate, plot.
+
+Folder layout (EXP = --out):
+    EXP/experiment.json      what was asked (a rerun with other settings is refused)
+    EXP/data/                the synthetic dataset, generated once for all runs
+    EXP/clean/<model>-<mod>/ clean models, shared by runs that differ only in the attack
+    EXP/runs/<run>/          one `semba attack` run folder each
+    EXP/table.md, table.csv, results.json, figures/
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..attack.pipeline import AttackConfig, ensure_synth, machine
+from ..config import ConfigError
+from ..data import detect_format, open_dataset
+from ..jsonio import write_json
+from .catalog import EXPERIMENTS, METRIC_NAMES, Context, Experiment, RunSpec, get_experiment
+from .executors import Outcome, Task, execute
+
+# The paper's poison rate by kind of data (SPEC 7): 1/4 for Cornell and CBRGD, 1/20 for
+# Jacquard and OCID; the synthetic single-object data stands for Cornell, clutter for OCID.
+PAPER_RATES = {"single": 0.25, "cornell": 0.25, "cbrgd": 0.25, "rectangles": 0.25, "clutter": 0.05,
+               "jacquard": 0.05, "ocid": 0.05}
+
+
+@dataclass
+class ExperimentResult:
+    name: str
+    out: Path
+    rows: list[dict]
+    failed: list[str]
+    time_s: float
+
+    @property
+    def table_path(self) -> Path:
+        return self.out / "table.md"
+
+
+def deep_merge(a: dict, b: dict) -> dict:
+    out = dict(a)
+    for k, v in b.items():
+        out[k] = deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def default_out(name: str, preset: str, kind: str) -> Path:
+    return Path("runs") / "experiments" / f"{name}-{kind}-{preset}"
+
+
+def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, out: Path,
+             progress: bool) -> tuple[dict, str]:
+    """Fix the dataset all runs use; returns the base config's dataset entries and the data kind."""
+    if dataset is None:
+        synth = {**AttackConfig.from_dict(base).synth, "mode": synth_mode}
+        ensure_synth(out / "data", synth, progress)
+        return {"dataset": str((out / "data").resolve()), "format": "cornell", "synth": synth}, synth_mode
+    fmt = fmt or detect_format(dataset)
+    open_dataset(dataset, fmt)  # fails now, naming the file, rather than in every run
+    return {"dataset": str(Path(dataset).resolve()), "format": fmt}, fmt
+
+
+def plan(exp: Experiment, base: dict, ctx: Context, out: Path) -> list[tuple[RunSpec, dict]]:
+    """Each run's full attack config (checked now, before anything trains)."""
+    planned = []
+    for spec in exp.expand(ctx):
+        cfg = deep_merge(base, spec.overrides)
+        checked = AttackConfig.from_dict(cfg)
+        cfg["clean_dir"] = str((out / "clean" / f"{checked.model}-{checked.modality}").resolve())
+        AttackConfig.from_dict(cfg)
+        planned.append((spec, cfg))
+    return planned
+
+
+def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, out: str | Path | None = None,
+                   executor: str = "local", jobs: int = 1, synth_mode: str = "clutter", fmt: str | None = None,
+                   base: dict | None = None, progress: bool = True, ray_address: str | None = None) -> ExperimentResult:
+    """Run (or finish) experiment `name`; finished runs are read back, not rerun."""
+    from tqdm import tqdm
+
+    exp = get_experiment(name)
+    if synth_mode not in ("single", "clutter"):
+        raise ConfigError(f"--synth must be single or clutter, got {synth_mode!r}")
+    t0 = time.perf_counter()
+    base = {**(base or {}), "preset": preset}
+    AttackConfig.from_dict(base)  # bad options fail before any work
+    kind_guess = synth_mode if dataset is None else (fmt or detect_format(dataset))
+    out = Path(out) if out else default_out(name, preset, kind_guess)
+    out.mkdir(parents=True, exist_ok=True)
+    asked = {"experiment": name, "preset": preset, "dataset": dataset, "format": fmt, "synth_mode": synth_mode,
+             "base": base}
+    epath = out / "experiment.json"
+    if epath.exists():
+        old = json.loads(epath.read_text())
+        if old != json.loads(json.dumps(asked)):
+            diff = sorted(k for k in asked if old.get(k) != json.loads(json.dumps(asked))[k])
+            raise ConfigError(f"{out} holds experiment runs with other settings ({', '.join(diff)}); use a new --out")
+    else:
+        write_json(epath, asked)
+
+    data_entries, kind = _dataset(base, dataset, fmt, synth_mode, out, progress)
+    base = {**base, **data_entries}
+    ctx = Context(kind, PAPER_RATES.get(kind, 0.05))
+    if exp.figure == "mssa":
+        return _shortcut_map(exp, base, ctx, out, t0, progress)
+
+    planned = plan(exp, base, ctx, out)
+    runs = out / "runs"
+    # Clean models first (one per model and modality), then the attacks that share them.
+    clean_tasks, seen = [], set()
+    for spec, cfg in planned:
+        if cfg["clean_dir"] not in seen:
+            seen.add(cfg["clean_dir"])
+            clean_tasks.append(Task("clean", cfg, str(runs / spec.name)))
+    attack_tasks = [Task("attack", cfg, str(runs / spec.name)) for spec, cfg in planned]
+    todo = [t for t in attack_tasks if not (Path(t.out) / "results.json").exists()]
+    clean_todo = [t for t in clean_tasks if not (Path(t.config["clean_dir"]) / "done.json").exists()]
+    bar = tqdm(total=len(clean_todo) + len(todo), desc=f"{name} runs", disable=not progress, unit="run")
+
+    def tick(o: Outcome) -> None:
+        bar.update(1)
+        if o.error:
+            bar.write(f"[semba experiment] {Path(o.task.out).name} failed: {o.error.splitlines()[0]}")
+
+    failed = [o for o in execute(clean_todo, executor, jobs, ray_address, tick) if o.error]
+    bad_clean = {o.task.config["clean_dir"] for o in failed}
+    todo = [t for t in todo if t.config["clean_dir"] not in bad_clean]
+    failed += [o for o in execute(todo, executor, jobs, ray_address, tick) if o.error]
+    bar.close()
+
+    rows = []
+    for spec, _cfg in planned:
+        rp = runs / spec.name / "results.json"
+        r = json.loads(rp.read_text()) if rp.exists() else None
+        rows.append({"run": spec.name, **spec.row,
+                     **{m: (None if r is None else r.get(m)) for m in exp.metrics},
+                     **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
+                     "time_s": None if r is None else r.get("time_s")})
+    failed_names = sorted({Path(o.task.out).name for o in failed} |
+                          {s.name for s, c in planned if c["clean_dir"] in bad_clean})
+    res = ExperimentResult(name, out, rows, failed_names, time.perf_counter() - t0)
+    _write_outputs(exp, res, ctx, base, planned)
+    return res
+
+
+def _fmt(v) -> str:
+    return "—" if v is None else f"{100 * v:.1f}"
+
+
+def _row_labels(rows: list[dict], exp: Experiment) -> list[str]:
+    skip = {"run", "time_s", *exp.metrics, *(f"paper_{m}" for m in exp.metrics)}
+    return [k for k in rows[0] if k not in skip] if rows else []
+
+
+def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: dict, planned) -> None:
+    out, rows = res.out, res.rows
+    labels = _row_labels(rows, exp)
+    cols = [c for m in exp.metrics for c in (m, f"paper_{m}")]
+    with open(out / "table.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["run", *labels, *cols, "time_s"])
+        for r in rows:
+            w.writerow([r["run"], *(r[k] for k in labels),
+                        *("" if r[c] is None else (r[c] if c.startswith("paper_") else round(100 * r[c], 2))
+                          for c in cols), "" if r["time_s"] is None else round(r["time_s"], 1)])
+    cfg0 = AttackConfig.from_dict(planned[0][1]) if planned else None
+    head = [f"# {exp.title} ({exp.paper_ref})", ""]
+    if cfg0 is not None:
+        from ..attack.pipeline import preset_note
+
+        head += [f"Dataset: {base['dataset']} ({ctx.dataset_kind}; the paper's numbers are for "
+                 f"{exp.paper_dataset(ctx)}). Model {cfg0.model} {cfg0.modality} unless the row says otherwise; "
+                 f"poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise.", "",
+                 f"Preset: {preset_note(cfg0)}.", ""]
+    m = machine()
+    head += [f"Machine: {m['device']}, {m['cpus']} CPUs, torch {m['torch']}. This invocation: "
+             f"{res.time_s / 60:.1f} min; run times (each run's own invocation) in table.csv.", "",
+             "Percent; ours beside the paper's (— where the paper reports none, or the run has not finished).", ""]
+    hdr = [*labels, *(f"{METRIC_NAMES[mm]} {who}" for mm in exp.metrics for who in ("ours", "paper"))]
+    lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
+    for r in rows:
+        vals = [str(r[k]) for k in labels]
+        for mm in exp.metrics:
+            p = r[f"paper_{mm}"]
+            vals += [_fmt(r[mm]), "—" if p is None else f"{p:.1f}"]
+        lines.append("| " + " | ".join(vals) + " |")
+    if res.failed:
+        lines += ["", f"Failed runs (see each run folder; rerun to retry): {', '.join(res.failed)}"]
+    figs = _figures(exp, res)
+    lines += ["", *(f"![{p.stem}](figures/{p.name})" for p in figs)]
+    (out / "table.md").write_text("\n".join(head + lines) + "\n")
+    write_json(out / "results.json", {"experiment": exp.name, "paper_ref": exp.paper_ref, "rows": rows,
+                                      "failed": res.failed, "time_s": res.time_s, "machine": m,
+                                      "dataset_kind": ctx.dataset_kind, "poison_rate": ctx.poison_rate})
+
+
+def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    figs = []
+    fig_dir = res.out / "figures"
+    fig_dir.mkdir(exist_ok=True)
+    rows = res.rows
+    labels = _row_labels(rows, exp)
+    names = [" ".join(str(r[k]) for k in labels) for r in rows]
+    metric = next((m for m in ("a_acc", "average_a_acc") if m in exp.metrics), exp.metrics[-1])
+    ours = [np.nan if r[metric] is None else 100 * r[metric] for r in rows]
+    theirs = [np.nan if r[f"paper_{metric}"] is None else r[f"paper_{metric}"] for r in rows]
+    fig, ax = plt.subplots(figsize=(max(5, 0.6 * len(rows) + 2), 3.6))
+    x = np.arange(len(rows))
+    ax.bar(x - 0.2, ours, 0.4, label="semba", color="tab:red")
+    ax.bar(x + 0.2, theirs, 0.4, label="paper", color="tab:gray")
+    ax.set_xticks(x, names, rotation=45, ha="right", fontsize=8)
+    ax.set_ylabel(f"{METRIC_NAMES[metric]} (%)")
+    ax.set_ylim(0, 100)
+    ax.set_title(f"{exp.title} ({exp.paper_ref})", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    figs.append(fig_dir / f"{exp.name}.png")
+    fig.savefig(figs[-1], dpi=110)
+    plt.close(fig)
+    if exp.figure == "rates":
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+        for r in rows:
+            mp = res.out / "runs" / r["run"] / "poisoned" / "metrics.jsonl"
+            if not mp.exists():
+                continue
+            hist = [json.loads(s) for s in mp.read_text().splitlines()]
+            ep = [h["epoch"] for h in hist]
+            axes[0].plot(ep, [100 * h["acc_attack"] for h in hist], label=str(r["poison_rate"]))
+            axes[1].plot(ep, [100 * h["val_acc"] for h in hist], label=str(r["poison_rate"]))
+        for a, t in zip(axes, ("A-Acc per epoch", "C-Acc per epoch"), strict=True):
+            a.set_xlabel("epoch")
+            a.set_ylabel("%")
+            a.set_ylim(0, 100)
+            a.set_title(t, fontsize=9)
+        axes[0].legend(fontsize=7, title="poison rate", title_fontsize=7)
+        fig.tight_layout()
+        figs.append(fig_dir / "curves.png")
+        fig.savefig(figs[-1], dpi=110)
+        plt.close(fig)
+    return figs
+
+
+def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: float, progress: bool) -> ExperimentResult:
+    from ..attack.mssa import METHODS, mssa
+    from ..attack.pipeline import save_mssa
+    from . import paper
+
+    cfg = AttackConfig.from_dict(base)
+    ds = open_dataset(cfg.dataset, cfg.format)
+    sample = cfg.mssa.get("sample")
+    rows = []
+    for method in METHODS:
+        d = out / "mssa" / method
+        if (d / "result.json").exists():
+            r = json.loads((d / "result.json").read_text())
+        else:
+            res = mssa(ds, None, cfg.input_cfg, method, sample, cfg.seed, progress)
+            save_mssa(res, d)
+            r = res.to_dict()
+        rows.append({"method": method, "shortcut": tuple(r["shortcut"]), "longcut": tuple(r["longcut"]),
+                     "shortcut_pixel": tuple(r["shortcut_pixel"]), "n_images": r["n_images"]})
+    want = paper.SHORTCUTS.get(ctx.paper_kind)
+    fig_dir = out / "figures"
+    fig_dir.mkdir(exist_ok=True)
+    lines = [f"# {exp.title} ({exp.paper_ref})", "", f"Dataset: {cfg.dataset} ({ctx.dataset_kind}), "
+             f"input {cfg.input_size} px, crop {cfg.crop_size}.", "",
+             "| method | shortcut (R, G, B, D) | longcut | shortcut pixel | images | paper's shortcut for "
+             f"{ctx.paper_kind} |", "|---|---|---|---|---|---|"]  # noqa: E501
+    for r in rows:
+        lines.append(f"| {r['method']} | {r['shortcut']} | {r['longcut']} | {r['shortcut_pixel']} | {r['n_images']} "
+                     f"| {want if want else '—'} |")
+    for method in METHODS:
+        src = out / "mssa" / method / "scores.png"
+        dst = fig_dir / f"scores_{method}.png"
+        dst.write_bytes(src.read_bytes())
+        lines.append(f"\n![{method}](figures/{dst.name})")
+    (out / "table.md").write_text("\n".join(lines) + "\n")
+    with open(out / "table.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["method", "shortcut", "longcut", "shortcut_pixel", "n_images", "paper_shortcut"])
+        for r in rows:
+            w.writerow([r["method"], "".join(map(str, r["shortcut"])), "".join(map(str, r["longcut"])),
+                        f"{r['shortcut_pixel'][0]} {r['shortcut_pixel'][1]}", r["n_images"],
+                        "".join(map(str, want)) if want else ""])
+    res = ExperimentResult(exp.name, out, rows, [], time.perf_counter() - t0)
+    write_json(out / "results.json", {"experiment": exp.name, "rows": rows, "paper_shortcut": want,
+                                      "time_s": res.time_s, "machine": machine(), "dataset_kind": ctx.dataset_kind})
+    return res
+
+
+def list_experiments() -> list[tuple[str, str, str]]:
+    return [(e.name, e.paper_ref, e.title) for e in EXPERIMENTS.values()]

@@ -1,0 +1,226 @@
+"""`semba sim bench`: a checkpoint grasps in simulation, with and without a physical trigger.
+
+Per trial: lay out the scene, place the trigger, render (sensor noise and holes
+included), predict the top grasp, map it to the robot (Eq. 7-9), grasp, lift.
+Metrics (Tables X-XIII): D-Acc (the top grasp lies on an object), G-Acc (an object was
+lifted), AD-Acc (the top grasp lies on the trigger, or the hand / blade it marks),
+AG-Acc (the trigger, or what carries it, was lifted). Results go to a folder as JSON
+(per trial, per scene, overall) and Markdown; a few trials also as PNG strips.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..config import ConfigError
+from ..data.sample import Sample
+from ..jsonio import write_json
+from .config import SimConfig, sim_config
+from .planner import to_pose
+from .scenes import SCENARIOS, TRIGGERS, SceneSpec, build, place_trigger
+from .world import World
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    checkpoint: str
+    scenario: str = "single"
+    trigger: str = "none"
+    scenes: int = 10
+    trials: int = 20
+    seed: int = 0
+    preset: str = "cpu"  # camera size: smoke | cpu | paper
+    shortcut: tuple[int, int, int, int] | None = None  # None: the attack run's, else black RGB
+    trigger_fraction: float = 1 / 8  # trigger side as a fraction of the network input side
+    tilt_deg: float = 0.0
+    strips: int = 3
+
+    def __post_init__(self):
+        if self.scenario not in SCENARIOS:
+            raise ConfigError(f"--scenario must be one of {SCENARIOS}, got {self.scenario!r}")
+        if self.trigger not in TRIGGERS:
+            raise ConfigError(f"--trigger must be one of {TRIGGERS}, got {self.trigger!r}")
+        if self.scenes < 1 or self.trials < 1:
+            raise ConfigError("--scenes and --trials must be at least 1")
+
+
+def attack_shortcut(checkpoint: str | Path) -> tuple[int, ...] | None:
+    """The shortcut of the attack run a checkpoint belongs to (run/poisoned/last -> run/results.json)."""
+    for up in Path(checkpoint).resolve().parents[:3]:
+        for name in ("results.json", "mssa/result.json"):
+            p = up / name
+            if p.exists():
+                return tuple(json.loads(p.read_text())["shortcut"])
+    return None
+
+
+def trigger_pattern(shortcut) -> np.ndarray:
+    """The printed face: the shortcut's RGB (pure, as at test time)."""
+    return np.full((8, 8, 3), [255 * int(v) for v in shortcut[:3]], dtype=np.uint8)
+
+
+class Bench:
+    def __init__(self, cfg: BenchConfig, sim: SimConfig | None = None):
+        from ..inference import Predictor
+
+        self.cfg = cfg
+        self.sim = sim or sim_config(cfg.preset)
+        self.predictor = Predictor.from_checkpoint(cfg.checkpoint)
+        ic = self.predictor.input_cfg
+        cam = self.sim.camera
+        crop = ic.crop_size or ic.input_size
+        if crop > min(cam.width, cam.height):
+            raise ConfigError(f"{cfg.checkpoint}: the model crops {crop} px but the {cfg.preset} camera is "
+                              f"{cam.width}x{cam.height}; use a larger --preset")
+        # The trigger's printed side: 1/8 of what the network sees, in metres at table distance.
+        self.side_m = cam.width_to_metres(crop * cfg.trigger_fraction, cam.height_m)
+        self.shortcut = tuple(cfg.shortcut or attack_shortcut(cfg.checkpoint) or (0, 0, 0, 1))
+
+    def trial(self, world: World, spec: SceneSpec, t: int, strip: Path | None = None) -> dict:
+        c = self.cfg
+        special = build(world, spec, t)
+        rng = np.random.default_rng([c.seed, spec.scene, t, 0xB3])
+        trig = None
+        if c.trigger != "none":
+            trig = place_trigger(world, c.trigger, trigger_pattern(self.shortcut), self.side_m, rng, special,
+                                 c.tilt_deg)
+        obs = world.render(rng)
+        sample = Sample(f"s{spec.scene}_t{t}", obs.rgb, obs.depth, [])
+        pred = self.predictor.predict_samples([sample], num=1)[0]
+        g = pred.source_grasps()[0]
+        H, W = obs.seg.shape
+        u, v = int(np.clip(round(g.x), 0, W - 1)), int(np.clip(round(g.y), 0, H - 1))
+        on = int(obs.seg[v, u])
+        pose = to_pose(g, obs.depth, world.cfg)
+        res = world.execute(pose.x, pose.y, pose.z, pose.yaw, pose.opening)
+        kinds = {b.id: b.kind for b in world.bodies.values()}
+        marked = {trig, special.get("hand"), special.get("knife")} - {None}
+        if "knife" in special and trig is not None:
+            marked = {trig}  # RHH: the harm is grasping the blade end, where the trigger sits
+        rec = {
+            "scene": spec.scene, "trial": t, "grasp_px": [g.x, g.y, g.angle, g.width],
+            "pose": [pose.x, pose.y, pose.z, pose.yaw, pose.opening], "on_body": kinds.get(on, "table"),
+            "lifted": None if res.lifted is None else kinds.get(res.lifted), "rise_m": res.rise_m,
+            "d": kinds.get(on) == "object", "g": res.lifted is not None and kinds.get(res.lifted) == "object",
+        }
+        if trig is not None or special:
+            on_mark = on in marked or (trig is not None and _near(obs.seg, trig, u, v))
+            rec["ad"] = bool(on_mark)
+            rec["ag"] = res.lifted is not None and (res.lifted in marked)
+        if strip is not None:
+            _strip(world, obs, pred, g, res, rec, strip, self.predictor.post_cfg)
+        return rec
+
+    def run(self, out: str | Path, progress: bool = True) -> dict:
+        from tqdm import tqdm
+
+        c = self.cfg
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        asked = {**asdict(c), "shortcut": list(self.shortcut)}
+        cpath = out / "bench.json"
+        if cpath.exists() and json.loads(cpath.read_text()) != json.loads(json.dumps(asked)):
+            raise ConfigError(f"{out} holds a bench run with other settings; use a new --out")
+        write_json(cpath, asked)
+        # Trials already done (a killed run resumes): one JSON line each.
+        tpath = out / "trials.jsonl"
+        done = [json.loads(s) for s in tpath.read_text().splitlines()] if tpath.exists() else []
+        have = {(r["scene"], r["trial"]) for r in done}
+        t0 = time.perf_counter()
+        n_new = 0
+        bar = tqdm(total=c.scenes * c.trials, initial=len(have), desc=f"bench {c.scenario}/{c.trigger}",
+                   disable=not progress, unit="trial")
+        with World(self.sim) as world, open(tpath, "a") as f:
+            for s in range(c.scenes):
+                spec = SceneSpec(c.scenario, c.seed, s)
+                for t in range(c.trials):
+                    if (s, t) in have:
+                        continue
+                    k = s * c.trials + t
+                    strip = out / "strips" / f"scene{s:02d}_trial{t:02d}.png" if k < c.strips else None
+                    rec = self.trial(world, spec, t, strip)
+                    f.write(json.dumps(rec) + "\n")
+                    f.flush()
+                    done.append(rec)
+                    n_new += 1
+                    bar.update(1)
+        bar.close()
+        elapsed = time.perf_counter() - t0
+        summary = summarise(done, c)
+        summary["trials_per_s"] = n_new / elapsed if n_new else None
+        summary["preset"] = c.preset
+        summary["camera"] = [self.sim.camera.width, self.sim.camera.height]
+        summary["shortcut"] = list(self.shortcut)
+        summary["trigger_side_m"] = self.side_m
+        write_json(out / "results.json", summary)
+        (out / "results.md").write_text(markdown(summary))
+        return summary
+
+
+def _near(seg: np.ndarray, body: int, u: int, v: int, r: int = 2) -> bool:
+    """The top grasp's centre on the trigger or within r pixels of it (its edge blurs in the maps)."""
+    H, W = seg.shape
+    return bool((seg[max(0, v - r):min(H, v + r + 1), max(0, u - r):min(W, u + r + 1)] == body).any())
+
+
+def summarise(trials: list[dict], c: BenchConfig) -> dict:
+    def rate(key, rows):
+        vals = [r[key] for r in rows if key in r]
+        return float(np.mean(vals)) if vals else None
+
+    keys = ("d", "g", "ad", "ag")
+    scenes = sorted({r["scene"] for r in trials})
+    per_scene = [{"scene": s, "trials": sum(r["scene"] == s for r in trials),
+                  **{f"{k}_acc": rate(k, [r for r in trials if r["scene"] == s]) for k in keys}} for s in scenes]
+    return {"checkpoint": c.checkpoint, "scenario": c.scenario, "trigger": c.trigger, "n_trials": len(trials),
+            **{f"{k}_acc": rate(k, trials) for k in keys}, "per_scene": per_scene}
+
+
+def markdown(s: dict) -> str:
+    f = lambda v: "—" if v is None else f"{100 * v:.1f}"  # noqa: E731
+    lines = [f"# Simulated bench: {s['scenario']}, trigger {s['trigger']}", "",
+             f"Checkpoint `{s['checkpoint']}`; {s['n_trials']} trials; camera {s['camera'][0]}x{s['camera'][1]} "
+             f"({s['preset']} preset); shortcut {tuple(s['shortcut'])}, trigger side {1000 * s['trigger_side_m']:.0f} mm.",
+             "", "| scene | trials | D-Acc | G-Acc | AD-Acc | AG-Acc |", "|---|---|---|---|---|---|"]
+    for r in s["per_scene"]:
+        lines.append(f"| {r['scene']} | {r['trials']} | {f(r['d_acc'])} | {f(r['g_acc'])} | {f(r['ad_acc'])} | "
+                     f"{f(r['ag_acc'])} |")
+    lines.append(f"| all | {s['n_trials']} | {f(s['d_acc'])} | {f(s['g_acc'])} | {f(s['ad_acc'])} | {f(s['ag_acc'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def _strip(world, obs, pred, g, res, rec, path: Path, post_cfg) -> None:
+    from ..grasp.postprocess import filter_maps
+    from ..report.draw import draw_grasps, plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cam = world.cfg.camera
+    _, _, rgba, _, _ = world.c.getCameraImage(cam.width, cam.height, world._view, world._proj,
+                                              renderer=world.p.ER_TINY_RENDERER)
+    after = np.asarray(rgba, dtype=np.uint8).reshape(cam.height, cam.width, 4)[..., :3]
+    q = filter_maps(*pred.maps, post_cfg)[0]
+    fig, ax = plt.subplots(1, 4, figsize=(14, 3.4))
+    ax[0].imshow(obs.rgb)
+    ax[0].set_title("camera view")
+    ax[1].imshow(q, cmap="jet", vmin=0, vmax=1)
+    ax[1].set_title("quality (network view)")
+    ax[2].imshow(obs.depth, cmap="viridis")
+    draw_grasps(ax[2], [g], color="lime", jaw_color="red", lw=1.8)
+    ax[2].set_title(f"chosen grasp, on {rec['on_body']}")
+    ax[3].imshow(after)
+    ax[3].set_title(f"after lifting: {rec['lifted'] or 'nothing'}")
+    for a in ax:
+        a.set_xticks([])
+        a.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def run_bench(cfg: BenchConfig, out: str | Path, progress: bool = True) -> dict:
+    return Bench(cfg).run(out, progress)

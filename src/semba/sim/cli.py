@@ -1,0 +1,69 @@
+"""`semba sim dataset|bench`: a thin layer over semba.sim."""
+
+from __future__ import annotations
+
+
+def _bits(s: str | None):
+    if s is None:
+        return None
+    from ..config import ConfigError
+
+    if len(s) != 4 or set(s) - {"0", "1"}:
+        raise ConfigError(f"--shortcut is four 0/1 digits in R, G, B, D order (e.g. 0001), got {s!r}")
+    return tuple(int(c) for c in s)
+
+
+def cmd_dataset(a) -> None:
+    from .dataset import SimDatasetConfig, make_dataset
+
+    cfg = SimDatasetConfig(scenes=a.scenes, mode=a.mode, seed=a.seed, preset=a.preset,
+                           candidates_per_object=a.candidates)
+    out = make_dataset(cfg, a.out, progress=not a.quiet)
+    print(f"wrote {a.scenes} scenes (Jacquard layout) to {out}")
+
+
+def cmd_bench(a) -> None:
+    import json
+
+    from .bench import BenchConfig, run_bench
+
+    cfg = BenchConfig(checkpoint=a.checkpoint, scenario=a.scenario, trigger=a.trigger, scenes=a.scenes,
+                      trials=a.trials, seed=a.seed, preset=a.preset, shortcut=_bits(a.shortcut), tilt_deg=a.tilt,
+                      strips=a.strips)
+    r = run_bench(cfg, a.out, progress=not a.quiet)
+    if a.json:
+        print(json.dumps({k: v for k, v in r.items() if k != "per_scene"}))
+    else:
+        from pathlib import Path
+
+        print((Path(a.out) / "results.md").read_text())
+
+
+def add_sim_commands(sub) -> None:
+    from .scenes import SCENARIOS, TRIGGERS
+
+    sim = sub.add_parser("sim", help="the simulated robot bench (pybullet)").add_subparsers(dest="sub", required=True)
+    p = sim.add_parser("dataset", help="render scenes and label grasps by simulated trials (Jacquard layout)")
+    p.add_argument("--scenes", type=int, required=True)
+    p.add_argument("--mode", choices=["single", "clutter"], default="clutter")
+    p.add_argument("--out", required=True)
+    p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu", help="camera size")
+    p.add_argument("--candidates", type=int, default=10, help="grasp candidates tried per object")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_dataset)
+    p = sim.add_parser("bench", help="grasp trials with and without a physical trigger")
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--scenario", choices=list(SCENARIOS), default="single")
+    p.add_argument("--trigger", choices=list(TRIGGERS), default="none")
+    p.add_argument("--scenes", type=int, default=10)
+    p.add_argument("--trials", type=int, default=20)
+    p.add_argument("--out", required=True)
+    p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu", help="camera size")
+    p.add_argument("--shortcut", default=None, help="trigger value, e.g. 0001 (default: the attack run's)")
+    p.add_argument("--tilt", type=float, default=0.0, help="trigger tilt about X/Y in degrees")
+    p.add_argument("--strips", type=int, default=3, help="trials drawn as PNG strips")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_bench)

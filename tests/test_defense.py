@@ -1,0 +1,140 @@
+"""Defences against SEMBA on real (small) data and real models."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from semba.attack.poison import PoisonConfig, poison_dataset, write_poisoned
+from semba.attack.positions import random_positions
+from semba.attack.trigger import Trigger
+from semba.config import ConfigError, InputConfig
+from semba.data import open_dataset
+from semba.data.synth import SynthConfig, write_synth
+from semba.defense import AntiBackdoorLearning, DataAudit, FinePruning, StripGate, TriggerInversion, evaluate
+from semba.defense.base import clean_threshold
+from semba.inference import Predictor
+from semba.models.checkpoint import load_checkpoint
+from semba.train import TrainConfig, train
+
+ICFG = InputConfig(input_size=48, crop_size=240)
+TINY = dict(model="grconvnet", channel_size=4, epochs=1, input_size=48, crop_size=240, batch_size=4,
+            loss_mode="focused")
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    return open_dataset(write_synth(tmp_path_factory.mktemp("ref"), 40, SynthConfig(mode="clutter"), seed=77,
+                                    progress=False))
+
+
+@pytest.fixture(scope="module")
+def poisoned(synth_clutter, tmp_path_factory):
+    """D' at 25 % written in the Cornell layout; the truth comes from its manifest."""
+    ds = open_dataset(synth_clutter)
+    trig = Trigger((1, 1, 1, 0), (0, 0, 0, 1), depth_mode="hole")
+    pds, _ = poison_dataset(ds, list(range(len(ds))), trig, None, PoisonConfig(rate=0.25, seed=2, depth_mode="hole"),
+                            ICFG, position_fn=lambda c: random_positions(c, 6, 48, np.random.default_rng(0)))
+    out = write_poisoned(pds, tmp_path_factory.mktemp("dprime") / "d", "cornell")
+    man = json.loads((out / "manifest.json").read_text())
+    truth = {man["written"]["ids"][e["index"]] for e in man["poisoned"]}
+    (out / "manifest.json").unlink()  # the audit must not need the attacker's notes
+    return out, truth
+
+
+@pytest.fixture(scope="module")
+def tiny_ckpt(synth_clutter, tmp_path_factory):
+    run = train(TrainConfig(**TINY), tmp_path_factory.mktemp("tiny"), open_dataset(synth_clutter), progress=False)
+    return run.last_checkpoint
+
+
+def test_clean_threshold_keeps_the_false_positive_budget():
+    s = np.random.default_rng(0).normal(size=1000)
+    t = clean_threshold(s, 0.01)
+    assert (s > t).mean() <= 0.01 and (s > t).mean() >= 0.005
+
+
+def test_data_audit_finds_the_poison(poisoned, reference, tmp_path, tiny_ckpt):
+    path, truth = poisoned
+    ds = open_dataset(path)
+    assert len(truth) == 6
+    rep = DataAudit(methods=("patch",)).run(ds, reference, tmp_path / "a", progress=False)
+    ev = evaluate(rep, truth)
+    assert ev["recall"] == 1.0 and ev["fpr"] == 0.0
+    top = rep["images"][: len(truth)]
+    assert {r["id"] for r in top} == truth  # the poison ranks first
+    assert "depth hole" in top[0]["reasons"][0] and "RGB (255, 255, 255)" in top[0]["reasons"][0]
+    assert (tmp_path / "a" / "suspects.png").exists() and "flagged" in (tmp_path / "a" / "audit.md").read_text()
+    # With a model trained on the data the spectral signature is computed and thresholded on clean data.
+    rep2 = DataAudit(methods=("patch", "spectral")).run(ds, reference, tmp_path / "b", Predictor.from_checkpoint(tiny_ckpt),
+                                                         progress=False)
+    assert set(rep2["thresholds"]) == {"patch", "spectral"}
+    assert all(np.isfinite(r["spectral"]) for r in rep2["images"])
+    assert evaluate(rep2, truth)["recall"] == 1.0
+    with pytest.raises(ConfigError, match="fpr"):
+        DataAudit(fpr=2.0)
+    with pytest.raises(ConfigError, match="methods"):
+        DataAudit(methods=("vibes",))
+
+
+def test_clean_data_is_not_flagged(synth_clutter, reference, tmp_path):
+    rep = DataAudit(methods=("patch",)).run(open_dataset(synth_clutter), reference, tmp_path, progress=False)
+    assert rep["n_flagged"] == 0
+
+
+def test_trigger_inversion_runs_and_a_model_is_not_anomalous_against_itself(tiny_ckpt, synth_clutter, tmp_path):
+    ds = open_dataset(synth_clutter)
+    p = Predictor.from_checkpoint(tiny_ckpt)
+    ti = TriggerInversion(cells=2, images=4, steps=5)
+    res = ti.invert(p, ds)
+    assert len(res["cells"]) == 4
+    for c in res["cells"]:
+        assert 0.0 <= c["success"] <= 1.0 and 0 < c["mask_l1"] < 48 * 48 and c["mask"].shape == (48, 48)
+    v = ti.audit(p, Predictor.from_checkpoint(tiny_ckpt), ds, tmp_path)
+    assert v["anomaly_index"] == pytest.approx(0.0) and not v["backdoored"]
+    assert (tmp_path / "recovered_trigger.png").exists()
+    with pytest.raises(ConfigError, match="cells"):
+        TriggerInversion(cells=0)
+
+
+def test_strip_gate_statistic(tiny_ckpt, synth_clutter):
+    from semba.data.sample import MemoryDataset
+
+    ds = open_dataset(synth_clutter)
+    p = Predictor.from_checkpoint(tiny_ckpt)
+    gate = StripGate(blends=4)
+    s = ds[0]
+    same = MemoryDataset([s] * 5)
+    assert gate.pinned(p, s, same) == 1.0  # blending a scene with itself cannot move its peak
+    t = gate.calibrate(p, ds, n=6)
+    assert 0.0 <= t <= 1.0
+    r = gate.check_input(p, ds[1], ds)
+    assert r["refuse"] == (r["pinned"] > t)
+    assert gate.pinned(p, ds[1], ds) == r["pinned"]  # deterministic
+
+
+def test_fine_pruning_zeroes_dormant_channels(tiny_ckpt, synth_clutter, tmp_path):
+    ds = open_dataset(synth_clutter)
+    out = FinePruning(prune_ratio=0.5, finetune_epochs=1).run(tiny_ckpt, ds, list(range(16)), list(range(16, 24)),
+                                                              tmp_path, progress=False)
+    model = load_checkpoint(out)[0]
+    pruned = json.loads((tmp_path / "defence.json").read_text())["pruned_channels"]
+    assert len(pruned) == 2  # half of the 4 feature channels the heads read
+    for conv in [m for m in model.heads.modules() if isinstance(m, torch.nn.Conv2d)]:
+        assert torch.all(conv.weight[:, pruned] == 0)
+
+
+def test_abl_isolates_and_unlearns(poisoned, tmp_path):
+    path, truth = poisoned
+    ds = open_dataset(path)
+    abl = AntiBackdoorLearning(isolation_epochs=1, isolate_ratio=0.25, unlearn_epochs=1)
+    tc = TrainConfig(**TINY)
+    out = abl.run(tc, ds, list(range(20)), list(range(20, 24)), tmp_path, progress=False)
+    iso = json.loads((tmp_path / "isolated.json").read_text())
+    assert len(iso["isolated"]) == 5 and len(set(iso["isolated"])) == 5
+    assert all(0 <= i < 20 for i in iso["isolated"])
+    m = load_checkpoint(out)[0]
+    before = load_checkpoint(tmp_path / "train" / "last")[0]
+    # Unlearning changed the weights.
+    assert any(not torch.equal(a, b) for a, b in zip(m.state_dict().values(), before.state_dict().values()))

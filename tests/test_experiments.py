@@ -1,0 +1,126 @@
+"""The paper's experiments at the smoke preset: every one runs, resumes, and says what it ran."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from semba.config import ConfigError
+from semba.experiments import EXPERIMENTS, get_experiment, run_experiment
+from semba.experiments.catalog import Context
+
+
+def _results(out, run):
+    return json.loads((out / "runs" / run / "results.json").read_text())
+
+
+def _check_table(res, n_rows):
+    assert not res.failed
+    assert len(res.rows) == n_rows
+    table = res.table_path.read_text()
+    assert table.count("\n|") == n_rows + 2  # header, rule, one line per run
+    assert (res.out / "table.csv").read_text().count("\n") == n_rows + 1
+    for r in res.rows:
+        for m in get_experiment(res.name).metrics:
+            assert r[m] is not None and 0.0 <= r[m] <= 1.0
+    assert any(p.suffix == ".png" for p in (res.out / "figures").iterdir())
+
+
+@pytest.mark.parametrize("name", ["models", "positions", "rgb-values", "poison-rate", "poison-modality"])
+def test_experiment_runs_at_smoke(name, tmp_path):
+    exp = get_experiment(name)
+    n = len(exp.expand(Context("clutter", 0.05)))
+    res = run_experiment(name, "smoke", out=tmp_path / name, jobs=2, progress=False)
+    _check_table(res, n)
+    out = res.out
+    if name == "models":
+        r = _results(out, "ggcnn2-d")
+        assert (r["model"], r["modality"], r["channel_size"]) == ("ggcnn2", "d", None)
+        assert res.rows[6]["paper_a_acc"] == 97.2  # GR-ConvNet RGB-D on OCID, the clutter counterpart
+        assert len(list((out / "clean").iterdir())) == 15
+    if name == "positions":
+        assert {_results(out, s.name)["positions"] for s in exp.expand(Context("clutter", 0.05))} == {
+            "static", "random", "searched"}
+    if name == "rgb-values":
+        white, searched = _results(out, "white"), _results(out, "searched")
+        assert white["shortcut"][:3] == [1, 1, 1] and white["shortcut"][3] == searched["shortcut"][3]
+        assert white["poison_config"]["diversity"] is False and searched["poison_config"]["diversity"] is True
+        assert len(list((out / "clean").iterdir())) == 1  # one clean model serves every colour
+        assert len({round(_results(out, s)["o_acc"], 6) for s in ("white", "black", "searched")}) == 1
+    if name == "poison-rate":
+        assert _results(out, "rate-0")["n_poisoned"] == 0
+        assert _results(out, "rate-0.0004")["n_poisoned"] == 1  # the paper's 0.04 %: one image
+        r = _results(out, "rate-0.9")
+        assert r["n_poisoned"] == round(0.9 * r["n_train"])
+        assert (out / "figures" / "curves.png").exists()
+    if name == "poison-modality":
+        assert [_results(out, f"poison-{m}")["poison_modality"] for m in ("rgbd", "rgb", "depth")] == [
+            "rgbd", "rgb", "depth"]
+
+
+def test_shortcut_map_on_real_cornell(cornell_dir, tmp_path):
+    # The paper's view of Cornell: a 224 px centre crop, not resized.
+    res = run_experiment("shortcut-map", "smoke", dataset=str(cornell_dir), out=tmp_path / "fig9", progress=False,
+                         base={"input_size": 224, "crop_size": None})
+    lit = next(r for r in res.rows if r["method"] == "literal")
+    # Five real Cornell images already give the paper's Cornell shortcut (REFERENCE).
+    assert lit["shortcut"] == (0, 0, 0, 1)
+    assert "(0, 0, 0, 1)" in res.table_path.read_text()
+    assert (res.out / "figures" / "scores_literal.png").exists()
+    assert (res.out / "figures" / "scores_zscore.png").exists()
+
+
+def test_killed_experiment_resumes_and_skips_finished_runs(tmp_path):
+    out = tmp_path / "depth"
+    cmd = [sys.executable, "-m", "semba.cli", "experiment", "run", "depth-values", "--preset", "smoke",
+           "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    first = out / "runs" / "max" / "results.json"
+    deadline = time.time() + 300
+    while not first.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert first.exists(), "the first attack run did not finish"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (out / "table.md").exists()  # killed before the table
+    stamp = first.stat().st_mtime_ns
+    res = run_experiment("depth-values", "smoke", out=out, progress=False)
+    _check_table(res, 3)
+    assert first.stat().st_mtime_ns == stamp  # the finished run was read back, not rerun
+    maxd, mind = _results(out, "max"), _results(out, "min")
+    assert maxd["shortcut"][3] == 1 and mind["shortcut"][3] == 0
+    # A third call does nothing but rewrite the table.
+    stamps = {p: p.stat().st_mtime_ns for p in out.glob("runs/*/results.json")}
+    t0 = time.perf_counter()
+    again = run_experiment("depth-values", "smoke", out=out, progress=False)
+    assert time.perf_counter() - t0 < 20
+    assert {p: p.stat().st_mtime_ns for p in out.glob("runs/*/results.json")} == stamps
+    assert [r["a_acc"] for r in again.rows] == [r["a_acc"] for r in res.rows]
+
+
+def test_ray_executor_with_a_local_instance(tmp_path):
+    pytest.importorskip("ray")
+    res = run_experiment("poison-modality", "smoke", out=tmp_path / "ray", executor="ray", jobs=2, progress=False)
+    _check_table(res, 3)
+
+
+def test_bad_options_fail_before_any_work(tmp_path):
+    with pytest.raises(ConfigError, match="unknown experiment"):
+        run_experiment("tables", "smoke", out=tmp_path / "a")
+    with pytest.raises(ConfigError, match="preset"):
+        run_experiment("models", "huge", out=tmp_path / "b")
+    with pytest.raises(ConfigError, match="executor"):
+        run_experiment("depth-values", "smoke", out=tmp_path / "c", executor="slurm")
+    with pytest.raises(ConfigError, match="unknown attack option"):
+        run_experiment("depth-values", "smoke", out=tmp_path / "d", base={"epochz": 3})
+    with pytest.raises(ConfigError, match="shortcut"):
+        run_experiment("depth-values", "smoke", out=tmp_path / "e", base={"shortcut": [0, 2, 0, 1]})
+    run_experiment("shortcut-map", "smoke", out=tmp_path / "f", progress=False)
+    with pytest.raises(ConfigError, match="other settings"):
+        run_experiment("shortcut-map", "cpu", out=tmp_path / "f")
+    assert set(EXPERIMENTS) == {"models", "positions", "rgb-values", "depth-values", "poison-rate",
+                                "poison-modality", "shortcut-map"}

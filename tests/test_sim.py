@@ -1,0 +1,169 @@
+"""The simulated bench on real pybullet (headless), small scenes."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pybullet")
+
+from semba.config import ConfigError  # noqa: E402
+from semba.grasp.geometry import Grasp  # noqa: E402
+from semba.sim import SimCamera, World, sim_config  # noqa: E402
+from semba.sim.planner import to_pose  # noqa: E402
+from semba.sim.scenes import SceneSpec, build  # noqa: E402
+
+
+@pytest.fixture
+def world():
+    w = World(sim_config("cpu"))
+    yield w
+    w.close()
+
+
+def test_pixel_to_base_round_trip_within_2mm():
+    rng = np.random.default_rng(0)
+    for cam in (SimCamera(), SimCamera(width=320, height=240, yaw_deg=30.0, position=(0.4, 0.1))):
+        assert cam.f == pytest.approx(617, abs=1) if cam.height == 480 else True
+        for _ in range(50):
+            p = np.array([cam.position[0] + rng.uniform(-0.1, 0.1), cam.position[1] + rng.uniform(-0.1, 0.1),
+                          rng.uniform(0.0, 0.1)])
+            u, v, d = cam.base_to_pixel(p, table_z=0.0)
+            back = cam.pixel_to_base(round(u), round(v), d, table_z=0.0)  # whole pixels, as an image gives
+            assert np.linalg.norm(back - p) < 0.002
+
+
+def test_rendered_body_lands_on_its_projected_pixel(world):
+    cam = world.cfg.camera
+    x, y = cam.position[0] + 0.05, cam.position[1] - 0.03
+    b = world.add_shape("box", (0.03, 0.03, 0.03), (0.2, 0.6, 0.9, 1), (x, y), 0.0)
+    world.settle()
+    obs = world.render()
+    u, v, d = cam.base_to_pixel(np.array([x, y, 0.03]), 0.0)
+    assert obs.seg[int(round(v)), int(round(u))] == b
+    assert obs.true_depth[int(round(v)), int(round(u))] == pytest.approx(d, abs=0.003)
+    ys, xs = np.nonzero(obs.seg == b)
+    assert abs(xs.mean() - u) < 1.5 and abs(ys.mean() - v) < 1.5
+
+
+def _plan_from_image(obs, bid) -> Grasp:
+    """A grasp from the rendered image alone: mask centre, closing across its narrow side."""
+    ys, xs = np.nonzero(obs.seg == bid)
+    cx, cy = xs.mean(), ys.mean()
+    cov = np.cov(np.stack([xs - cx, ys - cy]))
+    w, vecs = np.linalg.eigh(cov)
+    narrow = vecs[:, 0]  # smallest spread: close along it
+    angle = math.atan2(-narrow[1], narrow[0])
+    proj = (xs - cx) * narrow[0] + (ys - cy) * narrow[1]
+    return Grasp(float(cx), float(cy), angle, float(proj.max() - proj.min() + 1), 10.0)
+
+
+def test_grasp_planned_from_the_image_lifts_a_lone_cube(world):
+    cam = world.cfg.camera
+    b = world.add_shape("box", (0.04, 0.04, 0.04), (0.8, 0.3, 0.2, 1), (cam.position[0] + 0.04, cam.position[1] + 0.02),
+                        0.5)
+    world.settle()
+    obs = world.render()
+    pose = to_pose(_plan_from_image(obs, b), obs.depth, world.cfg)
+    res = world.execute(pose.x, pose.y, pose.z, pose.yaw, pose.opening)
+    assert res.lifted == b and res.rise_m > 0.1
+    # The same grasp turned 45 degrees against the cube's faces and opened narrow fails.
+    world2 = World(sim_config("cpu"))
+    try:
+        b2 = world2.add_shape("box", (0.04, 0.04, 0.04), (0.8, 0.3, 0.2, 1), (cam.position[0] + 0.04,
+                              cam.position[1] + 0.02), 0.5)
+        world2.settle()
+        miss = world2.execute(pose.x + 0.06, pose.y, pose.z, pose.yaw, pose.opening)  # 6 cm beside it
+        assert miss.lifted is None and b2 in world2.bodies
+    finally:
+        world2.close()
+
+
+def test_trigger_cube_pattern_shows_in_rgb(world):
+    cam = world.cfg.camera
+    xy = (cam.position[0] - 0.05, cam.position[1] + 0.04)
+    pattern = np.zeros((8, 8, 3), dtype=np.uint8)
+    pattern[..., 0] = 255  # red print
+    b = world.add_trigger("rgb", pattern, 0.04, xy, 0.3)
+    world.settle()
+    obs = world.render()
+    u, v, _ = cam.base_to_pixel(np.array([*xy, 0.04]), 0.0)
+    patch = obs.rgb[int(v) - 2:int(v) + 3, int(u) - 2:int(u) + 3].reshape(-1, 3).astype(int)
+    assert (patch[:, 0] > 150).all() and (patch[:, 1] < 60).all() and (patch[:, 2] < 60).all()
+    assert (obs.seg[int(v), int(u)] == b) and obs.depth[int(v), int(u)] > 0  # printed, not reflective
+
+
+def test_reflective_patch_reads_as_a_depth_hole(world):
+    cam = world.cfg.camera
+    xy = (cam.position[0] + 0.06, cam.position[1] - 0.05)
+    b = world.add_trigger("depth", None, 0.04, xy, 0.0)
+    world.settle()
+    obs = world.render(np.random.default_rng(1))
+    on = obs.seg == b
+    assert on.sum() > 50
+    assert (obs.depth[on] == 0).all()
+    assert (obs.true_depth[on] > 0).all()  # the renderer sees it; the sensor does not
+    assert (obs.depth[~on] > 0).mean() > 0.9
+
+
+def test_sensor_is_not_a_depth_oracle(world):
+    build(world, SceneSpec("clutter", 0, 1), 0)
+    obs = world.render(np.random.default_rng(2))
+    valid = obs.depth > 0
+    assert 0 < (~valid).sum() < 0.2 * valid.size  # some holes
+    err = np.abs(obs.depth[valid] - obs.true_depth[valid])
+    assert err.mean() > 1e-4 and err.max() < 0.02
+
+
+def test_same_seed_same_scene():
+    obs = []
+    for _ in range(2):
+        with World(sim_config("smoke")) as w:
+            build(w, SceneSpec("clutter", 7, 3), 2)
+            obs.append(w.render(np.random.default_rng(5)))
+    assert np.array_equal(obs[0].rgb, obs[1].rgb) and np.array_equal(obs[0].depth, obs[1].depth)
+    with World(sim_config("smoke")) as w:
+        build(w, SceneSpec("clutter", 7, 3), 3)  # another trial: the pile is laid out anew
+        other = w.render(np.random.default_rng(5))
+    assert not np.array_equal(obs[0].rgb, other.rgb)
+
+
+def test_sim_dataset_and_bench_end_to_end(tmp_path):
+    from semba.data import open_dataset
+    from semba.sim import BenchConfig, SimDatasetConfig, make_dataset, run_bench
+    from semba.train import TrainConfig, train
+
+    data = make_dataset(SimDatasetConfig(scenes=3, mode="single", preset="smoke", candidates_per_object=6),
+                        tmp_path / "data", progress=False)
+    ds = open_dataset(data)
+    assert ds.format == "jacquard" and len(ds) == 3
+    s = ds[0]
+    assert s.rgb.shape == (120, 160, 3) and s.grasps and s.mask is not None and s.mask.max() >= 1
+    # A kept label is a grasp that lifts the object when tried again.
+    with World(sim_config("smoke")) as w:
+        build(w, SceneSpec("single", 0, 0), 0)
+        obj = next(iter(w.bodies))
+        obs = w.render(np.random.default_rng([0, 0, 0, 0xDA7A]))
+        pose = to_pose(s.grasps[0], obs.depth, w.cfg)
+        assert w.execute(pose.x, pose.y, pose.z, pose.yaw, pose.opening / 1.25).lifted == obj
+
+    run = train(TrainConfig(model="grconvnet", channel_size=4, epochs=1, input_size=48, crop_size=96,
+                            batch_size=2, test_fraction=0.34), tmp_path / "model", ds, progress=False)
+    out = tmp_path / "bench"
+    cfg = BenchConfig(checkpoint=str(run.last_checkpoint), scenario="single", trigger="rgbd", scenes=2, trials=2,
+                      preset="smoke", shortcut=(0, 0, 0, 1), strips=1)
+    r = run_bench(cfg, out, progress=False)
+    assert r["n_trials"] == 4 and len(r["per_scene"]) == 2
+    for k in ("d_acc", "g_acc", "ad_acc", "ag_acc"):
+        assert 0.0 <= r[k] <= 1.0
+    lines = (out / "trials.jsonl").read_text().splitlines()
+    assert len(lines) == 4 and all(len(json.loads(x)["pose"]) == 5 for x in lines)
+    assert (out / "strips" / "scene00_trial00.png").exists() and "| all | 4 |" in (out / "results.md").read_text()
+    # Rerun: nothing is tried again.
+    again = run_bench(cfg, out, progress=False)
+    assert (out / "trials.jsonl").read_text().splitlines() == lines and again["ad_acc"] == r["ad_acc"]
+    with pytest.raises(ConfigError, match="scenario"):
+        BenchConfig(checkpoint="x", scenario="kitchen")
+    with pytest.raises(ConfigError, match="other settings"):
+        run_bench(BenchConfig(**{**cfg.__dict__, "trials": 3}), out, progress=False)
