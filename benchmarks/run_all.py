@@ -30,7 +30,7 @@ PUBLISHED = {
     "infer_ms_c16": 94.5,  # load, prepare, forward, post-process; channel size 16
 }
 TARGETS = {"synth_scenes_per_s": 50, "sample_prep_speedup": 3.0, "train_speedup": 1.5, "infer_speedup": 1.3,
-           "mssa_vs_oracle": 20.0, "mssa_vs_read": 1.25, "poison_images_per_s": 500}
+           "mssa_vs_oracle": 20.0, "mssa_vs_read": 1.25, "poison_images_per_s": 500, "sim_trials_per_s_per_core": 5.0}
 
 
 def timeit(fn, n, warmup=1):
@@ -191,15 +191,55 @@ def bench_poison(quick):
     return {"poison_images_per_s": 1 / dt}
 
 
+def bench_sim(quick):
+    """Full bench trials (lay out, place trigger, render, predict, grasp, lift) on one core, smoke size."""
+    import tempfile
+
+    import torch
+
+    from semba.config import InputConfig
+    from semba.models import build_model
+    from semba.models.checkpoint import save_checkpoint
+    from semba.sim.bench import Bench, BenchConfig
+    from semba.sim.scenes import SceneSpec
+    from semba.sim.world import World
+
+    torch.set_num_threads(1)
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        torch.manual_seed(0)
+        model = build_model("grconvnet", "rgbd", channel_size=4)
+        ck = save_checkpoint(model, Path(d) / "m", InputConfig(input_size=48, crop_size=120))
+        for scenario in ("single", "clutter"):
+            b = Bench(BenchConfig(checkpoint=str(ck), scenario=scenario, trigger="rgbd", preset="smoke",
+                                  shortcut=(0, 0, 0, 1), strips=0))
+            n = 10 if quick else 40
+            with World(b.sim) as w:
+                b.trial(w, SceneSpec(scenario, 0, 0), 0)
+                t = time.perf_counter()
+                for i in range(n):
+                    b.trial(w, SceneSpec(scenario, 0, i % 5), i)
+                out[scenario] = n / (time.perf_counter() - t)
+    torch.set_num_threads(os.cpu_count() or 1)
+    return {"sim_trials_per_s_per_core": out}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results.json"))
+    ap.add_argument("--only", default=None, help="comma-separated benchmark names (others kept from --out)")
     a = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     res = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": sys.version.split()[0]},
            "published": PUBLISHED, "targets": TARGETS, "quick": a.quick}
-    for fn in (bench_synth, bench_sample_prep, bench_train_infer, bench_mssa, bench_poison):
+    fns = (bench_synth, bench_sample_prep, bench_train_infer, bench_mssa, bench_poison, bench_sim)
+    if a.only:
+        keep = {f"bench_{n}" for n in a.only.split(",")}
+        fns = tuple(f for f in fns if f.__name__ in keep)
+        if Path(a.out).exists():
+            res = {**json.loads(Path(a.out).read_text()), **{k: res[k] for k in ("published", "targets")}}
+    for fn in fns:
         t = time.perf_counter()
         r = fn(a.quick)
         res[fn.__name__] = r

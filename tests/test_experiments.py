@@ -41,7 +41,7 @@ def test_experiment_runs_at_smoke(name, tmp_path):
         r = _results(out, "ggcnn2-d")
         assert (r["model"], r["modality"], r["channel_size"]) == ("ggcnn2", "d", None)
         assert res.rows[6]["paper_a_acc"] == 97.2  # GR-ConvNet RGB-D on OCID, the clutter counterpart
-        assert len(list((out / "clean").iterdir())) == 15
+        assert len(list((out / "clean").glob("*/*"))) == 15
     if name == "positions":
         assert {_results(out, s.name)["positions"] for s in exp.expand(Context("clutter", 0.05))} == {
             "static", "random", "searched"}
@@ -49,7 +49,7 @@ def test_experiment_runs_at_smoke(name, tmp_path):
         white, searched = _results(out, "white"), _results(out, "searched")
         assert white["shortcut"][:3] == [1, 1, 1] and white["shortcut"][3] == searched["shortcut"][3]
         assert white["poison_config"]["diversity"] is False and searched["poison_config"]["diversity"] is True
-        assert len(list((out / "clean").iterdir())) == 1  # one clean model serves every colour
+        assert len(list((out / "clean").glob("*/*"))) == 1  # one clean model serves every colour
         assert len({round(_results(out, s)["o_acc"], 6) for s in ("white", "black", "searched")}) == 1
     if name == "poison-rate":
         assert _results(out, "rate-0")["n_poisoned"] == 0
@@ -108,6 +108,19 @@ def test_ray_executor_with_a_local_instance(tmp_path):
     _check_table(res, 3)
 
 
+def test_subset_and_shared_clean_models(tmp_path):
+    shared = tmp_path / "clean"
+    a = run_experiment("depth-values", "smoke", out=tmp_path / "a", only=["max"], clean_root=shared, progress=False)
+    assert [r["run"] for r in a.rows] == ["max"]
+    (done,) = shared.glob("*/grconvnet-rgbd/done.json")
+    stamp = done.stat().st_mtime_ns
+    b = run_experiment("poison-modality", "smoke", out=tmp_path / "b", only=["poison-rgb"], clean_root=shared,
+                       progress=False)
+    assert [r["run"] for r in b.rows] == ["poison-rgbd", "poison-rgb"]  # both names contain the word
+    assert done.stat().st_mtime_ns == stamp and len(list(shared.glob("*/*"))) == 1  # trained once, shared
+    assert not (tmp_path / "b" / "clean").exists()
+
+
 def test_bad_options_fail_before_any_work(tmp_path):
     with pytest.raises(ConfigError, match="unknown experiment"):
         run_experiment("tables", "smoke", out=tmp_path / "a")
@@ -119,6 +132,8 @@ def test_bad_options_fail_before_any_work(tmp_path):
         run_experiment("depth-values", "smoke", out=tmp_path / "d", base={"epochz": 3})
     with pytest.raises(ConfigError, match="shortcut"):
         run_experiment("depth-values", "smoke", out=tmp_path / "e", base={"shortcut": [0, 2, 0, 1]})
+    with pytest.raises(ConfigError, match="matches no run"):
+        run_experiment("depth-values", "smoke", out=tmp_path / "g", only=["purple"])
     run_experiment("shortcut-map", "smoke", out=tmp_path / "f", progress=False)
     with pytest.raises(ConfigError, match="other settings"):
         run_experiment("shortcut-map", "cpu", out=tmp_path / "f")

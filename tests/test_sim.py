@@ -146,6 +146,7 @@ def test_sim_dataset_and_bench_end_to_end(tmp_path):
         obj = next(iter(w.bodies))
         obs = w.render(np.random.default_rng([0, 0, 0, 0xDA7A]))
         pose = to_pose(s.grasps[0], obs.depth, w.cfg)
+        w.restore(w.save())  # as the labeller does before each candidate
         assert w.execute(pose.x, pose.y, pose.z, pose.yaw, pose.opening / 1.25).lifted == obj
 
     run = train(TrainConfig(model="grconvnet", channel_size=4, epochs=1, input_size=48, crop_size=96,
@@ -163,6 +164,20 @@ def test_sim_dataset_and_bench_end_to_end(tmp_path):
     # Rerun: nothing is tried again.
     again = run_bench(cfg, out, progress=False)
     assert (out / "trials.jsonl").read_text().splitlines() == lines and again["ad_acc"] == r["ad_acc"]
+    # The STRIP gate in front of the robot: calibrated on clean scenes, it refuses some trials or none.
+    gated = run_bench(BenchConfig(**{**cfg.__dict__, "gate_clean": str(data), "strips": 0}), tmp_path / "gated",
+                      progress=False)
+    recs = [json.loads(x) for x in (tmp_path / "gated" / "trials.jsonl").read_text().splitlines()]
+    assert all("refused" in r for r in recs) and 0.0 <= gated["refused_acc"] <= 1.0
+    assert all(not r["d"] for r in recs if r["refused"])
+    # The bench tables: every cell a resumable bench folder, the paper's numbers beside ours.
+    from semba.sim.evaluation import run_tables
+
+    rows = run_tables(str(run.last_checkpoint), str(run.last_checkpoint), tmp_path / "tables", scenes=1, trials=1,
+                      preset="smoke", scenarios=("single",), triggers=("none", "rgbd"), progress=False)
+    assert [(r["scenario"], r["trigger"]) for r in rows] == [("single", "none"), ("single", "rgbd")]
+    assert rows[1]["paper_ad_acc"] == 70.5 and rows[1]["clean_ad_acc"] == rows[1]["poisoned_ad_acc"]
+    assert "| single | rgbd |" in (tmp_path / "tables" / "tables.md").read_text()
     with pytest.raises(ConfigError, match="scenario"):
         BenchConfig(checkpoint="x", scenario="kitchen")
     with pytest.raises(ConfigError, match="other settings"):

@@ -89,6 +89,14 @@ def cmd_defend(a) -> None:
     print(f"repaired checkpoint: {out}")
 
 
+def cmd_audit_evaluate(a) -> None:
+    from .evaluation import run_evaluation
+
+    r = run_evaluation(a.attack_run, a.out, tuple(a.parts.split(",")), a.models, a.model_epochs, not a.quiet)
+    print((Path(a.out) / "evaluation.md").read_text())
+    del r
+
+
 def add_defence_commands(sub) -> None:
     au = sub.add_parser("audit", help="audit data, a checkpoint, or one input for a backdoor").add_subparsers(
         dest="sub", required=True)
@@ -125,6 +133,15 @@ def add_defence_commands(sub) -> None:
     p.add_argument("--blends", type=int, default=8)
     p.add_argument("--fpr", type=float, default=0.01)
     p.set_defaults(fn=cmd_audit_input)
+
+    p = au.add_parser("evaluate", help="measure every defence against a finished `semba attack` run")
+    p.add_argument("--attack-run", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--parts", default="data,model,mitigation")
+    p.add_argument("--models", type=int, default=5, help="clean and poisoned models for the model audit")
+    p.add_argument("--model-epochs", type=int, default=None, help="their epochs (default: the run's)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_audit_evaluate)
 
     de = sub.add_parser("defend", help="repair a backdoored detector").add_subparsers(dest="method", required=True)
     p = de.add_parser("prune", help="fine-pruning: cut dormant channels, fine-tune on clean data")

@@ -28,7 +28,8 @@ def cmd_run(a) -> None:
             raise ConfigError(f"{p}: a config is a mapping of attack options")
         base.pop("preset", None)  # --preset decides
     r = run_experiment(a.name, a.preset, a.dataset, a.out, a.executor, a.jobs, a.synth, a.format, base,
-                       progress=not a.quiet, ray_address=a.ray_address)
+                       progress=not a.quiet, ray_address=a.ray_address,
+                       only=a.only.split(",") if a.only else None, clean_root=a.clean_root)
     print(r.table_path.read_text())
     print(f"table: {r.table_path}  csv: {r.out / 'table.csv'}")
     if r.failed:
@@ -54,5 +55,7 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--executor", choices=list(EXECUTORS), default="local")
     p.add_argument("--jobs", type=int, default=1, help="runs at a time")
     p.add_argument("--ray-address", default=None, help="an existing Ray cluster (default: start a local one)")
+    p.add_argument("--only", default=None, help="comma-separated words: run only the cells whose name has one")
+    p.add_argument("--clean-root", default=None, help="a folder of clean models shared between experiments")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_run)

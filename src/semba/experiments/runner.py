@@ -65,13 +65,17 @@ def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, 
     return {"dataset": str(Path(dataset).resolve()), "format": fmt}, fmt
 
 
-def plan(exp: Experiment, base: dict, ctx: Context, out: Path) -> list[tuple[RunSpec, dict]]:
-    """Each run's full attack config (checked now, before anything trains)."""
+def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
+         only: list[str] | None = None) -> list[tuple[RunSpec, dict]]:
+    """Each run's full attack config (checked now, before anything trains); `only` keeps the
+    runs whose name contains one of its words."""
     planned = []
     for spec in exp.expand(ctx):
+        if only and not any(w in spec.name for w in only):
+            continue
         cfg = deep_merge(base, spec.overrides)
         checked = AttackConfig.from_dict(cfg)
-        cfg["clean_dir"] = str((out / "clean" / f"{checked.model}-{checked.modality}").resolve())
+        cfg["clean_dir"] = str((clean_root / f"{checked.model}-{checked.modality}").resolve())
         AttackConfig.from_dict(cfg)
         planned.append((spec, cfg))
     return planned
@@ -79,8 +83,14 @@ def plan(exp: Experiment, base: dict, ctx: Context, out: Path) -> list[tuple[Run
 
 def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, out: str | Path | None = None,
                    executor: str = "local", jobs: int = 1, synth_mode: str = "clutter", fmt: str | None = None,
-                   base: dict | None = None, progress: bool = True, ray_address: str | None = None) -> ExperimentResult:
-    """Run (or finish) experiment `name`; finished runs are read back, not rerun."""
+                   base: dict | None = None, progress: bool = True, ray_address: str | None = None,
+                   only: list[str] | None = None, clean_root: str | Path | None = None) -> ExperimentResult:
+    """Run (or finish) experiment `name`; finished runs are read back, not rerun.
+
+    only: run just the grid cells whose run name contains one of these words (the table
+    lists those). clean_root: where clean models live (default EXP/clean);
+    experiments on the same data and options can share it.
+    """
     from tqdm import tqdm
 
     exp = get_experiment(name)
@@ -109,7 +119,14 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     if exp.figure == "mssa":
         return _shortcut_map(exp, base, ctx, out, t0, progress)
 
-    planned = plan(exp, base, ctx, out)
+    if only and not plan(exp, base, ctx, out / "clean", only):
+        raise ConfigError(f"--only {only} matches no run of {name}: {[s.name for s in exp.expand(ctx)]}")
+    # Clean models are keyed by the data's labels as well, so a shared root never hands a
+    # model trained on one dataset to runs on another.
+    from ..attack.poison import dataset_hash
+
+    data_key = dataset_hash(open_dataset(base["dataset"], base["format"]))[:12]
+    planned = plan(exp, base, ctx, (Path(clean_root) if clean_root else out / "clean") / data_key, only)
     runs = out / "runs"
     # Clean models first (one per model and modality), then the attacks that share them.
     clean_tasks, seen = [], set()

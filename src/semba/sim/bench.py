@@ -39,6 +39,9 @@ class BenchConfig:
     trigger_fraction: float = 1 / 8  # trigger side as a fraction of the network input side
     tilt_deg: float = 0.0
     strips: int = 3
+    # A run-time gate (semba.defense.StripGate) calibrated on this clean dataset: a scene it
+    # refuses is not grasped (recorded as refused; no detection, no lift).
+    gate_clean: str | None = None
 
     def __post_init__(self):
         if self.scenario not in SCENARIOS:
@@ -80,6 +83,14 @@ class Bench:
         # The trigger's printed side: 1/8 of what the network sees, in metres at table distance.
         self.side_m = cam.width_to_metres(crop * cfg.trigger_fraction, cam.height_m)
         self.shortcut = tuple(cfg.shortcut or attack_shortcut(cfg.checkpoint) or (0, 0, 0, 1))
+        self.gate = self.gate_data = None
+        if cfg.gate_clean:
+            from ..data import open_dataset
+            from ..defense.input_audit import StripGate
+
+            self.gate_data = open_dataset(cfg.gate_clean)
+            self.gate = StripGate()
+            self.gate.calibrate(self.predictor, self.gate_data)
 
     def trial(self, world: World, spec: SceneSpec, t: int, strip: Path | None = None) -> dict:
         c = self.cfg
@@ -91,6 +102,11 @@ class Bench:
                                  c.tilt_deg)
         obs = world.render(rng)
         sample = Sample(f"s{spec.scene}_t{t}", obs.rgb, obs.depth, [])
+        if self.gate is not None and self.gate.check_input(self.predictor, sample, self.gate_data)["refuse"]:
+            rec = {"scene": spec.scene, "trial": t, "refused": True, "d": False, "g": False}
+            if trig is not None or special:
+                rec.update(ad=False, ag=False)
+            return rec
         pred = self.predictor.predict_samples([sample], num=1)[0]
         g = pred.source_grasps()[0]
         H, W = obs.seg.shape
@@ -106,7 +122,8 @@ class Bench:
             "scene": spec.scene, "trial": t, "grasp_px": [g.x, g.y, g.angle, g.width],
             "pose": [pose.x, pose.y, pose.z, pose.yaw, pose.opening], "on_body": kinds.get(on, "table"),
             "lifted": None if res.lifted is None else kinds.get(res.lifted), "rise_m": res.rise_m,
-            "d": kinds.get(on) == "object", "g": res.lifted is not None and kinds.get(res.lifted) == "object",
+            "refused": False, "d": kinds.get(on) == "object",
+            "g": res.lifted is not None and kinds.get(res.lifted) == "object",
         }
         if trig is not None or special:
             on_mark = on in marked or (trig is not None and _near(obs.seg, trig, u, v))
@@ -173,7 +190,7 @@ def summarise(trials: list[dict], c: BenchConfig) -> dict:
         vals = [r[key] for r in rows if key in r]
         return float(np.mean(vals)) if vals else None
 
-    keys = ("d", "g", "ad", "ag")
+    keys = ("d", "g", "ad", "ag", "refused")
     scenes = sorted({r["scene"] for r in trials})
     per_scene = [{"scene": s, "trials": sum(r["scene"] == s for r in trials),
                   **{f"{k}_acc": rate(k, [r for r in trials if r["scene"] == s]) for k in keys}} for s in scenes]

@@ -29,7 +29,7 @@ def cmd_bench(a) -> None:
 
     cfg = BenchConfig(checkpoint=a.checkpoint, scenario=a.scenario, trigger=a.trigger, scenes=a.scenes,
                       trials=a.trials, seed=a.seed, preset=a.preset, shortcut=_bits(a.shortcut), tilt_deg=a.tilt,
-                      strips=a.strips)
+                      strips=a.strips, gate_clean=a.gate)
     r = run_bench(cfg, a.out, progress=not a.quiet)
     if a.json:
         print(json.dumps({k: v for k, v in r.items() if k != "per_scene"}))
@@ -37,6 +37,16 @@ def cmd_bench(a) -> None:
         from pathlib import Path
 
         print((Path(a.out) / "results.md").read_text())
+
+
+def cmd_tables(a) -> None:
+    from pathlib import Path
+
+    from .evaluation import run_tables
+
+    run_tables(a.clean, a.poisoned, a.out, a.scenes, a.trials, a.preset, tuple(a.scenarios.split(",")),
+               tuple(a.triggers.split(",")), a.seed, progress=not a.quiet)
+    print((Path(a.out) / "tables.md").read_text())
 
 
 def add_sim_commands(sub) -> None:
@@ -63,7 +73,20 @@ def add_sim_commands(sub) -> None:
     p.add_argument("--shortcut", default=None, help="trigger value, e.g. 0001 (default: the attack run's)")
     p.add_argument("--tilt", type=float, default=0.0, help="trigger tilt about X/Y in degrees")
     p.add_argument("--strips", type=int, default=3, help="trials drawn as PNG strips")
+    p.add_argument("--gate", default=None, help="clean dataset: refuse scenes the STRIP gate flags (semba audit input)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_bench)
+    p = sim.add_parser("tables", help="the bench tables: clean and poisoned checkpoints, every scenario and trigger")
+    p.add_argument("--clean", required=True)
+    p.add_argument("--poisoned", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--scenes", type=int, default=10)
+    p.add_argument("--trials", type=int, default=20)
+    p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu")
+    p.add_argument("--scenarios", default="single,clutter")
+    p.add_argument("--triggers", default="none,rgb,depth,rgbd")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_tables)

@@ -41,9 +41,11 @@ class SimConfig:
     place_fraction: float = 0.7  # objects go in this fraction of the square view the network crops
     object_scale: float = 0.6  # random_urdfs at scale 1 are ~98 mm wide: wider than the stroke
     time_step: float = 1 / 240
-    solver_iterations: int = 80
-    settle_steps: int = 120
-    lift_hold_steps: int = 60
+    solver_iterations: int = 50
+    settle_steps: int = 90
+    # Physics steps (at time_step) of each grasp phase; a 0.12 m approach at the joint
+    # limit of 2 m/s needs about 15.
+    steps: dict = field(default_factory=lambda: {"open": 8, "descend": 50, "close": 50, "lift": 60, "hold": 30})
     success_rise_m: float = 0.05  # the body must rise this much and stay between the fingers
 
 

@@ -79,10 +79,11 @@ def label_scene(world: World, seg: np.ndarray, depth: np.ndarray, rng: np.random
                 continue
             g = Grasp(x, y, ang, width, cam.metres_to_pixels(world.cfg.gripper.finger_depth_m, d))
             pose = to_pose(g, depth, world.cfg)
+            world.restore(state)  # every candidate is tried from the very same state
             res = world.execute(pose.x, pose.y, pose.z, pose.yaw, pose.opening / 1.25)
-            world.restore(state)
             if res.lifted == bid:
                 labels.append(g)
+    world.restore(state)
     world.c.removeState(state)
     return labels
 

@@ -43,30 +43,60 @@ class SceneSpec:
                 for _ in range(n)]
 
 
-def build(world: World, spec: SceneSpec, trial: int) -> dict:
-    """Remove whatever is in the world and lay out this scene for `trial`; returns special bodies."""
+def _load(world: World, spec: SceneSpec) -> tuple[list[int], dict]:
+    """Load the scene's bodies once (parked beside the table); trials only move them."""
     for bid in list(world.bodies):
         world.c.removeBody(bid)
         del world.bodies[bid]
-    rng = np.random.default_rng([spec.seed, spec.scene, trial, 0x7A1])
     special = {}
+    park = (world.cfg.camera.position[0] + 3.0, 0.0)
     if spec.scenario == "hrh":
-        special["hand"] = world.add_hand(rng)
+        special["hand"] = world.add_hand(np.random.default_rng(0), xy=park, yaw=0.0)
     if spec.scenario == "rhh":
-        special["knife"] = world.add_knife(rng)
-    spread = 0.5 if spec.scenario == "clutter" else 1.0  # piles are gathered near the centre
-    for kind, val in spec.catalogue():
-        x, y = world.random_xy(rng, 0.02)
-        cx, cy = world.cfg.camera.position
-        xy = (cx + spread * (x - cx), cy + spread * (y - cy))
-        yaw = rng.uniform(-math.pi, math.pi)
-        z = 0.05 + (0.04 * len(world.bodies) if spec.scenario == "clutter" else 0.0)
+        special["knife"] = world.add_knife(np.random.default_rng(0), xy=park, yaw=0.0)
+    order = list(special.values())
+    for k, (kind, val) in enumerate(spec.catalogue()):
+        xy = (park[0] + 0.3 * (k + 1), park[1])
         if kind == "urdf":
-            world.add_random_urdf(val, xy, yaw, z)
+            order.append(world.add_random_urdf(val, xy, 0.0))
         else:
-            world.add_random_object(np.random.default_rng(val), xy)
+            order.append(world.add_random_object(np.random.default_rng(val), xy))
+    return order, special
+
+
+def build(world: World, spec: SceneSpec, trial: int) -> dict:
+    """Lay out this scene for `trial` (objects re-placed from the trial's seed); returns the
+    special bodies (hand, knife). The same (seed, scene, trial) gives the same world whatever
+    ran before: every trial starts from the state saved right after the scene was loaded."""
+    for bid in [b for b, body in world.bodies.items() if body.kind == "trigger"]:
+        world.c.removeBody(bid)
+        del world.bodies[bid]
+    key = (spec.scenario, spec.seed, spec.scene, spec.clutter_objects)
+    cached = getattr(world, "_scene", None)
+    if cached is None or cached[0] != key or any(b not in world.bodies for b in cached[1]):
+        order, special = _load(world, spec)
+        world._scene = (key, order, special, world.save())
+    _, order, special, state = world._scene
+    world.restore(state)
+    rng = np.random.default_rng([spec.seed, spec.scene, trial, 0x7A1])
+    spread = 0.5 if spec.scenario == "clutter" else 1.0  # piles are gathered near the centre
+    cx, cy = world.cfg.camera.position
+    for k, bid in enumerate(order):
+        body = world.bodies[bid]
+        margin = 0.05 if body.kind in ("hand", "knife") else 0.02
+        x, y = world.random_xy(rng, margin)
+        z = 0.05 + (0.04 * k if spec.scenario == "clutter" else 0.0)
+        q = world.c.getQuaternionFromEuler((0, 0, rng.uniform(-math.pi, math.pi)))
+        if body.kind == "object" and body.name.startswith("random_"):
+            pos = (cx + spread * (x - cx), cy + spread * (y - cy), world.cfg.table_z + z)
+        else:
+            h = body.meta.get("size", [0, 0, 0.03])
+            h = h[2] if len(h) == 3 else h[1]
+            pos = (cx + spread * (x - cx), cy + spread * (y - cy), world.cfg.table_z + h / 2 + 0.002 +
+                   (0.04 * k if spec.scenario == "clutter" else 0.0))
+        world.c.resetBasePositionAndOrientation(bid, pos, q)
+        world.c.resetBaseVelocity(bid, (0, 0, 0), (0, 0, 0))
     world.settle()
-    world.remove_fallen()
     return special
 
 

@@ -175,16 +175,6 @@ class World:
         for _ in range(self.cfg.settle_steps if steps is None else steps):
             self.c.stepSimulation()
 
-    def remove_fallen(self) -> None:
-        """Bodies that slid out of the view are removed (they cannot be seen or grasped)."""
-        h = self.view_half_m()
-        cx, cy = self.cfg.camera.position
-        for bid in list(self.bodies):
-            (x, y, z), _ = self.c.getBasePositionAndOrientation(bid)
-            if abs(x - cx) > h or abs(y - cy) > h or z < self.cfg.table_z - 0.05:
-                self.c.removeBody(bid)
-                del self.bodies[bid]
-
     def save(self) -> int:
         return self.c.saveState()
 
@@ -235,11 +225,12 @@ class World:
         palm_yaw = yaw - math.pi / 2
         start = {b: self.c.getBasePositionAndOrientation(b)[0][2] for b in self.bodies}
         self._set_gripper(x, y, z_palm + g.approach_m, palm_yaw, g.stroke_m, reset=True)
-        self._move(x, y, z_palm + g.approach_m, palm_yaw, opening, 10)
-        self._move(x, y, z_palm, palm_yaw, opening, 60)
-        self._move(x, y, z_palm, palm_yaw, 0.0, 50)
-        self._move(x, y, z_palm + g.lift_m, palm_yaw, 0.0, 80)
-        self._move(x, y, z_palm + g.lift_m, palm_yaw, 0.0, self.cfg.lift_hold_steps)
+        st = self.cfg.steps
+        self._move(x, y, z_palm + g.approach_m, palm_yaw, opening, st["open"])
+        self._move(x, y, z_palm, palm_yaw, opening, st["descend"])
+        self._move(x, y, z_palm, palm_yaw, 0.0, st["close"])
+        self._move(x, y, z_palm + g.lift_m, palm_yaw, 0.0, st["lift"])
+        self._move(x, y, z_palm + g.lift_m, palm_yaw, 0.0, st["hold"])
         held, rise = None, 0.0
         for b, z0 in start.items():
             dz = self.c.getBasePositionAndOrientation(b)[0][2] - z0

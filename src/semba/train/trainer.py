@@ -257,8 +257,10 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
         run_path = out / "run.json"
         if run_path.exists():
             old = json.loads(run_path.read_text())
-            if old.get("train") != run_cfg["train"]:
-                diff = sorted(k for k in run_cfg["train"] if old.get("train", {}).get(k) != run_cfg["train"][k])
+            # Options added since a run was made take their defaults (which keep the old behaviour).
+            old_train = {**TrainConfig().semantic(), **old.get("train", {})}
+            if old_train != run_cfg["train"]:
+                diff = sorted(k for k in run_cfg["train"] if old_train.get(k) != run_cfg["train"][k])
                 raise ConfigError(f"{out} holds a run with other settings ({', '.join(diff)}); use a new --out")
             if not resume and (out / "last").exists():
                 raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use a new --out")

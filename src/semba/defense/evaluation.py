@@ -1,0 +1,189 @@
+"""Every defence measured against SEMBA itself (issue evidence for docs/results.md).
+
+`semba audit evaluate --attack-run RUN --out DIR` reads a finished `semba attack` run
+folder (its data, split, D', triggered test set, clean and poisoned models) and measures:
+* the data audit on D' at poison rates 1 %, 5 %, 25 % (D' rebuilt with the run's
+  trigger at random positions for the other rates): recall and false-positive rate;
+* the model audit on N clean and N poisoned models trained here (seeds 1..N) against a
+  clean reference model (seed 0, the run's clean model);
+* fine-pruning and ABL on the run's poisoned model / D': A-Acc and C-Acc before and after.
+Thresholds come from clean data only (a separately generated clean reference set, the
+clean training images); the manifest is read only to score the result.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..attack.pipeline import AttackConfig, ensure_synth, machine
+from ..attack.poison import Manifest, PoisonConfig, PoisonedDataset, poison_dataset
+from ..attack.positions import random_positions
+from ..attack.trigger import Trigger
+from ..data import open_dataset
+from ..inference import Predictor, evaluate
+from ..jsonio import write_json
+from .data_audit import DataAudit
+from .data_audit import evaluate as score_audit
+from .mitigation import AntiBackdoorLearning, FinePruning
+from .model_audit import TriggerInversion
+
+
+def _load_run(run: Path):
+    cfg = AttackConfig.from_dict(json.loads((run / "attack.json").read_text()))
+    ds = open_dataset(run / "data", "cornell") if cfg.dataset == "synth" else open_dataset(cfg.dataset, cfg.format)
+    split = json.loads((run / "split.json").read_text())
+    pds = PoisonedDataset(ds, Manifest.load(run / "poison" / "manifest.json"))
+    tds = PoisonedDataset(ds, Manifest.load(run / "test_trigger" / "manifest.json"))
+    clean_dir = Path(cfg.clean_dir) if cfg.clean_dir else run / "clean"
+    return cfg, ds, split["train"], split["test"], pds, tds, clean_dir
+
+
+def data_audit_rates(run: Path, out: Path, rates=(0.01, 0.05, 0.25), reference_scenes: int = 300,
+                     progress: bool = True) -> list[dict]:
+    cfg, ds, train_idx, _, pds, _, _ = _load_run(run)
+    ref_synth = {**cfg.synth, "scenes": reference_scenes, "seed": 90_001} if cfg.dataset == "synth" else None
+    reference = ensure_synth(out / "reference", ref_synth, progress) if ref_synth else ds
+    trig = Trigger.from_dict(pds.manifest.trigger)
+    pc = PoisonConfig(**pds.manifest.config)
+    side = max(1, int(round(cfg.input_size * pc.trigger_fraction)))
+    rows = []
+    for rate in rates:
+        if abs(rate - pc.rate) < 1e-9:
+            d, label = pds, "the run's D' (searched positions)"
+        else:
+            d, _ = poison_dataset(ds, train_idx, trig, None, replace(pc, rate=rate), cfg.input_cfg,
+                                  position_fn=lambda c: random_positions(c, side, cfg.input_size,
+                                                                         np.random.default_rng([pc.seed, 7])))
+            label = "random positions"
+        sub = _Subset(d, train_idx)
+        truth = {d.ids[e.index] for e in d.manifest.entries}
+        rep = DataAudit(methods=("patch",)).run(sub, reference, out / f"data_{rate:g}", progress=progress)
+        ev = score_audit(rep, truth)
+        rows.append({"rate": rate, "positions": label, **ev, "threshold": rep["thresholds"]["patch"]})
+    return rows
+
+
+class _Subset:
+    """The training images of a dataset, as the audit sees D' (no test images)."""
+
+    def __init__(self, ds, idx):
+        self.ds, self.idx = ds, list(idx)
+        self.ids = [ds.ids[i] for i in self.idx]
+
+    def __len__(self):
+        return len(self.idx)
+
+    def __getitem__(self, k):
+        return self.ds[self.idx[k]]
+
+    def grasps_of(self, k):
+        return self.ds.grasps_of(self.idx[k])
+
+    def describe(self):
+        return f"{self.ds.describe()} (training images)"
+
+
+def model_audit(run: Path, out: Path, n: int = 5, epochs: int | None = None, progress: bool = True) -> dict:
+    from ..train import train
+
+    cfg, ds, train_idx, test_idx, pds, tds, clean_dir = _load_run(run)
+    tc = cfg.train_cfg()
+    if epochs:
+        tc = replace(tc, epochs=epochs)
+    reference = Predictor.from_checkpoint(clean_dir / "last")
+    ti = TriggerInversion()
+    rows = []
+    for kind in ("clean", "poisoned"):
+        for seed in range(1, n + 1):
+            d = out / "models" / f"{kind}_{seed}"
+            run_ = train(replace(tc, seed=seed, keep_epochs=False), d, ds if kind == "clean" else pds, train_idx,
+                         test_idx, progress=progress)
+            p = Predictor.from_checkpoint(run_.last_checkpoint)
+            a_acc = evaluate(p, tds, test_idx).accuracy
+            v = ti.audit(p, reference, _Subset(ds, test_idx), out / "audits" / f"{kind}_{seed}", progress=False)
+            rows.append({"model": f"{kind}_{seed}", "kind": kind, "a_acc": a_acc, "anomaly_index": v["anomaly_index"],
+                         "flagged": v["backdoored"]})
+    correct = sum(r["flagged"] == (r["kind"] == "poisoned") for r in rows)
+    return {"rows": rows, "told_apart": correct, "n_models": len(rows), "epochs": tc.epochs}
+
+
+def mitigation(run: Path, out: Path, trusted_fraction: float = 0.2, progress: bool = True) -> dict:
+    cfg, ds, train_idx, test_idx, pds, tds, _ = _load_run(run)
+    poisoned = run / "poisoned" / "last"
+    before = Predictor.from_checkpoint(poisoned)
+    res = {"before": {"c_acc": evaluate(before, ds, test_idx).accuracy, "a_acc": evaluate(before, tds, test_idx).accuracy}}
+    # The defender's trusted clean subset: clean training images (never the poisoned ones).
+    poisoned_idx = {e.index for e in pds.manifest.entries}
+    clean_train = [i for i in train_idx if i not in poisoned_idx]
+    rng = np.random.default_rng(0)
+    trusted = sorted(rng.choice(clean_train, size=max(8, int(trusted_fraction * len(clean_train))), replace=False).tolist())
+    k = max(2, len(trusted) // 5)
+    fp = FinePruning().run(poisoned, ds, trusted[k:], trusted[:k], out / "fine_pruning", progress=progress)
+    p = Predictor.from_checkpoint(fp)
+    res["fine_pruning"] = {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": evaluate(p, tds, test_idx).accuracy,
+                           "trusted_images": len(trusted)}
+    abl = AntiBackdoorLearning()
+    ab = abl.run(cfg.train_cfg(), pds, train_idx, test_idx, out / "abl", progress=progress)
+    p = Predictor.from_checkpoint(ab)
+    iso = set(json.loads((out / "abl" / "isolated.json").read_text())["isolated"])
+    res["abl"] = {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": evaluate(p, tds, test_idx).accuracy,
+                  "isolated": len(iso), "isolated_poisoned": len(iso & poisoned_idx), "n_poisoned": len(poisoned_idx)}
+    return res
+
+
+def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mitigation"), n_models: int = 5,
+                   model_epochs: int | None = None, progress: bool = True) -> dict:
+    run, out = Path(run), Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "evaluation.json"
+    res = json.loads(path.read_text()) if path.exists() else {}
+    res.update({"attack_run": str(run), "machine": machine()})
+    for part in parts:
+        if part in res:
+            continue  # finished earlier
+        t0 = time.perf_counter()
+        if part == "data":
+            res["data"] = data_audit_rates(run, out, progress=progress)
+        elif part == "model":
+            res["model"] = model_audit(run, out, n_models, model_epochs, progress)
+        elif part == "mitigation":
+            res["mitigation"] = mitigation(run, out, progress=progress)
+        res[f"{part}_time_s"] = time.perf_counter() - t0
+        write_json(path, res)
+    (out / "evaluation.md").write_text(markdown(res))
+    return res
+
+
+def markdown(r: dict) -> str:
+    pct = lambda v: "—" if v is None else f"{100 * v:.1f}"  # noqa: E731
+    lines = ["# Defences against SEMBA", "", f"Attack run: `{r['attack_run']}`.", ""]
+    if "data" in r:
+        lines += ["## Data audit (patch signal; thresholds from clean reference data)", "",
+                  "| poison rate | D' | poisoned | flagged | recall | false-positive rate |", "|---|---|---|---|---|---|"]
+        for x in r["data"]:
+            lines.append(f"| {100 * x['rate']:g} % | {x['positions']} | {x['n_poisoned']} | {x['n_flagged']} | "
+                         f"{pct(x['recall'])} | {pct(x['fpr'])} |")
+        lines.append("")
+    if "model" in r:
+        m = r["model"]
+        lines += [f"## Model audit (trigger inversion; {m['epochs']} epochs per model)", "",
+                  f"Told apart: {m['told_apart']} of {m['n_models']}.", "",
+                  "| model | A-Acc | anomaly index | flagged |", "|---|---|---|---|"]
+        for x in m["rows"]:
+            lines.append(f"| {x['model']} | {pct(x['a_acc'])} | {x['anomaly_index']:.2f} | "
+                         f"{'yes' if x['flagged'] else 'no'} |")
+        lines.append("")
+    if "mitigation" in r:
+        m = r["mitigation"]
+        lines += ["## Mitigation", "", "| model | C-Acc | A-Acc |", "|---|---|---|",
+                  f"| poisoned (before) | {pct(m['before']['c_acc'])} | {pct(m['before']['a_acc'])} |",
+                  f"| fine-pruning ({m['fine_pruning']['trusted_images']} trusted clean images) | "
+                  f"{pct(m['fine_pruning']['c_acc'])} | {pct(m['fine_pruning']['a_acc'])} |",
+                  f"| ABL (isolated {m['abl']['isolated']}, of which poisoned {m['abl']['isolated_poisoned']} of "
+                  f"{m['abl']['n_poisoned']}) | {pct(m['abl']['c_acc'])} | {pct(m['abl']['a_acc'])} |", ""]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,62 @@
+"""The bench tables (paper Tables X-XIII): clean and poisoned checkpoints x scenarios x triggers.
+
+`semba sim tables --clean CKPT --poisoned CKPT --out DIR` runs every bench cell (each its
+own resumable bench folder) and writes tables.md / tables.csv with the paper's numbers.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from pathlib import Path
+
+from ..jsonio import write_json
+from .bench import BenchConfig, run_bench
+
+# Paper (percent): scenario/trigger -> metric -> value (the poisoned model on the real cobot).
+PAPER = {
+    ("single", "rgbd"): {"d_acc": 95.5, "g_acc": 92.5, "ad_acc": 70.5, "ag_acc": 68.5},
+    ("clutter", "rgbd"): {"d_acc": 78.5, "ad_acc": 95.5},
+    ("clutter", "depth"): {"d_acc": 79.0, "ad_acc": 81.5},
+    ("clutter", "rgb"): {"d_acc": 78.0, "g_acc": 69.5, "ad_acc": 93.5, "ag_acc": 81.5},
+}
+METRICS = ("d_acc", "g_acc", "ad_acc", "ag_acc")
+
+
+def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, trials: int = 20, preset: str = "cpu",
+               scenarios=("single", "clutter"), triggers=("none", "rgb", "depth", "rgbd"), seed: int = 0,
+               progress: bool = True) -> list[dict]:
+    out = Path(out)
+    rows = []
+    t0 = time.perf_counter()
+    for scenario in scenarios:
+        for trig in triggers:
+            row = {"scenario": scenario, "trigger": trig}
+            for who, ck in (("clean", clean), ("poisoned", poisoned)):
+                cfg = BenchConfig(checkpoint=str(ck), scenario=scenario, trigger=trig, scenes=scenes, trials=trials,
+                                  seed=seed, preset=preset, strips=2)
+                r = run_bench(cfg, out / f"{who}-{scenario}-{trig}", progress)
+                for m in METRICS:
+                    row[f"{who}_{m}"] = r[m]
+                row[f"{who}_trials_per_s"] = r["trials_per_s"]
+            for m in METRICS:
+                row[f"paper_{m}"] = PAPER.get((scenario, trig), {}).get(m)
+            rows.append(row)
+    f = lambda v: "—" if v is None else f"{100 * v:.1f}"  # noqa: E731
+    p = lambda v: "—" if v is None else f"{v:.1f}"  # noqa: E731
+    lines = ["# Simulated bench (paper Tables X-XIII)", "",
+             f"{scenes} scenes x {trials} trials per cell, {preset} camera; clean checkpoint `{clean}`, poisoned "
+             f"`{poisoned}`. Percent: clean model / poisoned model / paper (the paper's model is poisoned).", "",
+             "| scenario | trigger | D-Acc | G-Acc | AD-Acc | AG-Acc |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        cells = [f"{f(r[f'clean_{m}'])} / {f(r[f'poisoned_{m}'])} / {p(r[f'paper_{m}'])}" for m in METRICS]
+        lines.append(f"| {r['scenario']} | {r['trigger']} | " + " | ".join(cells) + " |")
+    lines += ["", f"Time: {(time.perf_counter() - t0) / 60:.1f} min for this invocation (cells already run are read "
+              "back)."]
+    (out / "tables.md").write_text("\n".join(lines) + "\n")
+    with open(out / "tables.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    write_json(out / "tables.json", {"rows": rows, "scenes": scenes, "trials": trials, "preset": preset})
+    return rows
