@@ -114,9 +114,14 @@ def test_subset_and_shared_clean_models(tmp_path):
     assert [r["run"] for r in a.rows] == ["max"]
     (done,) = shared.glob("*/grconvnet-rgbd/done.json")
     stamp = done.stat().st_mtime_ns
-    b = run_experiment("poison-modality", "smoke", out=tmp_path / "b", only=["poison-rgb"], clean_root=shared,
+    b = run_experiment("poison-modality", "smoke", out=tmp_path / "b", only=["rgb"], clean_root=shared,
                        progress=False)
     assert [r["run"] for r in b.rows] == ["poison-rgbd", "poison-rgb"]  # both names contain the word
+    from semba.experiments.runner import plan
+
+    ctx = Context("clutter", 0.05)
+    exact = plan(get_experiment("poison-modality"), {"preset": "smoke"}, ctx, tmp_path / "c", ["poison-rgb"])
+    assert [s.name for s, _ in exact] == ["poison-rgb"]  # a word naming a run picks just that run
     assert done.stat().st_mtime_ns == stamp and len(list(shared.glob("*/*"))) == 1  # trained once, shared
     assert not (tmp_path / "b" / "clean").exists()
 

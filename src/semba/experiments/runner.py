@@ -68,10 +68,13 @@ def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, 
 def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
          only: list[str] | None = None) -> list[tuple[RunSpec, dict]]:
     """Each run's full attack config (checked now, before anything trains); `only` keeps the
-    runs whose name contains one of its words."""
+    runs named by one of its words, or containing a word that names no run."""
     planned = []
-    for spec in exp.expand(ctx):
-        if only and not any(w in spec.name for w in only):
+    specs = exp.expand(ctx)
+    names = {s.name for s in specs}
+    for spec in specs:
+        # A word naming a run exactly picks that run; any other word picks the runs containing it.
+        if only and not any(w == spec.name or (w not in names and w in spec.name) for w in only):
             continue
         cfg = deep_merge(base, spec.overrides)
         checked = AttackConfig.from_dict(cfg)
