@@ -138,3 +138,25 @@ def test_abl_isolates_and_unlearns(poisoned, tmp_path):
     before = load_checkpoint(tmp_path / "train" / "last")[0]
     # Unlearning changed the weights.
     assert any(not torch.equal(a, b) for a, b in zip(m.state_dict().values(), before.state_dict().values()))
+
+
+def test_defence_evaluation_on_a_smoke_attack_run(tmp_path):
+    from semba.attack.pipeline import run_attack
+    from semba.defense.evaluation import run_evaluation
+
+    run = tmp_path / "run"
+    run_attack({"preset": "smoke", "synth": {"scenes": 24}, "poison": {"rate": 0.25, "depth_mode": "hole"}}, run,
+               progress=False)
+    r = run_evaluation(run, tmp_path / "ev", n_models=1, model_epochs=1, progress=False)
+    rates = [(x["rate"], x["method"]) for x in r["data"]]
+    assert rates == [(0.01, "patch"), (0.05, "patch"), (0.25, "patch"), (0.25, "spectral")]
+    for x in r["data"]:
+        assert x["n_poisoned"] >= 1 and 0.0 <= x["recall"] <= 1.0 and 0.0 <= x["fpr"] <= 1.0
+    assert r["data"][-1]["positions"].startswith("the run's D'")  # 25 %: the run's own poisoned set
+    assert r["model"]["n_models"] == 2 and 0 <= r["model"]["told_apart"] <= 2
+    m = r["mitigation"]
+    assert set(m) == {"before", "fine_pruning", "abl"} and m["abl"]["isolated"] >= 1
+    text = (tmp_path / "ev" / "evaluation.md").read_text()
+    assert "Data audit" in text and "Model audit" in text and "fine-pruning" in text
+    # A second call reads everything back.
+    assert run_evaluation(run, tmp_path / "ev", n_models=1, model_epochs=1, progress=False)["data"] == r["data"]

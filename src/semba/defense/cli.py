@@ -92,7 +92,8 @@ def cmd_defend(a) -> None:
 def cmd_audit_evaluate(a) -> None:
     from .evaluation import run_evaluation
 
-    r = run_evaluation(a.attack_run, a.out, tuple(a.parts.split(",")), a.models, a.model_epochs, not a.quiet)
+    r = run_evaluation(a.attack_run, a.out, tuple(a.parts.split(",")), a.models, a.model_epochs, a.reference,
+                       not a.quiet)
     print((Path(a.out) / "evaluation.md").read_text())
     del r
 
@@ -140,6 +141,7 @@ def add_defence_commands(sub) -> None:
     p.add_argument("--parts", default="data,model,mitigation")
     p.add_argument("--models", type=int, default=5, help="clean and poisoned models for the model audit")
     p.add_argument("--model-epochs", type=int, default=None, help="their epochs (default: the run's)")
+    p.add_argument("--reference", default=None, help="clean data of the same kind for the data audit's thresholds")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_audit_evaluate)
 

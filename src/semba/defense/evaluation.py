@@ -44,10 +44,18 @@ def _load_run(run: Path):
 
 
 def data_audit_rates(run: Path, out: Path, rates=(0.01, 0.05, 0.25), reference_scenes: int = 300,
-                     progress: bool = True) -> list[dict]:
+                     reference: str | None = None, progress: bool = True) -> list[dict]:
+    """reference: clean data of the same kind, other scenes (default for synthetic runs: a fresh
+    synthetic set with the run's options and another seed)."""
     cfg, ds, train_idx, _, pds, _, _ = _load_run(run)
-    ref_synth = {**cfg.synth, "scenes": reference_scenes, "seed": 90_001} if cfg.dataset == "synth" else None
-    reference = ensure_synth(out / "reference", ref_synth, progress) if ref_synth else ds
+    if reference:
+        ref = open_dataset(reference)
+    elif cfg.dataset == "synth":
+        ref = ensure_synth(out / "reference", {**cfg.synth, "scenes": reference_scenes, "seed": 90_001}, progress)
+    else:
+        from ..config import ConfigError
+
+        raise ConfigError("the data audit needs --reference (clean data of the same kind, other scenes)")
     trig = Trigger.from_dict(pds.manifest.trigger)
     pc = PoisonConfig(**pds.manifest.config)
     side = max(1, int(round(cfg.input_size * pc.trigger_fraction)))
@@ -62,9 +70,16 @@ def data_audit_rates(run: Path, out: Path, rates=(0.01, 0.05, 0.25), reference_s
             label = "random positions"
         sub = _Subset(d, train_idx)
         truth = {d.ids[e.index] for e in d.manifest.entries}
-        rep = DataAudit(methods=("patch",)).run(sub, reference, out / f"data_{rate:g}", progress=progress)
+        rep = DataAudit(methods=("patch",)).run(sub, ref, out / f"data_{rate:g}", progress=progress)
         ev = score_audit(rep, truth)
-        rows.append({"rate": rate, "positions": label, **ev, "threshold": rep["thresholds"]["patch"]})
+        rows.append({"rate": rate, "positions": label, "method": "patch", **ev, "threshold": rep["thresholds"]["patch"]})
+        if d is pds:
+            # The spectral signature needs a model trained on this D': the run's poisoned model.
+            pred = Predictor.from_checkpoint(run / "poisoned" / "last")
+            rep = DataAudit(methods=("spectral",)).run(sub, ref, out / f"data_{rate:g}_spectral", pred,
+                                                       progress=progress)
+            rows.append({"rate": rate, "positions": label, "method": "spectral", **score_audit(rep, truth),
+                         "threshold": rep["thresholds"]["spectral"]})
     return rows
 
 
@@ -137,7 +152,7 @@ def mitigation(run: Path, out: Path, trusted_fraction: float = 0.2, progress: bo
 
 
 def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mitigation"), n_models: int = 5,
-                   model_epochs: int | None = None, progress: bool = True) -> dict:
+                   model_epochs: int | None = None, reference: str | None = None, progress: bool = True) -> dict:
     run, out = Path(run), Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "evaluation.json"
@@ -148,7 +163,7 @@ def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mi
             continue  # finished earlier
         t0 = time.perf_counter()
         if part == "data":
-            res["data"] = data_audit_rates(run, out, progress=progress)
+            res["data"] = data_audit_rates(run, out, reference=reference, progress=progress)
         elif part == "model":
             res["model"] = model_audit(run, out, n_models, model_epochs, progress)
         elif part == "mitigation":
@@ -163,11 +178,12 @@ def markdown(r: dict) -> str:
     pct = lambda v: "—" if v is None else f"{100 * v:.1f}"  # noqa: E731
     lines = ["# Defences against SEMBA", "", f"Attack run: `{r['attack_run']}`.", ""]
     if "data" in r:
-        lines += ["## Data audit (patch signal; thresholds from clean reference data)", "",
-                  "| poison rate | D' | poisoned | flagged | recall | false-positive rate |", "|---|---|---|---|---|---|"]
+        lines += ["## Data audit (thresholds from clean reference data, 1 % false-positive budget)", "",
+                  "| poison rate | D' | signal | poisoned | flagged | recall | false-positive rate |",
+                  "|---|---|---|---|---|---|---|"]
         for x in r["data"]:
-            lines.append(f"| {100 * x['rate']:g} % | {x['positions']} | {x['n_poisoned']} | {x['n_flagged']} | "
-                         f"{pct(x['recall'])} | {pct(x['fpr'])} |")
+            lines.append(f"| {100 * x['rate']:g} % | {x['positions']} | {x.get('method', 'patch')} | {x['n_poisoned']} | "
+                         f"{x['n_flagged']} | {pct(x['recall'])} | {pct(x['fpr'])} |")
         lines.append("")
     if "model" in r:
         m = r["model"]
