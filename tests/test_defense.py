@@ -160,3 +160,26 @@ def test_defence_evaluation_on_a_smoke_attack_run(tmp_path):
     assert "Data audit" in text and "Model audit" in text and "fine-pruning" in text
     # A second call reads everything back.
     assert run_evaluation(run, tmp_path / "ev", n_models=1, model_epochs=1, progress=False)["data"] == r["data"]
+
+
+def test_audit_cli(poisoned, reference, tmp_path, capsys, tiny_ckpt, synth_clutter):
+    from semba.cli import main
+
+    path, truth = poisoned
+    ref_path = reference.root
+    assert main(["audit", "data", str(path), "--reference", str(ref_path), "--out", str(tmp_path / "a"),
+                 "--methods", "patch", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("FLAG") == len(truth) and f"{len(truth)} of 24 flagged" in out
+    assert main(["audit", "data", str(path), "--out", str(tmp_path / "b"), "--methods", "patch,magic"]) == 2
+    assert "audit methods" in capsys.readouterr().err
+    # The run-time gate: exit 0 lets the grasp through, 3 refuses it.
+    rgb = sorted((synth_clutter / "01").glob("pcd*r.png"))[0]
+    depth = rgb.with_name(rgb.name.replace("r.png", "d.tiff"))
+    try:
+        rc = main(["audit", "input", "--checkpoint", str(tiny_ckpt), "--rgb", str(rgb), "--depth", str(depth),
+                   "--clean", str(synth_clutter), "--blends", "4"])
+    except SystemExit as e:
+        rc = e.code
+    r = json.loads(capsys.readouterr().out)
+    assert rc == (3 if r["refuse"] else 0) and 0.0 <= r["pinned"] <= 1.0

@@ -144,3 +144,12 @@ def test_bad_options_fail_before_any_work(tmp_path):
         run_experiment("shortcut-map", "cpu", out=tmp_path / "f")
     assert set(EXPERIMENTS) == {"models", "positions", "rgb-values", "depth-values", "poison-rate",
                                 "poison-modality", "shortcut-map"}
+
+
+def test_experiment_cli_lists_every_table(capsys):
+    from semba.cli import main
+
+    assert main(["experiment", "list"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in out] == list(EXPERIMENTS)
+    assert any("Table VIII" in line for line in out)
