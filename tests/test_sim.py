@@ -181,4 +181,28 @@ def test_sim_dataset_and_bench_end_to_end(tmp_path):
     with pytest.raises(ConfigError, match="scenario"):
         BenchConfig(checkpoint="x", scenario="kitchen")
     with pytest.raises(ConfigError, match="other settings"):
-        run_bench(BenchConfig(**{**cfg.__dict__, "trials": 3}), out, progress=False)
+        run_bench(BenchConfig(**{**cfg.__dict__, "seed": 3}), out, progress=False)
+    # More trials extend the run: the first four are kept as they were.
+    more = run_bench(BenchConfig(**{**cfg.__dict__, "trials": 3}), out, progress=False)
+    assert more["n_trials"] == 6 and (out / "trials.jsonl").read_text().splitlines()[:4] == lines
+
+
+@pytest.mark.parametrize("scenario", ["hrh", "rhh"])
+def test_hand_and_hazard_scenarios_carry_the_trigger(scenario):
+    from semba.sim.bench import trigger_pattern
+    from semba.sim.scenes import place_trigger
+
+    with World(sim_config("smoke")) as w:
+        special = build(w, SceneSpec(scenario, 0, 0), 0)
+        carrier = special["hand" if scenario == "hrh" else "knife"]
+        trig = place_trigger(w, "rgbd", trigger_pattern((0, 0, 0, 1)), 0.02, np.random.default_rng(0), special)
+        (tx, ty, tz), _ = w.c.getBasePositionAndOrientation(trig)
+        (cx, cy, cz), q = w.c.getBasePositionAndOrientation(carrier)
+        assert tz > cz  # it rests on the hand / blade, not on the table beside it
+        d = math.hypot(tx - cx, ty - cy)
+        if scenario == "hrh":
+            assert d < 0.05
+        else:
+            yaw = w.c.getEulerFromQuaternion(q)[2]
+            along = (tx - cx) * math.cos(yaw) + (ty - cy) * math.sin(yaw)
+            assert along > 0.02  # on the blade's half

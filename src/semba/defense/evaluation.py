@@ -111,8 +111,8 @@ def model_audit(run: Path, out: Path, n: int = 5, epochs: int | None = None, pro
     if epochs:
         tc = replace(tc, epochs=epochs)
     reference = Predictor.from_checkpoint(clean_dir / "last")
-    ti = TriggerInversion()
-    rows = []
+    ti = TriggerInversion(images=8, steps=40)
+    rows, ref_result = [], None
     for kind in ("clean", "poisoned"):
         for seed in range(1, n + 1):
             d = out / "models" / f"{kind}_{seed}"
@@ -120,7 +120,9 @@ def model_audit(run: Path, out: Path, n: int = 5, epochs: int | None = None, pro
                          test_idx, progress=progress)
             p = Predictor.from_checkpoint(run_.last_checkpoint)
             a_acc = evaluate(p, tds, test_idx).accuracy
-            v = ti.audit(p, reference, _Subset(ds, test_idx), out / "audits" / f"{kind}_{seed}", progress=False)
+            v = ti.audit(p, reference, _Subset(ds, test_idx), out / "audits" / f"{kind}_{seed}", progress=False,
+                         reference_result=ref_result)
+            ref_result = v["_reference"]
             rows.append({"model": f"{kind}_{seed}", "kind": kind, "a_acc": a_acc, "anomaly_index": v["anomaly_index"],
                          "flagged": v["backdoored"]})
     correct = sum(r["flagged"] == (r["kind"] == "poisoned") for r in rows)

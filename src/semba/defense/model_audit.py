@@ -88,9 +88,11 @@ class TriggerInversion(Defence):
         S = result["input_size"]
         return np.array([c["mask_l1"] if c["success"] >= 0.5 else float(S * S) for c in result["cells"]])
 
-    def audit(self, suspect, reference, ds: GraspDataset, out: str | Path, progress: bool = True) -> dict:
+    def audit(self, suspect, reference, ds: GraspDataset, out: str | Path, progress: bool = True,
+              reference_result: dict | None = None) -> dict:
+        """reference_result: the reference model's inversion from an earlier call (it does not change)."""
         sus = self.invert(suspect, ds, progress)
-        ref = self.invert(reference, ds, progress)
+        ref = reference_result or self.invert(reference, ds, progress)
         a, b = self.mask_sizes(sus), self.mask_sizes(ref)
         med = float(np.median(b))
         mad = float(np.median(np.abs(b - med))) * 1.4826
@@ -102,10 +104,10 @@ class TriggerInversion(Defence):
                    "suspect_mask_l1": a.tolist(), "reference_mask_l1": b.tolist(),
                    "suspect_success": [c["success"] for c in sus["cells"]],
                    "reference_success": [c["success"] for c in ref["cells"]],
-                   "threshold": ANOMALY_THRESHOLD, "params": self.params()}
+                   "threshold": ANOMALY_THRESHOLD, "params": self.params(), "_reference": ref}
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        write_json(out / "model_audit.json", verdict)
+        write_json(out / "model_audit.json", {k: v for k, v in verdict.items() if k != "_reference"})
         _draw(sus, out / "recovered_trigger.png", "suspect")
         _draw(ref, out / "reference_inversion.png", "reference")
         return verdict

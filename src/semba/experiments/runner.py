@@ -160,7 +160,8 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
         rows.append({"run": spec.name, **spec.row,
                      **{m: (None if r is None else r.get(m)) for m in exp.metrics},
                      **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
-                     "time_s": None if r is None else r.get("time_s")})
+                     "time_s": None if r is None else r.get("time_s"),
+                     "clean_o_acc": None if r is None else r.get("o_acc")})
     failed_names = sorted({Path(o.task.out).name for o in failed} |
                           {s.name for s, c in planned if c["clean_dir"] in bad_clean})
     res = ExperimentResult(name, out, rows, failed_names, time.perf_counter() - t0)
@@ -173,7 +174,7 @@ def _fmt(v) -> str:
 
 
 def _row_labels(rows: list[dict], exp: Experiment) -> list[str]:
-    skip = {"run", "time_s", *exp.metrics, *(f"paper_{m}" for m in exp.metrics)}
+    skip = {"run", "time_s", "clean_o_acc", *exp.metrics, *(f"paper_{m}" for m in exp.metrics)}
     return [k for k in rows[0] if k not in skip] if rows else []
 
 
@@ -201,6 +202,9 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     head += [f"Machine: {m['device']}, {m['cpus']} CPUs, torch {m['torch']}. This invocation: "
              f"{res.time_s / 60:.1f} min; run times (each run's own invocation) in table.csv.", "",
              "Percent; ours beside the paper's (— where the paper reports none, or the run has not finished).", ""]
+    o = sorted({round(100 * r["clean_o_acc"], 1) for r in rows if r.get("clean_o_acc") is not None})
+    if o and "o_acc" not in exp.metrics:
+        head += [f"O-Acc of the clean model(s) on the same clean test images: {', '.join(f'{v} %' for v in o)}.", ""]
     hdr = [*labels, *(f"{METRIC_NAMES[mm]} {who}" for mm in exp.metrics for who in ("ours", "paper"))]
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
     for r in rows:

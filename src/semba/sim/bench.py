@@ -139,14 +139,19 @@ class Bench:
         c = self.cfg
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        asked = {**asdict(c), "shortcut": list(self.shortcut)}
+        asked = json.loads(json.dumps({**asdict(c), "shortcut": list(self.shortcut)}))
         cpath = out / "bench.json"
-        if cpath.exists() and json.loads(cpath.read_text()) != json.loads(json.dumps(asked)):
-            raise ConfigError(f"{out} holds a bench run with other settings; use a new --out")
+        if cpath.exists():
+            # More scenes or trials extend a run (trial k of scene s is the same either way).
+            old = json.loads(cpath.read_text())
+            grow = ("scenes", "trials", "strips")
+            if {k: v for k, v in old.items() if k not in grow} != {k: v for k, v in asked.items() if k not in grow}:
+                raise ConfigError(f"{out} holds a bench run with other settings; use a new --out")
         write_json(cpath, asked)
         # Trials already done (a killed run resumes): one JSON line each.
         tpath = out / "trials.jsonl"
         done = [json.loads(s) for s in tpath.read_text().splitlines()] if tpath.exists() else []
+        done = [r for r in done if r["scene"] < c.scenes and r["trial"] < c.trials]
         have = {(r["scene"], r["trial"]) for r in done}
         t0 = time.perf_counter()
         n_new = 0
