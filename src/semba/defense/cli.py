@@ -131,7 +131,7 @@ def add_defence_commands(sub) -> None:
     p.add_argument("--depth", required=True)
     p.add_argument("--clean", required=True, help="clean scenes to blend with and to set the threshold")
     p.add_argument("--depth-scale", type=float, default=0.001, help="metres per unit of a PNG depth image")
-    p.add_argument("--blends", type=int, default=8)
+    p.add_argument("--blends", type=int, default=16)
     p.add_argument("--fpr", type=float, default=0.01)
     p.set_defaults(fn=cmd_audit_input)
 

@@ -20,7 +20,7 @@ from .base import Defence, clean_threshold
 
 @dataclass
 class StripGate(Defence):
-    blends: int = field(default=8, metadata={"range": (1, 256)})
+    blends: int = field(default=16, metadata={"range": (1, 256)})
     alpha: float = field(default=0.5, metadata={"range": (0.0, 1.0)})  # weight of the scene under test
     radius: float = field(default=0.08, metadata={"range": (0.0, 1.0)})  # of the input side
     fpr: float = field(default=0.01, metadata={"range": (0.0, 0.5)})
