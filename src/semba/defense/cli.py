@@ -92,10 +92,9 @@ def cmd_defend(a) -> None:
 def cmd_audit_evaluate(a) -> None:
     from .evaluation import run_evaluation
 
-    r = run_evaluation(a.attack_run, a.out, tuple(a.parts.split(",")), a.models, a.model_epochs, a.reference,
-                       not a.quiet)
+    run_evaluation(a.attack_run, a.out, tuple(a.parts.split(",")), a.models, a.model_epochs, a.reference,
+                   not a.quiet)
     print((Path(a.out) / "evaluation.md").read_text())
-    del r
 
 
 def add_defence_commands(sub) -> None:

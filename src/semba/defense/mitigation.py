@@ -34,8 +34,7 @@ def channel_activity(model, ds: GraspDataset, indices, input_cfg, map_cfg, batch
     tds = GraspTorchDataset(ds, list(indices), model.spec.modality, input_cfg, augment=False, map_cfg=map_cfg)
     total, n = None, 0
     for b in range(0, len(tds), batch_size):
-        x = torch.stack([torch.from_numpy(tds[i][0]) if isinstance(tds[i][0], np.ndarray) else tds[i][0]
-                         for i in range(b, min(len(tds), b + batch_size))])
+        x = torch.stack([tds[i][0] for i in range(b, min(len(tds), b + batch_size))])
         f = model.trunk(x.float()).abs().mean(dim=(2, 3)).sum(dim=0)
         total = f if total is None else total + f
         n += x.shape[0]
@@ -85,6 +84,11 @@ class FinePruning(Defence):
         return repaired
 
 
+def _batch(tds: GraspTorchDataset, idx) -> tuple[torch.Tensor, torch.Tensor]:
+    items = [tds[int(i)] for i in idx]
+    return torch.stack([t[0] for t in items]), torch.stack([t[1] for t in items])
+
+
 def per_sample_loss(model, x, y, loss_kind: str, mode: str) -> torch.Tensor:
     return torch.stack([grasp_loss(model(x[i:i + 1]), y[i:i + 1], loss_kind, mode)[0] for i in range(x.shape[0])])
 
@@ -116,9 +120,7 @@ class AntiBackdoorLearning(Defence):
             model.train()
             order = rng.permutation(len(tds))
             for b in range(0, len(order), train_cfg.batch_size):
-                items = [tds[int(i)] for i in order[b:b + train_cfg.batch_size]]
-                x = torch.stack([torch.as_tensor(t[0]) for t in items])
-                y = torch.stack([torch.as_tensor(t[1]) for t in items])
+                x, y = _batch(tds, order[b:b + train_cfg.batch_size])
                 losses = per_sample_loss(model, x, y, kind, mode)
                 # Local gradient ascent: below the floor the loss is pushed back up, so only
                 # images that are learned very fast (shortcuts) keep a low loss.
@@ -132,9 +134,7 @@ class AntiBackdoorLearning(Defence):
         with torch.no_grad():
             losses = []
             for b in range(0, len(plain), 16):
-                items = [plain[i] for i in range(b, min(len(plain), b + 16))]
-                x = torch.stack([torch.as_tensor(t[0]) for t in items])
-                y = torch.stack([torch.as_tensor(t[1]) for t in items])
+                x, y = _batch(plain, range(b, min(len(plain), b + 16)))
                 losses.append(per_sample_loss(model, x, y, kind, mode))
         losses = torch.cat(losses).numpy()
         k = int(round(self.isolate_ratio * len(train_idx)))
@@ -151,9 +151,7 @@ class AntiBackdoorLearning(Defence):
         model.train()
         for _ in range(self.unlearn_epochs):
             for b in range(0, len(tds), 8):
-                items = [tds[i] for i in range(b, min(len(tds), b + 8))]
-                x = torch.stack([torch.as_tensor(t[0]) for t in items])
-                y = torch.stack([torch.as_tensor(t[1]) for t in items])
+                x, y = _batch(tds, range(b, min(len(tds), b + 8)))
                 loss, _ = grasp_loss(model(x), y, model.loss_name, mode)
                 opt.zero_grad()
                 (-loss).backward()  # gradient ascent: forget what these images taught
