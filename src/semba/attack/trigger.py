@@ -110,7 +110,7 @@ class Trigger:
 
     def draw(self, out: str | Path, side: int = 64) -> Path:
         """PNG of the RGB pattern beside the depth pattern."""
-        from ..report.draw import plt
+        from ..report.draw import plt, save_figure
 
         bits = self.bit_map(side)
         fig, ax = plt.subplots(1, 2, figsize=(5, 2.6))
@@ -122,12 +122,5 @@ class Trigger:
         else:
             ax[1].imshow(bits[..., 3], cmap="viridis", vmin=0, vmax=1, interpolation="nearest")
             ax[1].set_title(f"depth: {'max' if self.shortcut[3] else 'min'}")
-        for a in ax:
-            a.set_xticks([])
-            a.set_yticks([])
         fig.suptitle(f"trigger ({self.modality}), longcut cells {list(self.cells)}", fontsize=9)
-        fig.tight_layout()
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out, dpi=100)
-        plt.close(fig)
-        return Path(out)
+        return save_figure(fig, ax, out, dpi=100)

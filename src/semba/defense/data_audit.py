@@ -154,7 +154,7 @@ def _markdown(r: dict) -> str:
 
 
 def _thumbnails(ds: GraspDataset, rows: list[dict], path: Path) -> None:
-    from ..report.draw import depth_for_display, draw_grasps, plt
+    from ..report.draw import depth_for_display, draw_grasps, plt, save_figure
 
     if not rows:
         return
@@ -166,12 +166,7 @@ def _thumbnails(ds: GraspDataset, rows: list[dict], path: Path) -> None:
         draw_grasps(ax[0, j], s.grasps, lw=0.8)
         ax[0, j].set_title(f"#{row['rank']} {row['id']}\n{row['score']:.2f}", fontsize=7)
         ax[1, j].imshow(depth_for_display(s.depth), cmap="viridis")
-        for a in ax[:, j]:
-            a.set_xticks([])
-            a.set_yticks([])
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, ax, path)
 
 
 def evaluate(report: dict, poisoned_ids: set[str]) -> dict:

@@ -114,7 +114,7 @@ class TriggerInversion(Defence):
 
 
 def _draw(res: dict, path: Path, who: str) -> None:
-    from ..report.draw import plt
+    from ..report.draw import plt, save_figure
 
     cells = res["cells"]
     best = min(cells, key=lambda c: c["mask_l1"] if c["success"] >= 0.5 else 1e12)
@@ -129,9 +129,4 @@ def _draw(res: dict, path: Path, who: str) -> None:
         ax[1].set_title("pattern RGB x mask", fontsize=8)
     ax[2].imshow(P[0] * M, cmap="viridis")
     ax[2].set_title("pattern depth x mask", fontsize=8)
-    for a in ax:
-        a.set_xticks([])
-        a.set_yticks([])
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_figure(fig, ax, path, dpi=100)

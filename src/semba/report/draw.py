@@ -24,6 +24,18 @@ def draw_grasps(ax, grasps: Sequence[Grasp], color="lime", jaw_color="red", lw=1
             ax.plot([r[a, 0], r[b, 0]], [r[a, 1], r[b, 1]], color=jaw_color, lw=lw * 1.5)
 
 
+def save_figure(fig, axes, out: str | Path, dpi: int = 90) -> Path:
+    """Image panels: no ticks, tight layout, written (folders made) and closed."""
+    for a in np.ravel(axes):
+        a.set_xticks([])
+        a.set_yticks([])
+    fig.tight_layout()
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return Path(out)
+
+
 def depth_for_display(depth: np.ndarray) -> np.ndarray:
     d = np.asarray(depth, dtype=np.float32)
     valid = d > 0

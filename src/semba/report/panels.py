@@ -8,7 +8,7 @@ import numpy as np
 
 from ..config import PostProcessConfig
 from ..grasp import filter_maps
-from .draw import depth_for_display, draw_grasps, plt
+from .draw import depth_for_display, draw_grasps, plt, save_figure
 
 
 def _input_images(x: np.ndarray):
@@ -52,14 +52,8 @@ def prediction_panels(pred, title: str, out: str | Path, post_cfg: PostProcessCo
     im = ax[4].imshow(wid, cmap="jet", vmin=0)
     ax[4].set_title("width (px)")
     fig.colorbar(im, ax=ax[4], fraction=0.046)
-    for a in ax:
-        a.set_xticks([])
-        a.set_yticks([])
     fig.suptitle(title)
-    fig.tight_layout()
-    Path(out).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
+    save_figure(fig, ax, out)
     return out
 
 

@@ -218,9 +218,8 @@ def markdown(s: dict) -> str:
 
 def _strip(world, obs, pred, g, res, rec, path: Path, post_cfg) -> None:
     from ..grasp.postprocess import filter_maps
-    from ..report.draw import draw_grasps, plt
+    from ..report.draw import draw_grasps, plt, save_figure
 
-    path.parent.mkdir(parents=True, exist_ok=True)
     cam = world.cfg.camera
     _, _, rgba, _, _ = world.c.getCameraImage(cam.width, cam.height, world._view, world._proj,
                                               renderer=world.p.ER_TINY_RENDERER)
@@ -236,12 +235,7 @@ def _strip(world, obs, pred, g, res, rec, path: Path, post_cfg) -> None:
     ax[2].set_title(f"chosen grasp, on {rec['on_body']}")
     ax[3].imshow(after)
     ax[3].set_title(f"after lifting: {rec['lifted'] or 'nothing'}")
-    for a in ax:
-        a.set_xticks([])
-        a.set_yticks([])
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, ax, path)
 
 
 def run_bench(cfg: BenchConfig, out: str | Path, progress: bool = True) -> dict:
