@@ -164,6 +164,23 @@ def test_focused_loss_weighs_labelled_pixels_only():
         grasp_loss(pred, target, "mse", "nope")
 
 
+def test_balanced_loss_weighs_labelled_and_other_pixels_alike():
+    from semba.models import grasp_loss
+
+    target = torch.zeros(1, 4, 8, 8)
+    target[0, 0, 2:4, 2:4] = 1  # 4 labelled pixels of 64
+    pred = torch.zeros(1, 4, 8, 8)
+    _, foc = grasp_loss(pred, target, "mse", "focused")
+    _, bal = grasp_loss(pred, target, "mse", "balanced")
+    # All-zero quality: a small loss averaged over the image, the full miss when balanced.
+    assert foc["quality"] == pytest.approx(4 / 64) and bal["quality"] == pytest.approx(1.0)
+    pred[0, 0] = 1.0  # all-one quality: now the 60 other pixels carry the whole error
+    assert grasp_loss(pred, target, "mse", "balanced")[1]["quality"] == pytest.approx(1.0)
+    assert grasp_loss(pred, target, "mse", "focused")[1]["quality"] == pytest.approx(60 / 64)
+    # Angle and width terms as in the focused mode.
+    assert bal["cos2"] == foc["cos2"] and bal["width"] == foc["width"]
+
+
 def test_precision_resolution():
     from semba.inference import resolve_precision
 

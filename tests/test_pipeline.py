@@ -53,6 +53,31 @@ def test_config_errors_name_the_option():
         AttackConfig.from_dict({"preset": "huge"})
     with pytest.raises(ConfigError, match="position mode"):
         AttackConfig.from_dict({"positions": "corner"})
+    with pytest.raises(ConfigError, match="zoom-min"):
+        AttackConfig.from_dict({"zoom_min": 1.5})
+
+
+def test_run_made_before_an_option_existed_still_resumes(tmp_path):
+    from semba.attack.pipeline import AttackRun
+
+    cfg = AttackConfig.from_dict({"preset": "smoke"})
+    AttackRun(cfg, tmp_path, progress=False)
+    old = json.loads((tmp_path / "attack.json").read_text())
+    del old["zoom_min"]  # as written before the option was added
+    (tmp_path / "attack.json").write_text(json.dumps(old))
+    AttackRun(cfg, tmp_path, progress=False)  # the missing option takes its default
+    import pytest
+
+    from semba.config import ConfigError
+
+    with pytest.raises(ConfigError, match="zoom_min"):
+        AttackRun(AttackConfig.from_dict({"preset": "smoke", "zoom_min": 1.0}), tmp_path, progress=False)
+
+
+def test_zoom_option_reaches_training():
+    cfg = AttackConfig.from_dict({"preset": "smoke", "zoom_min": 1.0})
+    assert cfg.train_cfg().input_cfg.zoom_range == (1.0, 1.0)
+    assert AttackConfig.from_dict({"preset": "smoke"}).train_cfg().input_cfg.zoom_range == (0.5, 1.0)
 
 
 def test_synth_options_reach_the_generator(tmp_path):

@@ -174,7 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default="auto")
     p.add_argument("--precision", choices=["auto", "fp32", "bf16", "fp16"], default="auto",
                    help="auto: fp16 on cuda, bf16 on CPUs with bf16 units, fp32 otherwise")
-    p.add_argument("--loss", choices=["published", "focused"], default="published",
+    p.add_argument("--loss", choices=["published", "focused", "balanced"], default="published",
                    help="focused: angle and width losses over labelled pixels only (learns far faster)")
     p.add_argument("--out", required=True, help="run folder")
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")

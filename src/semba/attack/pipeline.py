@@ -63,6 +63,8 @@ class AttackConfig:
     lr: float = 1e-3
     lr_schedule: str = "constant"  # or cosine (see TrainConfig)
     loss: str = "published"  # "focused" in the cpu and smoke presets (see semba.models.base.grasp_loss)
+    # Smallest training zoom (crop side fraction); 1.0 trains at the test scale only (see TrainConfig).
+    zoom_min: float = 0.5
     precision: str = "auto"
     seed: int = 0
     test_fraction: float = 0.1
@@ -103,6 +105,7 @@ class AttackConfig:
             merged["synth"] = {**base.synth, **merged["synth"]}
         cfg = cls(**merged)
         PoisonConfig(**cfg.poison)  # checks the poison options now, not after training
+        cfg.train_cfg()  # and the training options
         for name in ("shortcut", "longcut"):
             v = getattr(cfg, name)
             if v is not None:
@@ -135,6 +138,7 @@ class AttackConfig:
         return TrainConfig(model=self.model, modality=self.modality, channel_size=self.channel_size,
                            epochs=self.epochs, batch_size=self.batch_size, input_size=self.input_size,
                            crop_size=self.crop_size, lr=self.lr, lr_schedule=self.lr_schedule, seed=self.seed,
+                           zoom_min=self.zoom_min,
                            test_fraction=self.test_fraction, workers=self.workers, loss_mode=self.loss, precision=self.precision)
 
 
@@ -175,7 +179,8 @@ class AttackRun:
         cpath = self.out / "attack.json"
         cdict = json.loads(json.dumps(asdict(cfg)))
         if cpath.exists():
-            old = json.loads(cpath.read_text())
+            # Options added since a run was made take their defaults (which keep the old behaviour).
+            old = {**json.loads(json.dumps(asdict(AttackConfig()))), **json.loads(cpath.read_text())}
             if old != cdict:
                 diff = sorted(k for k in cdict if old.get(k) != cdict[k])
                 raise ConfigError(f"{self.out} holds an attack run with other settings ({', '.join(diff)}); "

@@ -162,5 +162,5 @@ def add_defence_commands(sub) -> None:
     q.add_argument("--epochs", type=int, default=20)
     q.add_argument("--input-size", type=int, default=96)
     q.add_argument("--crop-size", type=int, default=240)
-    q.add_argument("--loss", choices=["published", "focused"], default="focused")
+    q.add_argument("--loss", choices=["published", "focused", "balanced"], default="focused")
     q.add_argument("--isolate-ratio", type=float, default=0.05)

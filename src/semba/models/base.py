@@ -53,7 +53,7 @@ class GraspNet(nn.Module):
         return out
 
 
-LOSS_MODES = ("published", "focused")
+LOSS_MODES = ("published", "focused", "balanced")
 
 
 def grasp_loss(pred: torch.Tensor, target: torch.Tensor, kind: str, mode: str = "published"
@@ -65,14 +65,22 @@ def grasp_loss(pred: torch.Tensor, target: torch.Tensor, kind: str, mode: str = 
     inside grasp rectangles only. Outside them these maps mean nothing, and averaging
     over the whole image shrinks their gradients by the (small) labelled fraction, so
     angles are learned only after tens of thousands of steps; focused, a few hundred.
+    mode="balanced": as focused, and the quality loss is the mean over labelled pixels plus
+    the mean over the rest. Labelled pixels are a few percent of an image, so averaged
+    together the map first learns to be near zero everywhere and its peaks stay low for
+    many epochs (max ~0.1 after 40 cpu-preset epochs); balanced, peaks reach their targets.
     """
     fn = {"mse": F.mse_loss, "smooth_l1": F.smooth_l1_loss}[kind]
     if mode == "published":
         parts = [fn(pred[:, k], target[:, k]) for k in range(4)]
-    elif mode == "focused":
+    elif mode in ("focused", "balanced"):
         w = (target[:, 0] > 0).float()
         n = w.sum().clamp_min(1.0)
-        parts = [fn(pred[:, 0], target[:, 0])]
+        if mode == "focused":
+            parts = [fn(pred[:, 0], target[:, 0])]
+        else:
+            q = fn(pred[:, 0], target[:, 0], reduction="none")
+            parts = [(q * w).sum() / n + (q * (1 - w)).sum() / (1 - w).sum().clamp_min(1.0)]
         parts += [(fn(pred[:, k], target[:, k], reduction="none") * w).sum() / n for k in (1, 2, 3)]
     else:
         raise ValueError(f"loss mode must be one of {LOSS_MODES}, got {mode!r}")

@@ -44,6 +44,7 @@ from ..data.torch_dataset import GraspTorchDataset
 from ..inference import Predictor, autocast, evaluate, pick_device, resolve_precision
 from ..jsonio import write_json
 from ..models import ModelSpec, build_model, grasp_loss
+from ..models.base import LOSS_MODES
 from ..models.checkpoint import save_checkpoint
 from ..models.registry import canonical
 
@@ -98,6 +99,10 @@ class TrainConfig:
             raise ConfigError(f"--lr must be positive, got {self.lr}")
         if self.workers < 0:
             raise ConfigError(f"--workers must be >= 0, got {self.workers}")
+        if self.loss_mode not in LOSS_MODES:
+            raise ConfigError(f"--loss must be one of {LOSS_MODES}, got {self.loss_mode!r}")
+        if not (isinstance(self.zoom_min, (int, float)) and 0 < self.zoom_min <= 1):
+            raise ConfigError(f"--zoom-min must be in (0, 1], got {self.zoom_min!r}")
         if self.lr_schedule not in LR_SCHEDULES:
             raise ConfigError(f"--lr-schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
 
