@@ -93,3 +93,17 @@ def test_synth_options_reach_the_generator(tmp_path):
     bad = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 4, "blobs": 3}})
     with pytest.raises(ConfigError, match="synth"):
         AttackRun(bad, tmp_path / "b", progress=False).dataset()
+
+
+def test_demo_config_is_valid_at_a_paper_rate():
+    from importlib import resources
+    from pathlib import Path
+
+    import yaml
+
+    text = resources.files("semba").joinpath("configs/demo.yaml").read_text()
+    cfg = AttackConfig.from_dict(yaml.safe_load(text))
+    assert cfg.poison["rate"] in (0.0004, 0.002, 0.01, 0.05, 0.25, 0.9)  # SPEC 7, Table VIII
+    assert cfg.model == "grconvnet" and cfg.modality == "rgbd" and cfg.dataset == "synth"
+    repo_copy = Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"
+    assert repo_copy.read_text() == text  # the README points users at configs/demo.yaml
