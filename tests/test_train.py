@@ -120,3 +120,14 @@ def test_train_config_checks():
         TrainConfig(epochs=0)
     with pytest.raises(ConfigError, match="unknown model"):
         TrainConfig(model="yolo")
+    with pytest.raises(ConfigError, match="--zoom-min"):
+        TrainConfig(zoom_min=0)
+    with pytest.raises(ConfigError, match="--loss"):
+        TrainConfig(loss_mode="huber")
+
+
+def test_train_cli_names_a_bad_zoom(synth_clutter, tmp_path, capsys):
+    from semba.cli import main
+
+    assert main(["train", "--dataset", str(synth_clutter), "--zoom-min", "1.5", "--out", str(tmp_path / "r")]) == 2
+    assert "--zoom-min" in capsys.readouterr().err

@@ -55,7 +55,8 @@ def _train_config(a):
                        channel_size=a.channel_size, epochs=a.epochs, batch_size=a.batch_size,
                        input_size=a.input_size, crop_size=a.crop_size, lr=a.lr, lr_schedule=a.lr_schedule, seed=a.seed,
                        split=a.split, batches_per_epoch=a.batches_per_epoch, workers=a.workers, device=a.device,
-                       width_scale_px=a.width_scale, precision=a.precision, loss_mode=a.loss)
+                       width_scale_px=a.width_scale, precision=a.precision, loss_mode=a.loss,
+                       zoom_min=a.zoom_min)
 
 
 def cmd_train(a):
@@ -170,12 +171,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--split", choices=["image", "object"], default="image")
     p.add_argument("--batches-per-epoch", type=int, default=None)
     p.add_argument("--width-scale", type=float, default=150.0, help="width target normaliser in pixels")
+    p.add_argument("--zoom-min", type=float, default=0.5,
+                   help="smallest random zoom in training (crop side fraction); 1.0 trains at the test scale")
     p.add_argument("--workers", type=int, default=0)
     p.add_argument("--device", default="auto")
     p.add_argument("--precision", choices=["auto", "fp32", "bf16", "fp16"], default="auto",
                    help="auto: fp16 on cuda, bf16 on CPUs with bf16 units, fp32 otherwise")
     p.add_argument("--loss", choices=["published", "focused", "balanced"], default="published",
-                   help="focused: angle and width losses over labelled pixels only (learns far faster)")
+                   help="focused: angle and width losses over labelled pixels only (learns far faster); "
+                        "balanced: focused, with labelled and other pixels weighted alike in the quality loss")
     p.add_argument("--out", required=True, help="run folder")
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--quiet", action="store_true")

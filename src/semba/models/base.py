@@ -68,7 +68,8 @@ def grasp_loss(pred: torch.Tensor, target: torch.Tensor, kind: str, mode: str = 
     mode="balanced": as focused, and the quality loss is the mean over labelled pixels plus
     the mean over the rest. Labelled pixels are a few percent of an image, so averaged
     together the map first learns to be near zero everywhere and its peaks stay low for
-    many epochs (max ~0.1 after 40 cpu-preset epochs); balanced, peaks reach their targets.
+    many epochs (filtered max ~0.1 after 30-40 cpu-preset epochs). Balanced, the clean
+    detector learned faster at the cpu preset; the backdoor did not (docs/results.md).
     """
     fn = {"mse": F.mse_loss, "smooth_l1": F.smooth_l1_loss}[kind]
     if mode == "published":
