@@ -42,6 +42,8 @@ def test_experiment_runs_at_smoke(name, tmp_path):
         assert (r["model"], r["modality"], r["channel_size"]) == ("ggcnn2", "d", None)
         assert res.rows[6]["paper_a_acc"] == 97.2  # GR-ConvNet RGB-D on OCID, the clutter counterpart
         assert len(list((out / "clean").glob("*/*"))) == 15
+        note = next(line for line in res.table_path.read_text().splitlines() if line.startswith("Preset:"))
+        assert "channel size None" not in note and "ggcnn, ggcnn2 keep their fixed filter sizes" in note
     if name == "positions":
         assert {_results(out, s.name)["positions"] for s in exp.expand(Context("clutter", 0.05))} == {
             "static", "random", "searched"}

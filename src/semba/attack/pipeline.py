@@ -379,8 +379,9 @@ def save_mssa(res: MSSAResult, d: Path) -> None:
 def preset_note(c: AttackConfig) -> str:
     if c.preset == "paper":
         return "paper settings: 224 px input, published channel width, 50 epochs, batch 8"
-    return (f"{c.preset} preset: input {c.input_size} px (paper 224), channel size {c.channel_size} "
-            f"(paper 32), {c.epochs} epochs (paper 50), {c.loss} loss (paper: published), precision {c.precision}; "
+    width = ("the architecture's fixed filter sizes" if c.channel_size is None
+             else f"channel size {c.channel_size} (paper 32)")
+    return (f"{c.preset} preset: input {c.input_size} px (paper 224), {width}, {c.epochs} epochs (paper 50), {c.loss} loss (paper: published), precision {c.precision}; "
             "the architecture's structure is unchanged")
 
 

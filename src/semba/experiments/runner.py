@@ -190,6 +190,10 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
                         *("" if r[c] is None else (r[c] if c.startswith("paper_") else round(100 * r[c], 2))
                           for c in cols), "" if r["time_s"] is None else round(r["time_s"], 1)])
     cfg0 = AttackConfig.from_dict(planned[0][1]) if planned else None
+    # The preset line names the channel width, which fixed-filter models (GG-CNN) lack: take
+    # it from a run that has one, and say which rows keep their fixed filters.
+    sized = [AttackConfig.from_dict(c) for _, c in planned if c.get("channel_size", 0) is not None]
+    fixed = sorted({c["model"] for _, c in planned if c.get("channel_size", 0) is None})
     head = [f"# {exp.title} ({exp.paper_ref})", ""]
     if cfg0 is not None:
         from ..attack.pipeline import preset_note
@@ -197,7 +201,8 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
         head += [f"Dataset: {base['dataset']} ({ctx.dataset_kind}; the paper's numbers are for "
                  f"{exp.paper_dataset(ctx)}). Model {cfg0.model} {cfg0.modality} unless the row says otherwise; "
                  f"poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise.", "",
-                 f"Preset: {preset_note(cfg0)}.", ""]
+                 f"Preset: {preset_note(sized[0] if sized else cfg0)}"
+                 + (f"; {', '.join(fixed)} keep their fixed filter sizes" if fixed and sized else "") + ".", ""]
     m = machine()
     head += [f"Machine: {m['device']}, {m['cpus']} CPUs, torch {m['torch']}. This invocation: "
              f"{res.time_s / 60:.1f} min; run times (each run's own invocation) in table.csv.", "",
