@@ -381,7 +381,8 @@ def preset_note(c: AttackConfig) -> str:
         return "paper settings: 224 px input, published channel width, 50 epochs, batch 8"
     width = ("the architecture's fixed filter sizes" if c.channel_size is None
              else f"channel size {c.channel_size} (paper 32)")
-    return (f"{c.preset} preset: input {c.input_size} px (paper 224), {width}, {c.epochs} epochs (paper 50), {c.loss} loss (paper: published), precision {c.precision}; "
+    return (f"{c.preset} preset: input {c.input_size} px (paper 224), {width}, {c.epochs} epochs (paper 50), "
+            f"{c.loss} loss (paper: published), precision {c.precision}; "
             "the architecture's structure is unchanged")
 
 
