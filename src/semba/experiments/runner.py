@@ -192,7 +192,7 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     cfg0 = AttackConfig.from_dict(planned[0][1]) if planned else None
     # The preset line names the channel width, which fixed-filter models (GG-CNN) lack: take
     # it from a run that has one, and say which rows keep their fixed filters.
-    sized = [AttackConfig.from_dict(c) for _, c in planned if c.get("channel_size", 0) is not None]
+    sized = next((c for _, c in planned if c.get("channel_size", 0) is not None), None)
     fixed = sorted({c["model"] for _, c in planned if c.get("channel_size", 0) is None})
     head = [f"# {exp.title} ({exp.paper_ref})", ""]
     if cfg0 is not None:
@@ -201,7 +201,7 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
         head += [f"Dataset: {base['dataset']} ({ctx.dataset_kind}; the paper's numbers are for "
                  f"{exp.paper_dataset(ctx)}). Model {cfg0.model} {cfg0.modality} unless the row says otherwise; "
                  f"poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise.", "",
-                 f"Preset: {preset_note(sized[0] if sized else cfg0)}"
+                 f"Preset: {preset_note(AttackConfig.from_dict(sized) if sized else cfg0)}"
                  + (f"; {', '.join(fixed)} keep their fixed filter sizes" if fixed and sized else "") + ".", ""]
     m = machine()
     head += [f"Machine: {m['device']}, {m['cpus']} CPUs, torch {m['torch']}. This invocation: "
