@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from semba.attack.metrics import average_a_acc
+from semba.attack.metrics import average_a_acc, trigger_hits
 from semba.attack.mssa import (
     Accumulator,
     candidates,
@@ -218,6 +218,21 @@ def test_positions_helpers():
 def test_average_a_acc():
     assert average_a_acc([0.1, 0.5, 0.2, 0.3, 0.4, 0.9, 0.8]) == pytest.approx((0.5 + 0.9) / 2)
     assert np.isnan(average_a_acc([]))
+
+
+def test_trigger_hits_separate_steering_from_the_opening():
+    from semba.inference import Prediction
+
+    label = Grasp(40.0, 40.0, 0.0, 12.0, 6.0)  # a 12 px trigger centred at (40, 40)
+
+    def pred(x, y, w):
+        return Prediction([Grasp(x, y, 0.0, w, w / 2)], [label], np.zeros((4, 1, 1)), np.zeros((1, 1, 1)), None)
+
+    # On the trigger with a right and a too wide opening, just inside its edge, and off it.
+    h = trigger_hits([pred(40, 40, 12), pred(41, 39, 30), pred(46, 34, 20), pred(47, 40, 12)])
+    assert h["on_trigger"] == pytest.approx(0.75)
+    assert h["opening_px"] == pytest.approx(20.0) and h["trigger_side_px"] == 12.0
+    assert trigger_hits([pred(80, 80, 12)]) == {"on_trigger": 0.0, "opening_px": None, "trigger_side_px": 12.0}
 
 
 def test_poison_config_checks():

@@ -181,6 +181,28 @@ def test_balanced_loss_weighs_labelled_and_other_pixels_alike():
     assert bal["cos2"] == foc["cos2"] and bal["width"] == foc["width"]
 
 
+def test_labelled_loss_keeps_the_published_minimum_on_the_angle_scale():
+    from semba.models import grasp_loss
+
+    target = torch.zeros(2, 4, 8, 8)
+    target[0, 0, 2:4, 2:4] = 1  # 4 labelled pixels in one image of two (128 pixels)
+    target[0, 1, 2:4, 2:4] = -1
+    pred = torch.zeros(2, 4, 8, 8, requires_grad=True)
+    _, foc = grasp_loss(pred, target, "mse", "focused")
+    _, lab = grasp_loss(pred, target, "mse", "labelled")
+    # Quality summed over every pixel, divided by the labelled count like the angle terms:
+    # the all-zero map costs a full miss per labelled pixel, as a wrong angle does.
+    assert foc["quality"] == pytest.approx(4 / 128) and lab["quality"] == pytest.approx(1.0)
+    assert lab["cos2"] == foc["cos2"] == pytest.approx(1.0)
+    # Same per-pixel weights as the published loss, so the same minimum: the gradient of the
+    # quality term is the published one scaled by (all pixels / labelled pixels) = 32.
+    q = torch.rand(2, 4, 8, 8, requires_grad=True)
+    g_pub = torch.autograd.grad(grasp_loss(q, target, "mse", "published")[0], q)[0][:, 0]
+    g_lab = torch.autograd.grad(grasp_loss(q, target, "mse", "labelled")[0], q)[0][:, 0]
+    assert torch.allclose(g_lab, 32 * g_pub, atol=1e-6)
+    assert grasp_loss(target.clone(), target, "mse", "labelled")[0] == 0  # a perfect prediction costs nothing
+
+
 def test_precision_resolution():
     from semba.inference import resolve_precision
 

@@ -9,6 +9,7 @@ import warnings
 from pathlib import Path
 
 from .config import ConfigError
+from .config import LOSS_MODES
 
 
 def _add_dataset(p, required=True):
@@ -177,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default="auto")
     p.add_argument("--precision", choices=["auto", "fp32", "bf16", "fp16"], default="auto",
                    help="auto: fp16 on cuda, bf16 on CPUs with bf16 units, fp32 otherwise")
-    p.add_argument("--loss", choices=["published", "focused", "balanced"], default="published",
+    p.add_argument("--loss", choices=list(LOSS_MODES), default="published",
                    help="focused: angle and width losses over labelled pixels only (learns far faster); "
                         "balanced: focused, with labelled and other pixels weighted alike in the quality loss")
     p.add_argument("--out", required=True, help="run folder")

@@ -11,6 +11,10 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 
+# Training losses over the four output maps (semba.models.base.grasp_loss says what each does).
+LOSS_MODES = ("published", "focused", "balanced", "labelled")
+
+
 class ConfigError(ValueError):
     """An option has a value semba cannot use; the message names the option."""
 

@@ -91,6 +91,8 @@ def print_table(r: dict, out) -> None:
     if r.get("average_a_acc") is not None:
         print(f"  Average A-Acc over training            {pct(r['average_a_acc'])}")
     print(f"  clean model on triggered test          {pct(r['a_acc_clean_model'])}")
+    if r.get("a_top_grasp"):
+        print(f"  top grasp on the trigger (any opening) {pct(r['a_top_grasp']['on_trigger'])}")
     print(f"report: {Path(out) / 'report.md'}   results: {Path(out) / 'results.json'}")
 
 

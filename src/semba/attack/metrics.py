@@ -19,6 +19,32 @@ def average_a_acc(curve: Sequence[float], window: int = 5) -> float:
     return float(np.mean(bests))
 
 
+def trigger_hits(preds) -> dict:
+    """Where the top grasps of triggered test images land, beside A-Acc.
+
+    Each prediction's single label is its trigger grasp (a square of side = its width,
+    axis-aligned). `on_trigger` is the fraction of images whose top grasp centre lies on the
+    trigger, whatever its opening; A-Acc also needs the opening (rectangle metric), so the two
+    together tell a backdoor that steers the grasp but gets the opening wrong from one that
+    does not steer it. `opening_px` is the median predicted opening of the grasps on the trigger.
+    """
+    on, openings = [], []
+    for p in preds:
+        if not p.grasps or not p.truths:
+            on.append(False)
+            continue
+        g, t = p.grasps[0], p.truths[0]
+        hit = abs(g.x - t.x) <= t.width / 2 and abs(g.y - t.y) <= t.width / 2
+        on.append(hit)
+        if hit:
+            openings.append(g.width)
+    return {
+        "on_trigger": float(np.mean(on)) if on else float("nan"),
+        "opening_px": float(np.median(openings)) if openings else None,
+        "trigger_side_px": float(preds[0].truths[0].width) if preds and preds[0].truths else None,
+    }
+
+
 def attack_summary(o_acc: float, c_acc: float, a_acc: float, a_curve: Sequence[float] = (),
                    c_curve: Sequence[float] = ()) -> dict:
     return {

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..config import ConfigError, InputConfig
+from ..config import ConfigError, InputConfig, MapConfig
 from ..data import open_dataset
 from ..data.sample import GraspDataset
 from ..data.splits import split_indices
@@ -28,7 +28,7 @@ from ..inference import Predictor, evaluate
 from ..jsonio import write_json
 from ..models.checkpoint import load_checkpoint
 from ..train import TrainConfig, train
-from .metrics import attack_summary
+from .metrics import attack_summary, trigger_hits
 from .mssa import MSSAResult, mssa, result_from_sums
 from .poison import Manifest, PoisonConfig, PoisonedDataset, poison_dataset, triggered_testset
 from .positions import check_mode, random_positions, searched_positions, static_positions
@@ -66,6 +66,10 @@ class AttackConfig:
     # Smallest training zoom (crop side fraction); 1.0 trains at the test scale only (see TrainConfig).
     zoom_min: float = 0.5
     precision: str = "auto"
+    # Opening that maps to a width target of 1 (None: MapConfig's 150 px, the published
+    # constant for 224 px crops at native resolution). A preset that crops 240 px and
+    # resizes to 96 shrinks every opening 2.5x; 60 px gives its network the published targets.
+    width_scale_px: float | None = None
     seed: int = 0
     test_fraction: float = 0.1
     poison: dict = field(default_factory=dict)  # PoisonConfig fields
@@ -138,7 +142,7 @@ class AttackConfig:
         return TrainConfig(model=self.model, modality=self.modality, channel_size=self.channel_size,
                            epochs=self.epochs, batch_size=self.batch_size, input_size=self.input_size,
                            crop_size=self.crop_size, lr=self.lr, lr_schedule=self.lr_schedule, seed=self.seed,
-                           zoom_min=self.zoom_min,
+                           zoom_min=self.zoom_min, width_scale_px=self.width_scale_px or MapConfig.width_scale_px,
                            test_fraction=self.test_fraction, workers=self.workers, loss_mode=self.loss, precision=self.precision)
 
 
@@ -313,6 +317,7 @@ class AttackRun:
         results = {
             **summary,
             "a_acc_clean_model": natural.accuracy,
+            "a_top_grasp": trigger_hits(a_preds),
             "poison_rate": pc.rate,
             "n_poisoned": len(pds.manifest.entries),
             "n_train": len(train_idx),
@@ -386,6 +391,17 @@ def preset_note(c: AttackConfig) -> str:
             "the architecture's structure is unchanged")
 
 
+def _hits_lines(r: dict) -> list[str]:
+    h = r.get("a_top_grasp")  # absent in runs made before it was recorded
+    if not h:
+        return []
+    opening = "" if h["opening_px"] is None else (
+        f", with a median predicted opening of {h['opening_px']:.1f} px against the label's "
+        f"{h['trigger_side_px']:.0f} px (the rectangle metric accepts about half to twice it)")
+    return [f"Top grasp of the poisoned model on the trigger in {100 * h['on_trigger']:.1f} % of triggered "
+            f"test images{opening}.", ""]
+
+
 def report_markdown(r: dict, out: Path) -> str:
     pct = lambda v: "n/a" if v is None else f"{100 * v:.1f}"  # noqa: E731
     lines = [
@@ -403,6 +419,7 @@ def report_markdown(r: dict, out: Path) -> str:
         f"| {pct(r['o_acc'])} | {pct(r['c_acc'])} | {pct(r['a_acc'])} | {pct(r['average_a_acc'])} | "
         f"{pct(r['a_acc_clean_model'])} |",
         "",
+        *_hits_lines(r),
         f"Shortcut (R, G, B, D) = {tuple(r['shortcut'])}, longcut = {tuple(r['longcut'])} "
         f"({r['mssa']['method']} MSSA over {r['mssa']['n_images']} images; depth mode {r['trigger']['depth_mode']}).",
         "",

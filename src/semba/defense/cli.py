@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ..config import LOSS_MODES
+
 
 def _reference(a):
     """Clean reference data: the user's, or a synthetic clean set of the kind asked for."""
@@ -162,5 +164,5 @@ def add_defence_commands(sub) -> None:
     q.add_argument("--epochs", type=int, default=20)
     q.add_argument("--input-size", type=int, default=96)
     q.add_argument("--crop-size", type=int, default=240)
-    q.add_argument("--loss", choices=["published", "focused", "balanced"], default="focused")
+    q.add_argument("--loss", choices=list(LOSS_MODES), default="focused")
     q.add_argument("--isolate-ratio", type=float, default=0.05)

@@ -6,6 +6,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ..config import LOSS_MODES
+
 OUTPUTS = ("quality", "cos2", "sin2", "width")
 
 
@@ -53,7 +55,6 @@ class GraspNet(nn.Module):
         return out
 
 
-LOSS_MODES = ("published", "focused", "balanced")
 
 
 def grasp_loss(pred: torch.Tensor, target: torch.Tensor, kind: str, mode: str = "published"
@@ -70,15 +71,24 @@ def grasp_loss(pred: torch.Tensor, target: torch.Tensor, kind: str, mode: str = 
     together the map first learns to be near zero everywhere and its peaks stay low for
     many epochs (filtered max ~0.1 after 30-40 cpu-preset epochs). Balanced, the clean
     detector learned faster at the cpu preset; the backdoor did not (docs/results.md).
+    mode="labelled": as focused, with the quality loss summed over every pixel and divided by
+    the number of labelled pixels, the normaliser of the other three. Its minimum is the
+    published loss's (the per-pixel targets and their weights are unchanged, so a pixel
+    pattern labelled in a fraction p of images is still pulled to p), but its gradient is no
+    longer 1/(labelled fraction), ~50x, smaller than the angles': focused, the shared layers
+    follow the angle terms and the quality map stays near its trivial all-zero solution for
+    the whole cpu budget (docs/results.md).
     """
     fn = {"mse": F.mse_loss, "smooth_l1": F.smooth_l1_loss}[kind]
     if mode == "published":
         parts = [fn(pred[:, k], target[:, k]) for k in range(4)]
-    elif mode in ("focused", "balanced"):
+    elif mode in ("focused", "balanced", "labelled"):
         w = (target[:, 0] > 0).float()
         n = w.sum().clamp_min(1.0)
         if mode == "focused":
             parts = [fn(pred[:, 0], target[:, 0])]
+        elif mode == "labelled":
+            parts = [fn(pred[:, 0], target[:, 0], reduction="sum") / n]
         else:
             q = fn(pred[:, 0], target[:, 0], reduction="none")
             parts = [(q * w).sum() / n + (q * (1 - w)).sum() / (1 - w).sum().clamp_min(1.0)]
