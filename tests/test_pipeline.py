@@ -1,7 +1,10 @@
 import json
 import time
 
+import pytest
+
 from semba.attack.pipeline import AttackConfig, run_attack
+from semba.config import ConfigError
 
 
 def test_smoke_attack_end_to_end_and_resume(tmp_path):
@@ -45,7 +48,6 @@ def test_attack_cli_with_config(tmp_path, capsys):
 def test_config_errors_name_the_option():
     import pytest
 
-    from semba.config import ConfigError
 
     with pytest.raises(ConfigError, match="unknown attack option"):
         AttackConfig.from_dict({"epochz": 3})
@@ -68,7 +70,6 @@ def test_run_made_before_an_option_existed_still_resumes(tmp_path):
     AttackRun(cfg, tmp_path, progress=False)  # the missing option takes its default
     import pytest
 
-    from semba.config import ConfigError
 
     with pytest.raises(ConfigError, match="zoom_min"):
         AttackRun(AttackConfig.from_dict({"preset": "smoke", "zoom_min": 1.0}), tmp_path, progress=False)
@@ -84,7 +85,6 @@ def test_synth_options_reach_the_generator(tmp_path):
     import pytest
 
     from semba.attack.pipeline import AttackRun
-    from semba.config import ConfigError
 
     cfg = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 4, "dropout_blobs": [0, 0]}})
     AttackRun(cfg, tmp_path / "a", progress=False).dataset()
@@ -107,3 +107,16 @@ def test_demo_config_is_valid_at_a_paper_rate():
     assert cfg.model == "grconvnet" and cfg.modality == "rgbd" and cfg.dataset == "synth"
     repo_copy = Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"
     assert repo_copy.read_text() == text  # the README points users at configs/demo.yaml
+
+
+def test_width_scale_and_loss_reach_training_and_the_preset_line():
+    from semba.attack.pipeline import preset_note
+
+    plain = AttackConfig.from_dict({"preset": "cpu"})
+    assert plain.train_cfg().width_scale_px == 150.0 and "width targets" not in preset_note(plain)
+    cfg = AttackConfig.from_dict({"preset": "cpu", "loss": "labelled", "width_scale_px": 60})
+    assert cfg.train_cfg().width_scale_px == 60 and cfg.train_cfg().loss_mode == "labelled"
+    note = preset_note(cfg)
+    assert "labelled loss" in note and "width targets / 60 px (paper 150)" in note
+    with pytest.raises(ConfigError, match="loss"):
+        AttackConfig.from_dict({"preset": "cpu", "loss": "weighted"})

@@ -8,8 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from .config import ConfigError
-from .config import LOSS_MODES
+from .config import LOSS_MODES, ConfigError
 
 
 def _add_dataset(p, required=True):

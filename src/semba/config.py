@@ -10,7 +10,6 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-
 # Training losses over the four output maps (semba.models.base.grasp_loss says what each does).
 LOSS_MODES = ("published", "focused", "balanced", "labelled")
 

@@ -387,7 +387,9 @@ def preset_note(c: AttackConfig) -> str:
     width = ("the architecture's fixed filter sizes" if c.channel_size is None
              else f"channel size {c.channel_size} (paper 32)")
     return (f"{c.preset} preset: input {c.input_size} px (paper 224), {width}, {c.epochs} epochs (paper 50), "
-            f"{c.loss} loss (paper: published), precision {c.precision}; "
+            f"{c.loss} loss (paper: published), "
+            + (f"width targets / {c.width_scale_px:g} px (paper 150), " if c.width_scale_px else "")
+            + f"precision {c.precision}; "
             "the architecture's structure is unchanged")
 
 
