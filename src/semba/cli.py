@@ -179,7 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="auto: fp16 on cuda, bf16 on CPUs with bf16 units, fp32 otherwise")
     p.add_argument("--loss", choices=list(LOSS_MODES), default="published",
                    help="focused: angle and width losses over labelled pixels only (learns far faster); "
-                        "balanced: focused, with labelled and other pixels weighted alike in the quality loss")
+                        "balanced: focused, with labelled and other pixels weighted alike in the quality loss; "
+                        "labelled: focused, with the quality loss on the same per-labelled-pixel scale")
     p.add_argument("--out", required=True, help="run folder")
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--quiet", action="store_true")
