@@ -120,3 +120,6 @@ def test_width_scale_and_loss_reach_training_and_the_preset_line():
     assert "labelled loss" in note and "width targets / 60 px (paper 150)" in note
     with pytest.raises(ConfigError, match="loss"):
         AttackConfig.from_dict({"preset": "cpu", "loss": "weighted"})
+    for bad in (0, -60, "wide"):
+        with pytest.raises(ConfigError, match="width_scale_px"):
+            AttackConfig.from_dict({"preset": "cpu", "width_scale_px": bad})

@@ -109,6 +109,11 @@ class AttackConfig:
             merged["synth"] = {**base.synth, **merged["synth"]}
         cfg = cls(**merged)
         PoisonConfig(**cfg.poison)  # checks the poison options now, not after training
+        if cfg.width_scale_px is not None:
+            try:
+                MapConfig(width_scale_px=cfg.width_scale_px)
+            except (ConfigError, TypeError):
+                raise ConfigError(f"width_scale_px must be a positive number of pixels, got {cfg.width_scale_px!r}") from None
         cfg.train_cfg()  # and the training options
         for name in ("shortcut", "longcut"):
             v = getattr(cfg, name)
@@ -139,10 +144,11 @@ class AttackConfig:
         return PoisonConfig(**{"seed": self.seed, **self.poison})
 
     def train_cfg(self) -> TrainConfig:
+        width_scale = MapConfig.width_scale_px if self.width_scale_px is None else self.width_scale_px
         return TrainConfig(model=self.model, modality=self.modality, channel_size=self.channel_size,
                            epochs=self.epochs, batch_size=self.batch_size, input_size=self.input_size,
                            crop_size=self.crop_size, lr=self.lr, lr_schedule=self.lr_schedule, seed=self.seed,
-                           zoom_min=self.zoom_min, width_scale_px=self.width_scale_px or MapConfig.width_scale_px,
+                           zoom_min=self.zoom_min, width_scale_px=width_scale,
                            test_fraction=self.test_fraction, workers=self.workers, loss_mode=self.loss, precision=self.precision)
 
 
@@ -388,7 +394,7 @@ def preset_note(c: AttackConfig) -> str:
              else f"channel size {c.channel_size} (paper 32)")
     return (f"{c.preset} preset: input {c.input_size} px (paper 224), {width}, {c.epochs} epochs (paper 50), "
             f"{c.loss} loss (paper: published), "
-            + (f"width targets / {c.width_scale_px:g} px (paper 150), " if c.width_scale_px else "")
+            + (f"width targets / {c.width_scale_px:g} px (paper 150), " if c.width_scale_px is not None else "")
             + f"precision {c.precision}; "
             "the architecture's structure is unchanged")
 
