@@ -55,8 +55,6 @@ class GraspNet(nn.Module):
         return out
 
 
-
-
 def grasp_loss(pred: torch.Tensor, target: torch.Tensor, kind: str, mode: str = "published"
                ) -> tuple[torch.Tensor, dict[str, float]]:
     """Sum over the four maps of the per-map loss ('mse' or 'smooth_l1').
