@@ -109,11 +109,6 @@ class AttackConfig:
             merged["synth"] = {**base.synth, **merged["synth"]}
         cfg = cls(**merged)
         PoisonConfig(**cfg.poison)  # checks the poison options now, not after training
-        if cfg.width_scale_px is not None:
-            try:
-                MapConfig(width_scale_px=cfg.width_scale_px)
-            except (ConfigError, TypeError):
-                raise ConfigError(f"width_scale_px must be a positive number of pixels, got {cfg.width_scale_px!r}") from None
         cfg.train_cfg()  # and the training options
         for name in ("shortcut", "longcut"):
             v = getattr(cfg, name)

@@ -103,6 +103,9 @@ class TrainConfig:
             raise ConfigError(f"--loss must be one of {LOSS_MODES}, got {self.loss_mode!r}")
         if not (isinstance(self.zoom_min, (int, float)) and 0 < self.zoom_min <= 1):
             raise ConfigError(f"--zoom-min must be in (0, 1], got {self.zoom_min!r}")
+        w = self.width_scale_px
+        if isinstance(w, bool) or not isinstance(w, (int, float)) or not (w > 0 and math.isfinite(w)):
+            raise ConfigError(f"width_scale_px (--width-scale) must be a positive number of pixels, got {w!r}")
         if self.lr_schedule not in LR_SCHEDULES:
             raise ConfigError(f"--lr-schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
 
