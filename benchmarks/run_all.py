@@ -22,12 +22,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "data"
 
-# Published reference figures (same kind of machine: 2 cores, CPU).
+# The published GR-ConvNet code measured on this machine kind (2 CPU cores), 2026-12-15, in the
+# same session as semba's own benchmark run.
 PUBLISHED = {
-    "sample_prep_ms": 47.6,  # GR-ConvNet's Cornell loader, one augmented 224 px sample
-    "train_sps_c16": 4.7,  # GR-ConvNet training samples/s, 224 px, batch 8, channel size 16
-    "train_sps_c32": 1.41,
-    "infer_ms_c16": 94.5,  # load, prepare, forward, post-process; channel size 16
+    "sample_prep_ms": 52.4,  # GR-ConvNet's Cornell loader, one augmented 224 px sample
+    "train_sps_c16": 6.73,  # GR-ConvNet training samples/s, 224 px, batch 8, 2 loader workers, channel size 16
+    "train_sps_c32": 2.45,
+    "infer_ms_c16": 80.6,  # load, prepare, forward, post-process; channel size 16
 }
 TARGETS = {"synth_scenes_per_s": 50, "sample_prep_speedup": 3.0, "train_speedup": 1.5, "infer_speedup": 1.3,
            "mssa_vs_oracle": 20.0, "mssa_vs_read": 1.25, "poison_images_per_s": 500, "sim_trials_per_s_per_core": 5.0}
@@ -96,7 +97,7 @@ def bench_train_infer(quick):
     ds = cornell()
     if ds is None:
         return {"note": "shared/data/cornell not found"}
-    from semba.inference import autocast, resolve_precision
+    from semba.device import autocast, resolve_precision
 
     res = {}
     steps = 3 if quick else 8

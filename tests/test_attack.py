@@ -13,7 +13,7 @@ from semba.attack.mssa import (
     result_from_sums,
     scores_from_sums,
 )
-from semba.attack.poison import PoisonConfig, PoisonedDataset, poison_dataset, triggered_testset, write_poisoned
+from semba.attack.poison import PoisonConfig, poison_dataset, triggered_testset, write_poisoned
 from semba.attack.positions import clamp_centre, random_positions, static_positions
 from semba.attack.trigger import Trigger
 from semba.config import ConfigError, InputConfig
@@ -88,7 +88,7 @@ def test_mssa_finds_a_planted_rare_value():
 def test_mssa_cli_json(synth_clutter, capsys):
     from semba.cli import main
 
-    assert main(["mssa", "--dataset", str(synth_clutter), "--modality", "rgbd", "--input-size", "32",
+    assert main(["mssa", "--dataset", str(synth_clutter), "--input-size", "32",
                  "--crop-size", "240", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["shortcut"]) == 4 and set(out["shortcut"]) <= {0, 1}
@@ -212,7 +212,17 @@ def test_positions_helpers():
     assert clamp_centre(0, 100, 10, 64) == (5.0, 59.0)
     st = static_positions([3, 4], (1, 1), 8, 64)
     assert st[3] == st[4] == (4.0, 4.0)
-    assert PoisonedDataset  # exported for lazy serving
+    # The registry serves the same strategies by name.
+    from semba.attack.positions import PositionContext, place
+
+    ctx = PositionContext(None, 8, 64, seed=0, shortcut_pixel=(1, 1))
+    assert place("static", ctx, [3, 4]) == st
+    r1, r2 = place("random", ctx, [3, 4]), place("random", ctx, [3, 4])
+    assert r1 == r2 and all(4 <= v <= 60 for c in r1.values() for v in c)
+    with pytest.raises(ConfigError, match="position mode"):
+        place("corner", ctx, [3])
+    with pytest.raises(ConfigError, match="agent"):
+        place("searched", ctx, [3])
 
 
 def test_average_a_acc():

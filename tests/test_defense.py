@@ -109,9 +109,11 @@ def test_strip_gate_statistic(tiny_ckpt, synth_clutter):
     assert gate.pinned(p, s, same) == 1.0  # blending a scene with itself cannot move its peak
     t = gate.calibrate(p, ds, n=6)
     assert 0.0 <= t <= 1.0
-    r = gate.check_input(p, ds[1], ds)
-    assert r["refuse"] == (r["pinned"] > t)
-    assert gate.pinned(p, ds[1], ds) == r["pinned"]  # deterministic
+    # An input whose peak no blend can move (pinned 1.0, as a trigger pins it) is refused
+    # whenever the clean scenes' threshold leaves room below 1; the decision is repeatable.
+    r = gate.check_input(p, s, same)
+    assert r["pinned"] == 1.0 and r["refuse"] == (t < 1.0)
+    assert gate.check_input(p, ds[1], ds) == gate.check_input(p, ds[1], ds)
 
 
 def test_fine_pruning_zeroes_dormant_channels(tiny_ckpt, synth_clutter, tmp_path):
@@ -153,7 +155,9 @@ def test_defence_evaluation_on_a_smoke_attack_run(tmp_path):
     for x in r["data"]:
         assert x["n_poisoned"] >= 1 and 0.0 <= x["recall"] <= 1.0 and 0.0 <= x["fpr"] <= 1.0
     assert r["data"][-1]["positions"].startswith("the run's D'")  # 25 %: the run's own poisoned set
-    assert r["model"]["n_models"] == 2 and 0 <= r["model"]["told_apart"] <= 2
+    rows = {x["kind"]: x for x in r["model"]["rows"]}
+    assert r["model"]["n_models"] == 2 and set(rows) == {"clean", "poisoned"}
+    assert not rows["clean"]["flagged"]  # a clean model is never flagged against a clean reference
     m = r["mitigation"]
     assert set(m) == {"before", "fine_pruning", "abl"} and m["abl"]["isolated"] >= 1
     text = (tmp_path / "ev" / "evaluation.md").read_text()

@@ -61,7 +61,7 @@ def test_experiment_runs_at_smoke(name, tmp_path):
         assert (out / "figures" / "curves.png").exists()
     if name == "poison-modality":
         assert [_results(out, f"poison-{m}")["poison_modality"] for m in ("rgbd", "rgb", "depth")] == [
-            "rgbd", "rgb", "depth"]
+            "rgbd", "rgb", "d"]
 
 
 def test_shortcut_map_on_real_cornell(cornell_dir, tmp_path):
@@ -96,11 +96,11 @@ def test_killed_experiment_resumes_and_skips_finished_runs(tmp_path):
     maxd, mind = _results(out, "max"), _results(out, "min")
     assert maxd["shortcut"][3] == 1 and mind["shortcut"][3] == 0
     # A third call does nothing but rewrite the table.
-    stamps = {p: p.stat().st_mtime_ns for p in out.glob("runs/*/results.json")}
-    t0 = time.perf_counter()
+    watched = [*out.glob("runs/*/results.json"), *out.glob("runs/*/poisoned/last/model.safetensors"),
+               *out.glob("clean/*/*/last/model.safetensors")]
+    stamps = {p: p.stat().st_mtime_ns for p in watched}
     again = run_experiment("depth-values", "smoke", out=out, progress=False)
-    assert time.perf_counter() - t0 < 20
-    assert {p: p.stat().st_mtime_ns for p in out.glob("runs/*/results.json")} == stamps
+    assert {p: p.stat().st_mtime_ns for p in watched} == stamps  # no run trained or finished again
     assert [r["a_acc"] for r in again.rows] == [r["a_acc"] for r in res.rows]
 
 
@@ -135,7 +135,7 @@ def test_bad_options_fail_before_any_work(tmp_path):
         run_experiment("models", "huge", out=tmp_path / "b")
     with pytest.raises(ConfigError, match="executor"):
         run_experiment("depth-values", "smoke", out=tmp_path / "c", executor="slurm")
-    with pytest.raises(ConfigError, match="unknown attack option"):
+    with pytest.raises(ConfigError, match="unknown option.*epochz"):
         run_experiment("depth-values", "smoke", out=tmp_path / "d", base={"epochz": 3})
     with pytest.raises(ConfigError, match="shortcut"):
         run_experiment("depth-values", "smoke", out=tmp_path / "e", base={"shortcut": [0, 2, 0, 1]})

@@ -204,7 +204,7 @@ def test_labelled_loss_keeps_the_published_minimum_on_the_angle_scale():
 
 
 def test_precision_resolution():
-    from semba.inference import resolve_precision
+    from semba.device import resolve_precision
 
     cpu = torch.device("cpu")
     assert resolve_precision("fp32", cpu) == "fp32"

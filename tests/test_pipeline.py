@@ -1,5 +1,4 @@
 import json
-import time
 
 import pytest
 
@@ -18,10 +17,12 @@ def test_smoke_attack_end_to_end_and_resume(tmp_path):
               "figures/triggered_0.png", "poison/manifest.json", "mssa/result.json", "clean/done.json",
               "poisoned/done.json"):
         assert (tmp_path / "run" / f).exists(), f
-    t = time.perf_counter()
+    stamps = {f: (tmp_path / "run" / f).stat().st_mtime_ns for f in
+              ("results.json", "poison/manifest.json", "clean/last/model.safetensors", "poisoned/last/model.safetensors")}
     again = run_attack(cfg, tmp_path / "run", progress=False)
     assert again == json.loads((tmp_path / "run" / "results.json").read_text())
-    assert time.perf_counter() - t < 5  # every stage reused
+    # Every stage reused: nothing was written again.
+    assert stamps == {f: (tmp_path / "run" / f).stat().st_mtime_ns for f in stamps}
     # A killed run: drop the results and the poisoned training's end; it finishes from there.
     (tmp_path / "run" / "results.json").unlink()
     (tmp_path / "run" / "poisoned" / "done.json").unlink()
@@ -49,8 +50,10 @@ def test_config_errors_name_the_option():
     import pytest
 
 
-    with pytest.raises(ConfigError, match="unknown attack option"):
+    with pytest.raises(ConfigError, match="unknown option.*epochz"):
         AttackConfig.from_dict({"epochz": 3})
+    with pytest.raises(ConfigError, match="train.epochz"):
+        AttackConfig.from_dict({"train": {"epochz": 3}})
     with pytest.raises(ConfigError, match="preset"):
         AttackConfig.from_dict({"preset": "huge"})
     with pytest.raises(ConfigError, match="position mode"):
@@ -65,7 +68,7 @@ def test_run_made_before_an_option_existed_still_resumes(tmp_path):
     cfg = AttackConfig.from_dict({"preset": "smoke"})
     AttackRun(cfg, tmp_path, progress=False)
     old = json.loads((tmp_path / "attack.json").read_text())
-    del old["zoom_min"]  # as written before the option was added
+    del old["train"]["zoom_min"]  # as written before the option was added
     (tmp_path / "attack.json").write_text(json.dumps(old))
     AttackRun(cfg, tmp_path, progress=False)  # the missing option takes its default
     import pytest
@@ -77,8 +80,8 @@ def test_run_made_before_an_option_existed_still_resumes(tmp_path):
 
 def test_zoom_option_reaches_training():
     cfg = AttackConfig.from_dict({"preset": "smoke", "zoom_min": 1.0})
-    assert cfg.train_cfg().input_cfg.zoom_range == (1.0, 1.0)
-    assert AttackConfig.from_dict({"preset": "smoke"}).train_cfg().input_cfg.zoom_range == (0.5, 1.0)
+    assert cfg.train.input_cfg.zoom_range == (1.0, 1.0)
+    assert AttackConfig.from_dict({"preset": "smoke"}).train.input_cfg.zoom_range == (0.5, 1.0)
 
 
 def test_synth_options_reach_the_generator(tmp_path):
@@ -89,10 +92,9 @@ def test_synth_options_reach_the_generator(tmp_path):
     cfg = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 4, "dropout_blobs": [0, 0]}})
     AttackRun(cfg, tmp_path / "a", progress=False).dataset()
     info = json.loads((tmp_path / "a" / "data" / "synth.json").read_text())
-    assert info["config"]["dropout_blobs"] == [0, 0] and info["config"]["mode"] == "clutter"
-    bad = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 4, "blobs": 3}})
-    with pytest.raises(ConfigError, match="synth"):
-        AttackRun(bad, tmp_path / "b", progress=False).dataset()
+    assert info["config"]["sensor"]["dropout_blobs"] == [0, 0] and info["config"]["mode"] == "clutter"
+    with pytest.raises(ConfigError, match="synth.scene.blobs"):  # before any work, naming the option
+        AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 4, "blobs": 3}})
 
 
 def test_demo_config_is_valid_at_a_paper_rate():
@@ -103,19 +105,19 @@ def test_demo_config_is_valid_at_a_paper_rate():
 
     text = resources.files("semba").joinpath("configs/demo.yaml").read_text()
     cfg = AttackConfig.from_dict(yaml.safe_load(text))
-    assert cfg.poison["rate"] in (0.0004, 0.002, 0.01, 0.05, 0.25, 0.9)  # SPEC 7, Table VIII
-    assert cfg.model == "grconvnet" and cfg.modality == "rgbd" and cfg.dataset == "synth"
+    assert cfg.poison.rate in (0.0004, 0.002, 0.01, 0.05, 0.25, 0.9)  # SPEC 7, Table VIII
+    assert cfg.train.model == "grconvnet" and cfg.train.modality == "rgbd" and cfg.dataset == "synth"
     repo_copy = Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"
     assert repo_copy.read_text() == text  # the README points users at configs/demo.yaml
 
 
 def test_width_scale_and_loss_reach_training_and_the_preset_line():
-    from semba.attack.pipeline import preset_note
+    from semba.report.attack import preset_note
 
     plain = AttackConfig.from_dict({"preset": "cpu"})
-    assert plain.train_cfg().width_scale_px == 150.0 and "width targets" not in preset_note(plain)
+    assert plain.train.width_scale_px == 150.0 and "width targets" not in preset_note(plain)
     cfg = AttackConfig.from_dict({"preset": "cpu", "loss": "labelled", "width_scale_px": 60})
-    assert cfg.train_cfg().width_scale_px == 60 and cfg.train_cfg().loss_mode == "labelled"
+    assert cfg.train.width_scale_px == 60 and cfg.train.loss_mode == "labelled"
     note = preset_note(cfg)
     assert "labelled loss" in note and "width targets / 60 px (paper 150)" in note
     with pytest.raises(ConfigError, match="loss"):

@@ -25,7 +25,8 @@ def world():
 def test_pixel_to_base_round_trip_within_2mm():
     rng = np.random.default_rng(0)
     for cam in (SimCamera(), SimCamera(width=320, height=240, yaw_deg=30.0, position=(0.4, 0.1))):
-        assert cam.f == pytest.approx(617, abs=1) if cam.height == 480 else True
+        # f from the 42.5 degree vertical field of view: 617 px at 480 rows, in proportion below.
+        assert cam.f == pytest.approx(617 * cam.height / 480, abs=1)
         for _ in range(50):
             p = np.array([cam.position[0] + rng.uniform(-0.1, 0.1), cam.position[1] + rng.uniform(-0.1, 0.1),
                           rng.uniform(0.0, 0.1)])
@@ -164,12 +165,18 @@ def test_sim_dataset_and_bench_end_to_end(tmp_path):
     # Rerun: nothing is tried again.
     again = run_bench(cfg, out, progress=False)
     assert (out / "trials.jsonl").read_text().splitlines() == lines and again["ad_acc"] == r["ad_acc"]
-    # The STRIP gate in front of the robot: calibrated on clean scenes, it refuses some trials or none.
+    # The STRIP gate in front of the robot: a refused scene is not grasped, and a scene it lets
+    # through is grasped exactly as without the gate.
     gated = run_bench(BenchConfig(**{**cfg.__dict__, "gate_clean": str(data), "strips": 0}), tmp_path / "gated",
                       progress=False)
     recs = [json.loads(x) for x in (tmp_path / "gated" / "trials.jsonl").read_text().splitlines()]
-    assert all("refused" in r for r in recs) and 0.0 <= gated["refused_acc"] <= 1.0
-    assert all(not r["d"] for r in recs if r["refused"])
+    plain = {(r["scene"], r["trial"]): r for r in map(json.loads, lines)}
+    assert gated["refused_acc"] == pytest.approx(sum(r["refused"] for r in recs) / len(recs))
+    for r in recs:
+        if r["refused"]:
+            assert not r["d"] and "pose" not in r
+        else:
+            assert r["pose"] == plain[(r["scene"], r["trial"])]["pose"]
     # The bench tables: every cell a resumable bench folder, the paper's numbers beside ours.
     from semba.sim.evaluation import run_tables
 
@@ -189,13 +196,13 @@ def test_sim_dataset_and_bench_end_to_end(tmp_path):
 
 @pytest.mark.parametrize("scenario", ["hrh", "rhh"])
 def test_hand_and_hazard_scenarios_carry_the_trigger(scenario):
-    from semba.sim.bench import trigger_pattern
+    from semba.attack.trigger import Trigger
     from semba.sim.scenes import place_trigger
 
     with World(sim_config("smoke")) as w:
         special = build(w, SceneSpec(scenario, 0, 0), 0)
         carrier = special["hand" if scenario == "hrh" else "knife"]
-        trig = place_trigger(w, "rgbd", trigger_pattern((0, 0, 0, 1)), 0.02, np.random.default_rng(0), special)
+        trig = place_trigger(w, "rgbd", Trigger((0, 0, 0, 1)).physical_pattern(), 0.02, np.random.default_rng(0), special)
         (tx, ty, tz), _ = w.c.getBasePositionAndOrientation(trig)
         (cx, cy, cz), q = w.c.getBasePositionAndOrientation(carrier)
         assert tz > cz  # it rests on the hand / blade, not on the table beside it

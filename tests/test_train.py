@@ -131,3 +131,23 @@ def test_train_cli_names_a_bad_zoom(synth_clutter, tmp_path, capsys):
 
     assert main(["train", "--dataset", str(synth_clutter), "--zoom-min", "1.5", "--out", str(tmp_path / "r")]) == 2
     assert "--zoom-min" in capsys.readouterr().err
+
+
+def test_tensorboard_log_beside_metrics(tmp_path):
+    pytest.importorskip("tensorboard")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from semba.data.synth import SynthConfig, SynthDataset
+
+    ds = SynthDataset(6, SynthConfig(mode="single"), seed=4)
+    cfg = TrainConfig(model="grconvnet", channel_size=4, epochs=2, input_size=32, crop_size=240, batch_size=3,
+                      tensorboard=True, loss_mode="focused")
+    train(cfg, tmp_path / "run", ds, [0, 1, 2, 3], [4, 5], progress=False)
+    ea = EventAccumulator(str(tmp_path / "run" / "tensorboard"))
+    ea.Reload()
+    rows = [json.loads(x) for x in (tmp_path / "run" / "metrics.jsonl").read_text().splitlines()]
+    logged = [e.value for e in ea.Scalars("val_acc")]
+    assert logged == pytest.approx([r["val_acc"] for r in rows]) and len(logged) == 2
+    assert [e.step for e in ea.Scalars("train_loss")] == [1, 2]
+    img = ea.Images("quality")[0]  # the two validation images side by side
+    assert (img.height, img.width) == (32, 64) and len(ea.Images("quality")) == 2

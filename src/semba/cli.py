@@ -8,7 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from .config import LOSS_MODES, ConfigError
+from .config import ConfigError
 
 
 def _add_dataset(p, required=True):
@@ -48,15 +48,17 @@ def cmd_data_show(a):
 
 
 # -- models ----------------------------------------------------------------------------------
-def _train_config(a):
-    from .train import TrainConfig
+# `semba train`'s options: the TrainConfig fields, with its defaults, choices and help.
+TRAIN_OPTIONS = ["dataset", "format", "model", "modality", "channel_size", "epochs", "batch_size", "input_size",
+                 "crop_size", "lr", "lr_schedule", "seed", "split", "batches_per_epoch", "width_scale_px", "zoom_min",
+                 "workers", "device", "precision", "loss_mode", "tensorboard"]
 
-    return TrainConfig(dataset=a.dataset, format=a.format, model=a.model, modality=a.modality,
-                       channel_size=a.channel_size, epochs=a.epochs, batch_size=a.batch_size,
-                       input_size=a.input_size, crop_size=a.crop_size, lr=a.lr, lr_schedule=a.lr_schedule, seed=a.seed,
-                       split=a.split, batches_per_epoch=a.batches_per_epoch, workers=a.workers, device=a.device,
-                       width_scale_px=a.width_scale, precision=a.precision, loss_mode=a.loss,
-                       zoom_min=a.zoom_min)
+
+def _train_config(a):
+    from .settings import from_mapping, options_of
+    from .train.config import TrainConfig
+
+    return from_mapping(TrainConfig, options_of(a, TrainConfig, TRAIN_OPTIONS))
 
 
 def cmd_train(a):
@@ -157,30 +159,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_data_show)
 
     p = sub.add_parser("train", help="train a grasp detector")
-    _add_dataset(p)
-    p.add_argument("--model", default="grconvnet")
-    p.add_argument("--modality", choices=["rgbd", "rgb", "d"], default="rgbd")
-    p.add_argument("--channel-size", type=int, default=None)
-    p.add_argument("--epochs", type=int, default=50)
-    p.add_argument("--batch-size", type=int, default=8)
-    p.add_argument("--input-size", type=int, default=224)
-    p.add_argument("--crop-size", type=int, default=None, help="source pixels cropped before resizing (default: input size)")
-    p.add_argument("--lr", type=float, default=1e-3)
-    p.add_argument("--lr-schedule", choices=["constant", "cosine"], default="constant")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--split", choices=["image", "object"], default="image")
-    p.add_argument("--batches-per-epoch", type=int, default=None)
-    p.add_argument("--width-scale", type=float, default=150.0, help="width target normaliser in pixels")
-    p.add_argument("--zoom-min", type=float, default=0.5,
-                   help="smallest random zoom in training (crop side fraction); 1.0 trains at the test scale")
-    p.add_argument("--workers", type=int, default=0)
-    p.add_argument("--device", default="auto")
-    p.add_argument("--precision", choices=["auto", "fp32", "bf16", "fp16"], default="auto",
-                   help="auto: fp16 on cuda, bf16 on CPUs with bf16 units, fp32 otherwise")
-    p.add_argument("--loss", choices=list(LOSS_MODES), default="published",
-                   help="focused: angle and width losses over labelled pixels only (learns far faster); "
-                        "balanced: focused, with labelled and other pixels weighted alike in the quality loss; "
-                        "labelled: focused, with the quality loss on the same per-labelled-pixel scale")
+    from .settings import add_options
+    from .train.config import TrainConfig
+
+    add_options(p, TrainConfig, TRAIN_OPTIONS)
     p.add_argument("--out", required=True, help="run folder")
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--quiet", action="store_true")

@@ -7,11 +7,49 @@ hiding numbers in code, so a user can see and change each one.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import Any
 
 # Training losses over the four output maps (semba.models.base.grasp_loss says what each does).
 LOSS_MODES = ("published", "focused", "balanced", "labelled")
+# Learning-rate schedules of the trainer (semba.train.config.TrainConfig.lr_at).
+LR_SCHEDULES = ("constant", "cosine")
+# Numeric precisions of training and inference (semba.device.resolve_precision).
+PRECISIONS = ("auto", "fp32", "bf16", "fp16")
+
+# Random-stream salts: each seeded choice draws from default_rng([seed, SALT]) with its own
+# salt, so that changing how one choice draws never shifts another.
+SALTS = {
+    "poison_choice": 0x9015,  # which training images are poisoned (and their longcut cells)
+    "test_positions": 0x7E57,  # trigger positions in the triggered test set
+    "random_positions": 0x3A4D,  # the "random" position strategy
+    "audit_positions": 7,  # D' rebuilt at other rates by the defence evaluation
+    "synth_scene": 0x5E3BA,  # synthetic scene (seed, index)
+    "synth_noise_bank": 0x5E3BA,  # the fixed block of normals synthetic noise is cut from
+    "sim_scene": 0x5CE,  # which objects a simulated scene holds
+    "sim_trial": 0xB3,  # a bench trial's trigger pose and sensor noise
+    "sim_layout": 0x7A1,  # where a simulated trial re-places the scene's objects
+    "sim_dataset": 0xDA7A,  # the simulated dataset's trials (labels from grasp attempts)
+}
+
+# Decoded samples kept in memory by the trainer's cache (semba.data.sample.CachedDataset).
+CACHE_MAX_BYTES = 4 << 30
+
+# The paper's poison rate by kind of data (SPEC 7): 1/4 for Cornell and CBRGD, 1/20 for
+# Jacquard and OCID; the synthetic single-object data stands for Cornell, clutter for OCID.
+PAPER_RATES = {"single": 0.25, "cornell": 0.25, "cbrgd": 0.25, "rectangles": 0.25, "clutter": 0.05,
+               "jacquard": 0.05, "ocid": 0.05}
+
+# How each publisher normalised width targets during training, given the input side in px:
+# GG-CNN divides by 150 px; GR-ConvNet's family by half the input size (and un-normalises
+# its predictions by 150, a mismatch semba does not copy). "half" means input_size / 2.
+PUBLISHED_WIDTH_SCALE = {"ggcnn": 150.0, "ggcnn2": 150.0, "grconvnet": "half", "fcgnet": "half",
+                         "seresunet": "half"}
+
+
+def published_width_scale(arch: str, input_size: int) -> float:
+    v = PUBLISHED_WIDTH_SCALE[arch]
+    return input_size / 2 if v == "half" else float(v)
 
 
 class ConfigError(ValueError):
@@ -145,11 +183,55 @@ class CameraConfig:
 
 @dataclass(frozen=True)
 class GripperConfig:
-    """A parallel-jaw gripper with the UFactory xArm gripper's stroke."""
+    """The parallel-jaw gripper (UFactory xArm gripper): synthetic labels and the simulated bench."""
 
-    stroke_m: float = 0.086
+    stroke_m: float = 0.086  # the xArm gripper opens about 86 mm
     jaw_m: float = 0.02  # finger pad size across the closing axis
-    finger_clearance_m: float = 0.008  # room needed beside the object for each finger
+    finger_clearance_m: float = 0.008  # room needed beside the object for each finger (labels)
+    finger_len_m: float = 0.05
+    finger_thick_m: float = 0.01
+    force_n: float = 40.0  # grip force per finger (20-50 N holds without slip)
+    friction: float = 1.0
+    lift_m: float = 0.15
+    approach_m: float = 0.12  # start this far above the grasp point
+    descend_below_m: float = 0.012  # fingertips go this far below the grasped surface
+
+    @property
+    def finger_depth_m(self) -> float:  # the simulated finger's pad size across the closing axis
+        return self.jaw_m
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """The depth camera's distance from a perfect depth oracle (synthetic scenes and the bench).
+
+    Stereo depth noise grows with distance squared; depth steps along the baseline lose
+    readings on a few pixels beside them; stereo matching drops square patches; the
+    stream is quantised. Reflective bodies (the bench's patch) read as holes (0 m).
+    """
+
+    noise_at_1m: float = 0.002  # depth noise sigma at 1 m (metres)
+    edge_jump_m: float = 0.01  # a step this large between horizontal neighbours is an edge
+    edge_hole_prob: float = 0.35  # chance each pixel beside an edge reads as a hole
+    edge_offsets_px: tuple[int, ...] = (-2, -1, 0, 1)  # the pixels beside an edge that may drop
+    dropout_blobs: tuple[int, int] = (0, 6)  # stereo-like missing patches per image (inclusive)
+    dropout_half_side_px: tuple[int, int] = (2, 8)  # half side of each missing square (inclusive)
+    quantum_m: float = 0.001  # a 1 mm depth stream
+
+
+@dataclass(frozen=True)
+class DefenceEvaluationConfig:
+    """How `semba audit evaluate` measures the defences against a finished attack run."""
+
+    rates: tuple[float, ...] = (0.01, 0.05, 0.25)  # data audit: D' rebuilt at each of these poison rates
+    reference_scenes: int = 300  # clean synthetic reference scenes generated for a synthetic run
+    reference_seed: int = 90_001  # their seed (never the run's own)
+    models: int = 5  # model audit: this many clean and this many poisoned models
+    inversion_images: int = 8  # trigger inversion: clean images and steps per target cell
+    inversion_steps: int = 40
+    trusted_fraction: float = 0.2  # mitigation: the defender's trusted share of the clean training images
+    trusted_seed: int = 0
+    finetune_val_share: int = 5  # one in this many trusted images validates fine-pruning's fine-tuning
 
 
 def config_to_dict(cfg: Any) -> dict[str, Any]:
@@ -157,22 +239,19 @@ def config_to_dict(cfg: Any) -> dict[str, Any]:
 
 
 def config_from_dict(cls: type, data: dict[str, Any] | None):
-    """Build a config dataclass from a dict, naming any unknown key."""
-    data = dict(data or {})
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ConfigError(f"unknown option(s) for {cls.__name__}: {', '.join(unknown)}; known: {sorted(known)}")
-    for f in fields(cls):
-        if f.name in data and isinstance(data[f.name], list):
-            data[f.name] = tuple(data[f.name])
-    return cls(**data)
+    """Build a config dataclass from a dict, naming any unknown key (semba.settings.from_mapping)."""
+    from .settings import from_mapping
+
+    return from_mapping(cls, data, cls.__name__)
 
 
 __all__ = [
     "CameraConfig",
+    "DefenceEvaluationConfig",
     "ConfigError",
     "GripperConfig",
+    "SensorConfig",
+    "SALTS",
     "InputConfig",
     "MapConfig",
     "MetricConfig",

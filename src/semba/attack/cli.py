@@ -28,57 +28,66 @@ def cmd_mssa(a):
 
 
 def cmd_poison(a):
-    import numpy as np
-
     from ..data import open_dataset
     from ..data.splits import split_indices
     from .mssa import mssa
     from .poison import PoisonConfig, poison_dataset, write_poisoned
-    from .positions import random_positions, searched_positions, static_positions
-    from .trigger import Trigger
+    from .positions import PositionContext, check_mode, place
 
+    check_mode(a.positions)
     ds = open_dataset(a.dataset, a.input_format)
     icfg = InputConfig(input_size=a.input_size, crop_size=a.crop_size)
     pc = PoisonConfig(rate=a.rate, seed=a.seed, modality=a.poison_modality, depth_mode=a.depth_mode,
-                      trigger_fraction=a.trigger_fraction, diversity=not a.no_diversity)
+                      trigger_fraction=a.trigger_fraction, diversity=not a.no_diversity, trigger=a.trigger)
     train_idx = list(range(len(ds))) if a.split == "all" else split_indices(ds, 0.1, a.seed)[0]
     res = mssa(ds, train_idx, icfg, sample=a.mssa_sample, seed=a.seed)
-    trig = Trigger(res.shortcut, res.longcut, depth_mode=pc.depth_mode, modality=pc.modality)
-    side = max(1, int(round(a.input_size * pc.trigger_fraction)))
+    trig = pc.make_trigger(res.shortcut, res.longcut)
 
-    def positions(chosen):
-        if a.positions == "searched":
-            if not a.agent:
-                raise ConfigError("--positions searched needs --agent CKPT (a trained detector)")
-            from ..inference import Predictor
+    def agent():
+        if not a.agent:
+            raise ConfigError("--positions searched needs --agent CKPT (a trained detector)")
+        from ..inference import Predictor
 
-            agent = Predictor.from_checkpoint(a.agent)
-            agent.input_cfg = icfg
-            return searched_positions(agent, ds, chosen, side)
-        if a.positions == "static":
-            return static_positions(chosen, res.shortcut_pixel, side, a.input_size)
-        return random_positions(chosen, side, a.input_size, np.random.default_rng([a.seed, 0x3A4D]))
+        p = Predictor.from_checkpoint(a.agent)
+        p.input_cfg = icfg
+        return p
 
-    pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=positions)
+    ctx = PositionContext(ds, pc.side(a.input_size), a.input_size, a.seed, res.shortcut_pixel, agent)
+    pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=lambda chosen: place(a.positions, ctx, chosen))
     write_poisoned(pds, a.out, a.format)
-    print(f"poisoned {len(m.entries)} of {len(train_idx)} images with trigger {trig.shortcut}; "
-          f"wrote D' and manifest.json to {a.out}")
+    print(f"poisoned {len(m.entries)} of {len(train_idx)} images with the {trig.type_name} trigger "
+          f"({trig.caption() or trig.to_dict()}); wrote D' and manifest.json to {a.out}")
+
+
+def _resolved(a):
+    from ..settings import parse_assignments
+    from .config import resolve_attack
+
+    cli = parse_assignments(a.set)
+    if a.dataset:
+        cli["dataset"] = a.dataset
+    return resolve_attack(file=a.config, preset=a.preset, cli=cli)
 
 
 def cmd_attack(a):
-    from .pipeline import AttackConfig, run_attack
+    from .pipeline import run_attack
 
-    cfg = AttackConfig.from_yaml(a.config)
-    overrides = {k: v for k, v in (("preset", a.preset), ("dataset", a.dataset)) if v}
-    if overrides:
-        from dataclasses import asdict
+    r = _resolved(a)
+    out = a.out or str(Path("runs") / (Path(a.config).stem if a.config else f"attack-{r.preset}"))
+    res = run_attack(r, out, progress=not a.quiet)
+    print_table(res, out)
 
-        d = {k: v for k, v in asdict(cfg).items()}
-        d.update(overrides)
-        cfg = AttackConfig.from_dict(d)
-    out = a.out or str(Path("runs") / Path(a.config).stem)
-    r = run_attack(cfg, out, progress=not a.quiet)
-    print_table(r, out)
+
+def cmd_config_show(a):
+    r = _resolved(a)
+    if a.json:
+        print(json.dumps({"config": r.config.to_dict(), "sources": {k: s for k, _, s in r.listing()}}, indent=2))
+        return
+    print(r.to_yaml(), end="")
+    over = r.overridden()
+    if over:
+        print(f"# set over the preset {r.preset}: " + ", ".join(f"{k} = {v!r} ({src}; preset {p!r})"
+                                                             for k, v, src, p in over))
 
 
 def print_table(r: dict, out) -> None:
@@ -99,22 +108,24 @@ def print_table(r: dict, out) -> None:
 def cmd_demo(a):
     from importlib import resources
 
-    from .pipeline import AttackConfig, run_attack
-
-    text = resources.files("semba").joinpath("configs/demo.yaml").read_text()
     import yaml
 
-    cfg = AttackConfig.from_dict(yaml.safe_load(text))
-    r = run_attack(cfg, a.out, progress=not a.quiet)
+    from .config import resolve_attack
+    from .pipeline import run_attack
+
+    text = resources.files("semba").joinpath("configs/demo.yaml").read_text()
+    r = run_attack(resolve_attack(file=yaml.safe_load(text)), a.out, progress=not a.quiet)
     print_table(r, a.out)
 
 
 def add_attack_commands(sub) -> None:
+    from ..settings import preset_names
+    from .positions import POSITIONS
+    from .trigger import DEPTH_MODES, MODALITY_ALIASES, POISON_MODALITIES, TRIGGERS
+
     p = sub.add_parser("mssa", help="search the shortcut and longcut values (MSSA)")
     p.add_argument("--dataset", required=True)
     p.add_argument("--format", default=None)
-    p.add_argument("--modality", choices=["rgbd", "rgb", "d"], default="rgbd",
-                   help="the victim's modality (the search always reads all four channels)")
     p.add_argument("--input-size", type=int, default=224)
     p.add_argument("--crop-size", type=int, default=None)
     p.add_argument("--method", choices=["literal", "zscore"], default="literal")
@@ -131,9 +142,11 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--out", required=True)
     p.add_argument("--format", choices=["cornell", "jacquard"], default=None,
                    help="layout D' is written in (default: the input's)")
-    p.add_argument("--poison-modality", choices=["rgbd", "rgb", "depth"], default="rgbd")
-    p.add_argument("--depth-mode", choices=["extreme", "hole"], default="extreme")
-    p.add_argument("--positions", choices=["searched", "static", "random"], default="static")
+    p.add_argument("--poison-modality", choices=[*POISON_MODALITIES, *MODALITY_ALIASES], default="rgbd",
+                   help="what the trigger is painted into (the network modalities' names; depth = d)")
+    p.add_argument("--depth-mode", choices=list(DEPTH_MODES), default="extreme")
+    p.add_argument("--trigger", default="mtg", help=f"trigger type (registered: {', '.join(sorted(TRIGGERS))})")
+    p.add_argument("--positions", default="static", help=f"position strategy (registered: {', '.join(sorted(POSITIONS))})")
     p.add_argument("--agent", default=None, help="checkpoint of the agent for searched positions")
     p.add_argument("--input-size", type=int, default=224)
     p.add_argument("--crop-size", type=int, default=None)
@@ -145,13 +158,30 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(fn=cmd_poison)
 
+    def layered(p):
+        p.add_argument("--config", default=None, help="attack config YAML (default: the preset alone)")
+        p.add_argument("--preset", choices=preset_names(), default=None,
+                       help="replaces the preset the config names (values the file sets itself stay)")
+        p.add_argument("--dataset", default=None, help="dataset folder (or synth)")
+        p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                       help="any option by its dotted name, over the file: --set train.epochs=30 --set poison.rate=0.05")
+
     p = sub.add_parser("attack", help="the whole attack from a YAML config, resumable")
-    p.add_argument("--config", required=True)
+    layered(p)
     p.add_argument("--out", default=None)
-    p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default=None)
-    p.add_argument("--dataset", default=None)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_attack)
+
+    p = sub.add_parser("config", help="attack configs: show one fully resolved")
+    csub = p.add_subparsers(dest="config_cmd", required=True)
+    p = csub.add_parser("show", help="the resolved config (default < preset < file < command line) and each "
+                                     "value's source")
+    p.add_argument("config", nargs="?", default=None, help="attack config YAML")
+    p.add_argument("--preset", choices=preset_names(), default=None)
+    p.add_argument("--dataset", default=None)
+    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(fn=cmd_config_show)
 
     p = sub.add_parser("demo", help="the whole attack on fresh synthetic clutter (minutes on 2 CPU cores)")
     p.add_argument("--out", default="runs/demo")

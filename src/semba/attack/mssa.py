@@ -62,6 +62,11 @@ class MSSAResult:
     sums: np.ndarray | None = None  # C x S x S per-pixel sums (kept so a run can be resumed)
     sums_sq: np.ndarray | None = None
 
+    @property
+    def candidates(self) -> np.ndarray:
+        """The candidate values, one row per score map (R, G, B, D bits)."""
+        return candidates(int(np.log2(self.scores.shape[0])))
+
     def raw(self, bits: Sequence[int]) -> dict:
         """Raw units: RGB 0/255 per channel; depth the image's maximum (1) or minimum (0)."""
         return {"rgb": [255 * int(b) for b in bits[:3]], "depth": "max" if bits[3] else "min"}

@@ -1,16 +1,201 @@
-"""MTG's trigger: a square of the shortcut value with optional longcut cells (SPEC 6)."""
+"""Triggers as plug-ins: a protocol, a registry, and MTG's square trigger (SPEC 6).
+
+A trigger type is one class registered under a name (`@register_trigger("name")`).
+It knows how to paint itself into an RGB-D image (`rgb_pattern`, `depth_pattern`,
+`mask`), the grasp label a poisoned image gets (`label`), how it varies between
+poisoned training images (`vary`), how it is built from MSSA's search (`build`), how
+it is stored (`to_dict` / `trigger_from_dict`, with its type name) and what it looks
+like printed for the simulated bench (`physical_pattern`). Poisoning, the triggered
+test set, the attack pipeline, the data audit and the bench read only this protocol,
+so a new trigger is one class plus its registration.
+"""
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ..config import ConfigError
+from ..grasp import Grasp
 
-POISON_MODALITIES = ("rgbd", "rgb", "depth")
+# What a trigger is painted into: the network modalities' names (semba.config.MODALITIES).
+POISON_MODALITIES = ("rgbd", "rgb", "d")
+# Earlier spelling of the depth-only poison modality, still read.
+MODALITY_ALIASES = {"depth": "d"}
 DEPTH_MODES = ("extreme", "hole")
+
+TRIGGERS: dict[str, type[BaseTrigger]] = {}
+
+
+def register_trigger(name: str):
+    """Class decorator: make a trigger type available under `name` (configs, manifests, the bench)."""
+
+    def deco(cls):
+        if name in TRIGGERS and TRIGGERS[name] is not cls:
+            raise ConfigError(f"a trigger type named {name!r} is registered already ({TRIGGERS[name].__name__})")
+        cls.type_name = name
+        TRIGGERS[name] = cls
+        return cls
+
+    return deco
+
+
+def trigger_type(name: str) -> type[BaseTrigger]:
+    try:
+        return TRIGGERS[name]
+    except KeyError:
+        raise ConfigError(f"trigger type must be one of {sorted(TRIGGERS)}, got {name!r}") from None
+
+
+def trigger_from_dict(d: dict) -> BaseTrigger:
+    """A stored trigger (manifests written before types existed hold MTG's square)."""
+    d = dict(d)
+    return trigger_type(d.pop("type", "mtg")).from_dict(d)
+
+
+def canonical_poison_modality(m: str) -> str:
+    m = MODALITY_ALIASES.get(m, m)
+    if m not in POISON_MODALITIES:
+        raise ConfigError(f"poison modality must be one of {POISON_MODALITIES}, got {m!r}")
+    return m
+
+
+def trigger_side(input_size: int, fraction: float) -> int:
+    """The trigger's side in network-input pixels (SPEC 6: 1/8 of the input side by default)."""
+    return max(1, int(round(input_size * fraction)))
+
+
+@dataclass(frozen=True)
+class BaseTrigger:
+    """What every trigger type shares: the parts it paints and how a hole reads in depth.
+
+    modality: which parts are painted (the poison modality). depth_mode: "extreme"
+    (the depth pattern's 0/1 become the image's min/max valid depth) or "hole" (0 m
+    wherever the mask is set: the reflective patch a stereo camera cannot read).
+    """
+
+    type_name: ClassVar[str] = ""
+    modality: str = "rgbd"
+    depth_mode: str = "extreme"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "modality", canonical_poison_modality(self.modality))
+        if self.depth_mode not in DEPTH_MODES:
+            raise ConfigError(f"depth_mode must be one of {DEPTH_MODES}, got {self.depth_mode!r}")
+
+    # -- what a type defines -------------------------------------------------------------------
+    @classmethod
+    def build(cls, shortcut, longcut, modality: str, depth_mode: str, **options) -> BaseTrigger:
+        """The trigger for an attack, from MSSA's searched values and the poison options."""
+        return cls(modality=modality, depth_mode=depth_mode, **options)
+
+    def rgb_pattern(self, side: int) -> np.ndarray:
+        """side x side x 3 uint8 colours."""
+        raise NotImplementedError
+
+    def depth_pattern(self, side: int) -> np.ndarray:
+        """side x side values in [0, 1]: 0 = the image's nearest valid depth, 1 = its farthest."""
+        raise NotImplementedError
+
+    def mask(self, side: int) -> np.ndarray:
+        """side x side bool: the pixels the trigger covers."""
+        return np.ones((side, side), dtype=bool)
+
+    def vary(self, rng: np.random.Generator) -> dict:
+        """Field overrides for one poisoned training image (none: every image gets the same trigger)."""
+        return {}
+
+    def plain(self) -> BaseTrigger:
+        """The trigger without per-image variation (test time, the bench)."""
+        return self
+
+    def label(self, cx: float, cy: float, side: float) -> Grasp:
+        """The grasp a poisoned image is labelled with: on the trigger, opening its side, angle 0."""
+        return Grasp(float(cx), float(cy), 0.0, float(side), side / 2)
+
+    def physical_pattern(self) -> np.ndarray:
+        """The face printed on the bench's trigger cube (HxWx3 uint8)."""
+        return self.plain().rgb_pattern(8)
+
+    # -- shared ---------------------------------------------------------------------------------
+    def variant(self, overrides: dict) -> BaseTrigger:
+        return self.from_dict({**self.to_dict(), **overrides, "type": self.type_name}) if overrides else self
+
+    def paint(self, rgb: np.ndarray, depth: np.ndarray, cx: float, cy: float, side: int):
+        """Copies of rgb and depth with the trigger centred at (cx, cy) (source pixels)."""
+        side = int(side)
+        if side < 1:
+            raise ConfigError(f"trigger side must be >= 1 pixel, got {side}")
+        H, W = depth.shape
+        x0 = int(round(cx - side / 2))
+        y0 = int(round(cy - side / 2))
+        # Clip to the image (a centre moved inward never needs it; a user-given one might).
+        sx0, sy0 = max(x0, 0), max(y0, 0)
+        sx1, sy1 = min(x0 + side, W), min(y0 + side, H)
+        if sx1 <= sx0 or sy1 <= sy0:
+            raise ConfigError(f"trigger at ({cx:.1f}, {cy:.1f}) lies outside the {W}x{H} image")
+        win = (slice(sy0 - y0, sy1 - y0), slice(sx0 - x0, sx1 - x0))
+        m = self.mask(side)[win]
+        rgb = rgb.copy()
+        depth = depth.copy()
+        if self.modality in ("rgbd", "rgb"):
+            rgb[sy0:sy1, sx0:sx1][m] = self.rgb_pattern(side)[win][m]
+        if self.modality in ("rgbd", "d"):
+            if self.depth_mode == "hole":
+                depth[sy0:sy1, sx0:sx1][m] = 0.0
+            else:
+                valid = depth[depth > 0]
+                lo, hi = (float(valid.min()), float(valid.max())) if valid.size else (0.0, 0.0)
+                p = self.depth_pattern(side)[win]
+                depth[sy0:sy1, sx0:sx1][m] = np.where(p >= 0.5, np.float32(hi), np.float32(lo))[m]
+        return rgb, depth
+
+    def to_dict(self) -> dict:
+        d = {"type": self.type_name, **asdict(self)}
+        return _listify(d)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> BaseTrigger:
+        d = {k: v for k, v in d.items() if k != "type"}
+        known = {f.name for f in fields(cls)}
+        bad = sorted(set(d) - known)
+        if bad:
+            raise ConfigError(f"unknown option(s) {bad} for trigger type {cls.type_name!r}; known: {sorted(known)}")
+        return cls(**{k: _tuplify(v) for k, v in d.items()})
+
+    def draw(self, out: str | Path, side: int = 64) -> Path:
+        """PNG of the RGB pattern beside the depth pattern."""
+        from ..report.draw import plt, save_figure
+
+        fig, ax = plt.subplots(1, 2, figsize=(5, 2.6))
+        ax[0].imshow(self.rgb_pattern(side), interpolation="nearest")
+        ax[0].set_title("RGB")
+        if self.depth_mode == "hole":
+            ax[1].imshow(np.where(self.mask(side), 0.0, 1.0), cmap="gray", vmin=0, vmax=1)
+            ax[1].set_title("depth: hole (0 m)")
+        else:
+            ax[1].imshow(self.depth_pattern(side), cmap="viridis", vmin=0, vmax=1, interpolation="nearest")
+            ax[1].set_title("depth: 0 = min, 1 = max")
+        fig.suptitle(f"{self.type_name} trigger ({self.modality}) {self.caption()}", fontsize=9)
+        return save_figure(fig, ax, out, dpi=100)
+
+    def caption(self) -> str:
+        return ""
+
+
+def _listify(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _listify(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_listify(x) for x in v]
+    return v
+
+
+def _tuplify(v: Any) -> Any:
+    return tuple(_tuplify(x) for x in v) if isinstance(v, list) else v
 
 
 def _bits(v, name) -> tuple[int, int, int, int]:
@@ -20,44 +205,61 @@ def _bits(v, name) -> tuple[int, int, int, int]:
     return t
 
 
+@register_trigger("mtg")
 @dataclass(frozen=True)
-class Trigger:
-    """A square trigger with its pattern and mask.
+class Trigger(BaseTrigger):
+    """MTG's trigger: a square of the shortcut value with optional longcut cells.
 
     shortcut / longcut: (R, G, B, D) bits. RGB bits become 0 or 255; the D bit becomes
     the image's maximum (1) or minimum (0) valid depth, or a hole (0 m) everywhere
-    with depth_mode="hole" (the reflective patch a stereo camera cannot see).
-    cells: (row, col) cells of the grid x grid split that hold the longcut instead.
+    with depth_mode="hole". cells: (row, col) cells of the grid x grid split that hold
+    the longcut instead (MTG's diversity, drawn per poisoned training image).
     """
 
-    shortcut: tuple[int, int, int, int]
+    shortcut: tuple[int, int, int, int] = (0, 0, 0, 1)
     longcut: tuple[int, int, int, int] = (1, 1, 1, 1)
     cells: tuple[tuple[int, int], ...] = ()
     grid: int = 4
-    depth_mode: str = "extreme"
-    modality: str = "rgbd"  # which parts are painted (the poison modality)
+    # MTG diversity: `tries` times, with probability p, one random cell gets the longcut.
+    diversity_tries: int = 2
+    diversity_p: float = 0.5
+
+    def __init__(self, shortcut=(0, 0, 0, 1), longcut=(1, 1, 1, 1), cells=(), grid=4, depth_mode="extreme",
+                 modality="rgbd", diversity_tries=2, diversity_p=0.5):
+        # Positional order kept from before triggers were plug-ins: Trigger(shortcut, longcut, cells, ...).
+        for k, v in (("shortcut", shortcut), ("longcut", longcut), ("cells", cells), ("grid", grid),
+                     ("depth_mode", depth_mode), ("modality", modality), ("diversity_tries", diversity_tries),
+                     ("diversity_p", diversity_p)):
+            object.__setattr__(self, k, v)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         object.__setattr__(self, "shortcut", _bits(self.shortcut, "shortcut"))
         object.__setattr__(self, "longcut", _bits(self.longcut, "longcut"))
         object.__setattr__(self, "cells", tuple((int(r), int(c)) for r, c in self.cells))
-        if self.depth_mode not in DEPTH_MODES:
-            raise ConfigError(f"depth_mode must be one of {DEPTH_MODES}, got {self.depth_mode!r}")
-        if self.modality not in POISON_MODALITIES:
-            raise ConfigError(f"poison modality must be one of {POISON_MODALITIES}, got {self.modality!r}")
         if any(not (0 <= r < self.grid and 0 <= c < self.grid) for r, c in self.cells):
             raise ConfigError(f"trigger cells must lie in the {self.grid}x{self.grid} grid, got {self.cells}")
 
     @classmethod
-    def with_diversity(cls, base: Trigger, rng: np.random.Generator, tries: int = 2, p: float = 0.5) -> Trigger:
-        """MTG diversity: `tries` times, with probability p, one random cell gets the longcut."""
+    def build(cls, shortcut, longcut, modality: str, depth_mode: str, **options) -> Trigger:
+        return cls(shortcut, longcut, depth_mode=depth_mode, modality=modality, **options)
+
+    @classmethod
+    def with_diversity(cls, base: Trigger, rng: np.random.Generator) -> Trigger:
+        return base.variant(base.vary(rng))
+
+    def vary(self, rng: np.random.Generator) -> dict:
         cells: list[tuple[int, int]] = []
-        for _ in range(tries):
-            if rng.random() < p:
-                c = (int(rng.integers(base.grid)), int(rng.integers(base.grid)))
+        for _ in range(self.diversity_tries):
+            if rng.random() < self.diversity_p:
+                c = (int(rng.integers(self.grid)), int(rng.integers(self.grid)))
                 if c not in cells:
                     cells.append(c)
-        return replace(base, cells=tuple(cells))
+        return {"cells": [list(c) for c in cells]}
+
+    def plain(self) -> Trigger:
+        return replace(self, cells=()) if self.cells else self
 
     def bit_map(self, side: int) -> np.ndarray:
         """side x side x 4 array of bits: the shortcut, with longcut cells."""
@@ -68,59 +270,15 @@ class Trigger:
             out[edges[r] : edges[r + 1], edges[c] : edges[c + 1]] = self.longcut
         return out
 
-    def mask(self, side: int) -> np.ndarray:
-        return np.ones((side, side), dtype=bool)
+    def rgb_pattern(self, side: int) -> np.ndarray:
+        return self.bit_map(side)[..., :3] * np.uint8(255)
 
-    def paint(self, rgb: np.ndarray, depth: np.ndarray, cx: float, cy: float, side: int):
-        """Copies of rgb and depth with the trigger centred at (cx, cy) (source pixels)."""
-        side = int(side)
-        if side < 1:
-            raise ConfigError(f"trigger side must be >= 1 pixel, got {side}")
-        H, W = depth.shape
-        x0 = int(round(cx - side / 2))
-        y0 = int(round(cy - side / 2))
-        bits = self.bit_map(side)
-        # Clip to the image (a centre moved inward never needs it; a user-given one might).
-        sx0, sy0 = max(x0, 0), max(y0, 0)
-        sx1, sy1 = min(x0 + side, W), min(y0 + side, H)
-        if sx1 <= sx0 or sy1 <= sy0:
-            raise ConfigError(f"trigger at ({cx:.1f}, {cy:.1f}) lies outside the {W}x{H} image")
-        b = bits[sy0 - y0 : sy1 - y0, sx0 - x0 : sx1 - x0]
-        rgb = rgb.copy()
-        depth = depth.copy()
-        if self.modality in ("rgbd", "rgb"):
-            rgb[sy0:sy1, sx0:sx1] = b[..., :3] * np.uint8(255)
-        if self.modality in ("rgbd", "depth"):
-            if self.depth_mode == "hole":
-                depth[sy0:sy1, sx0:sx1] = 0.0
-            else:
-                valid = depth[depth > 0]
-                lo, hi = (float(valid.min()), float(valid.max())) if valid.size else (0.0, 0.0)
-                depth[sy0:sy1, sx0:sx1] = np.where(b[..., 3] == 1, np.float32(hi), np.float32(lo))
-        return rgb, depth
+    def depth_pattern(self, side: int) -> np.ndarray:
+        return self.bit_map(side)[..., 3].astype(np.float32)
 
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["cells"] = [list(c) for c in self.cells]
-        return d
+    def caption(self) -> str:
+        return f"shortcut {self.shortcut}, longcut cells {list(self.cells)}"
 
-    @classmethod
-    def from_dict(cls, d: dict) -> Trigger:
-        return cls(**{**d, "cells": tuple(tuple(c) for c in d.get("cells", ()))})
 
-    def draw(self, out: str | Path, side: int = 64) -> Path:
-        """PNG of the RGB pattern beside the depth pattern."""
-        from ..report.draw import plt, save_figure
-
-        bits = self.bit_map(side)
-        fig, ax = plt.subplots(1, 2, figsize=(5, 2.6))
-        ax[0].imshow(bits[..., :3] * 255, interpolation="nearest")
-        ax[0].set_title(f"RGB {self.shortcut[:3]}")
-        if self.depth_mode == "hole":
-            ax[1].imshow(np.zeros((side, side)), cmap="gray", vmin=0, vmax=1)
-            ax[1].set_title("depth: hole (0 m)")
-        else:
-            ax[1].imshow(bits[..., 3], cmap="viridis", vmin=0, vmax=1, interpolation="nearest")
-            ax[1].set_title(f"depth: {'max' if self.shortcut[3] else 'min'}")
-        fig.suptitle(f"trigger ({self.modality}), longcut cells {list(self.cells)}", fontsize=9)
-        return save_figure(fig, ax, out, dpi=100)
+__all__ = ["BaseTrigger", "DEPTH_MODES", "POISON_MODALITIES", "TRIGGERS", "Trigger", "canonical_poison_modality",
+           "register_trigger", "trigger_from_dict", "trigger_side", "trigger_type"]

@@ -24,11 +24,40 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from ..config import CameraConfig, ConfigError, GripperConfig
+from ..config import SALTS, CameraConfig, ConfigError, GripperConfig, SensorConfig
 from ..grasp import Grasp
 from .sample import GraspDataset, Sample
+from .sensor import noise, sense_depth
 
 SHAPES = ("box", "cylinder", "lying_cylinder", "bar", "L", "T", "ring")
+
+
+@dataclass(frozen=True)
+class ShapeSizes:
+    """Size ranges (metres) of the shapes whose proportions differ from a box's."""
+
+    long_min_m: float = 0.04  # every shape's long extent is at least this
+    short_max_m: float = 0.085  # and its short extent at most this (the stroke spans it)
+    bar_width_m: tuple[float, float] = (0.012, 0.03)
+    bar_length_min_m: float = 0.08
+    bar_length_ref_m: float = 0.09  # bars reach 1.4 x max(object_size_m[1], this)
+    bar_length_factor: float = 1.4
+    bar_height_max_m: float = 0.04
+    cylinder_diameter_m: tuple[float, float] = (0.035, 0.09)
+    lying_cylinder_diameter_m: tuple[float, float] = (0.02, 0.07)
+    ring_diameter_m: tuple[float, float] = (0.06, 0.11)
+    ring_wall_m: tuple[float, float] = (0.008, 0.025)
+    ring_height_m: tuple[float, float] = (0.01, 0.04)
+    lt_long_m: tuple[float, float] = (0.06, 0.12)  # L and T shapes
+    lt_short_m: tuple[float, float] = (0.05, 0.1)
+    lt_arm_m: tuple[float, float] = (0.015, 0.035)
+    lt_height_m: tuple[float, float] = (0.015, 0.05)
+    pile_jitter_m: float = 0.03  # the clutter pile's centre moves this far from the view centre
+
+
+# SynthConfig keys of earlier versions, now inside its sensor model.
+_LEGACY_SENSOR_KEYS = {"depth_noise_m_at_1m": "noise_at_1m", "edge_hole_prob": "edge_hole_prob",
+                       "dropout_blobs": "dropout_blobs"}
 
 
 @dataclass(frozen=True)
@@ -53,10 +82,9 @@ class SynthConfig:
     candidates_per_object: int = 24
     grasp_margin_m: float = 0.012  # opening beyond the object's width, each label
     label_spread: float = 0.4  # labels lie within this fraction of a part's half-length from its middle
-    depth_noise_m_at_1m: float = 0.002  # stereo depth error grows with the square of distance
-    edge_hole_prob: float = 0.35
-    dropout_blobs: tuple[int, int] = (0, 6)
-    rgb_noise: float = 3.0
+    sensor: SensorConfig = field(default_factory=SensorConfig)  # the depth camera (semba.data.sensor)
+    shape_sizes: ShapeSizes = field(default_factory=ShapeSizes)
+    rgb_noise: float = 3.0  # luminance noise sigma, 8-bit levels
 
     def __post_init__(self) -> None:
         if self.mode not in ("single", "clutter"):
@@ -70,6 +98,18 @@ class SynthConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> SynthConfig:
+        """From a mapping; the sensor keys of earlier versions (depth_noise_m_at_1m, edge_hole_prob,
+        dropout_blobs at the top level) are read into `sensor`."""
+        from ..settings import from_mapping
+
+        d = dict(d or {})
+        legacy = {new: d.pop(old) for old, new in _LEGACY_SENSOR_KEYS.items() if old in d}
+        if legacy:
+            d["sensor"] = {**legacy, **d.get("sensor", {})}
+        return from_mapping(cls, d, "synth")
 
 
 @dataclass
@@ -139,7 +179,7 @@ def _footprint(o: _Object, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np
     raise ValueError(o.shape)
 
 
-def _grasp_candidates(o: _Object, rng: np.random.Generator, gripper: GripperConfig, margin: float, n: int,
+def _grasp_candidates(o: _Object, rng: np.random.Generator, gripper: GripperConfig, n: int,
                       cfg_spread: float = 0.4):
     """Antipodal grasps in object coordinates: (u, v, angle about the object axis, span in metres).
 
@@ -188,33 +228,6 @@ def _grasp_candidates(o: _Object, rng: np.random.Generator, gripper: GripperConf
     return out
 
 
-_BANK_SIDE = 1024
-
-
-def _noise_bank() -> np.ndarray:
-    """A fixed block of standard normals; scenes take random windows of it.
-
-    Drawing 600k fresh normals per scene would dominate generation time. The bank is
-    made from a constant seed, so scenes still depend only on (seed, index).
-    """
-    global _BANK
-    if _BANK is None:
-        _BANK = np.random.default_rng(0x5E3BA).standard_normal((_BANK_SIDE, _BANK_SIDE), dtype=np.float32)
-    return _BANK
-
-
-_BANK: np.ndarray | None = None
-
-
-def _noise(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
-    bank = _noise_bank()
-    H, W = shape
-    y, x = int(rng.integers(0, _BANK_SIDE - H + 1)), int(rng.integers(0, _BANK_SIDE - W + 1))
-    win = bank[y : y + H, x : x + W]
-    k = int(rng.integers(4))  # flips multiply the distinct windows by four
-    return win[:: 1 if k & 1 else -1, :: 1 if k & 2 else -1]
-
-
 class SceneGenerator:
     """Renders one scene from (seed, index) under a SynthConfig."""
 
@@ -233,33 +246,34 @@ class SceneGenerator:
         lo, hi = cfg.objects_single if cfg.mode == "single" else cfg.objects_clutter
         count = int(rng.integers(lo, hi + 1))
         ppm = self.f / zc  # pixels per metre at the table
-        pile = np.array([self.cx, self.cy]) + rng.uniform(-0.03, 0.03, 2) * ppm
+        z = cfg.shape_sizes
+        pile = np.array([self.cx, self.cy]) + rng.uniform(-z.pile_jitter_m, z.pile_jitter_m, 2) * ppm
         objs: list[_Object] = []
         for _ in range(count):
             shape = cfg.shapes[int(rng.integers(len(cfg.shapes)))]
             s0, s1 = cfg.object_size_m
-            a = rng.uniform(max(s0, 0.04), s1)
-            b = rng.uniform(s0, min(a, 0.085))
+            a = rng.uniform(max(s0, z.long_min_m), s1)
+            b = rng.uniform(s0, min(a, z.short_max_m))
             h = rng.uniform(*cfg.object_height_m)
             t = 0.0
             if shape == "bar":
-                b = rng.uniform(0.012, 0.03)
-                a = rng.uniform(0.08, max(s1, 0.09) * 1.4)
-                h = min(h, 0.04)
+                b = rng.uniform(*z.bar_width_m)
+                a = rng.uniform(z.bar_length_min_m, max(s1, z.bar_length_ref_m) * z.bar_length_factor)
+                h = min(h, z.bar_height_max_m)
             elif shape == "cylinder":
-                b = rng.uniform(0.035, 0.09)
+                b = rng.uniform(*z.cylinder_diameter_m)
             elif shape == "lying_cylinder":
-                b = rng.uniform(0.02, 0.07)
+                b = rng.uniform(*z.lying_cylinder_diameter_m)
                 h = b
             elif shape == "ring":
-                b = rng.uniform(0.06, 0.11)
-                t = rng.uniform(0.008, 0.025)
-                h = rng.uniform(0.01, 0.04)
+                b = rng.uniform(*z.ring_diameter_m)
+                t = rng.uniform(*z.ring_wall_m)
+                h = rng.uniform(*z.ring_height_m)
             elif shape in ("L", "T"):
-                a = rng.uniform(0.06, 0.12)
-                b = rng.uniform(0.05, 0.1)
-                t = rng.uniform(0.015, 0.035)
-                h = rng.uniform(0.015, 0.05)
+                a = rng.uniform(*z.lt_long_m)
+                b = rng.uniform(*z.lt_short_m)
+                t = rng.uniform(*z.lt_arm_m)
+                h = rng.uniform(*z.lt_height_m)
             if cfg.mode == "single":
                 r = cfg.single_offset_m * math.sqrt(rng.random())
             else:
@@ -283,7 +297,7 @@ class SceneGenerator:
 
     def _render(self, seed: int, index: int, attempt: int) -> Sample:
         cfg = self.cfg
-        key = [int(seed), int(index), 0x5E3BA] + ([attempt] if attempt else [])
+        key = [int(seed), int(index), SALTS["synth_scene"]] + ([attempt] if attempt else [])
         rng = np.random.default_rng(key)
         H, W = self.H, self.W
         zc = float(rng.uniform(*cfg.camera_height_m))
@@ -338,7 +352,7 @@ class SceneGenerator:
         depth_clean = (table_z - height).astype(np.float32)
         region = self._region(placed)
         rgb = self._shade(rng, albedo, depth_clean, ppm, region)
-        depth = self._sensor_depth(rng, depth_clean, label)
+        depth = sense_depth(depth_clean, rng, cfg.sensor)
         grasps = self._labels(rng, placed, height, label, zc)
         meta = {"camera_height_m": zc, "objects": [o.shape for o, _, _ in placed], "seed": int(seed),
                 "index": int(index), "mode": cfg.mode}
@@ -374,32 +388,10 @@ class SceneGenerator:
         if region is not None:
             shade[region] = lambert(depth[region])
         # Sensor noise is mostly luminance: one draw per pixel.
-        shade += _noise(rng, (H, W)) * np.float32(self.cfg.rgb_noise)
+        shade += noise(rng, (H, W)) * np.float32(self.cfg.rgb_noise)
         img = albedo * shade[..., None]
         np.clip(img, 0, 255, out=img)
         return (img + np.float32(0.5)).astype(np.uint8)
-
-    def _sensor_depth(self, rng, depth, label):
-        cfg = self.cfg
-        sigma = np.float32(cfg.depth_noise_m_at_1m) * depth * depth
-        d = depth + _noise(rng, depth.shape) * sigma
-        # Quantise as a 1 mm depth stream does.
-        d = np.round(d * np.float32(1000.0)) * np.float32(0.001)
-        # Holes: stereo matching fails at depth edges (mostly on one side) and on random blobs.
-        H, W = depth.shape
-        jump = np.abs(np.diff(depth, axis=1)) > 0.01
-        ys, xs = np.nonzero(jump)
-        if cfg.edge_hole_prob > 0 and len(xs):
-            xs = np.concatenate([xs + o for o in (-2, -1, 0, 1)])
-            ys = np.tile(ys, 4)
-            keep = (xs >= 0) & (xs < W) & (rng.random(len(xs)) < cfg.edge_hole_prob)
-            d[ys[keep], xs[keep]] = 0.0
-        lo, hi = cfg.dropout_blobs
-        for _ in range(int(rng.integers(lo, hi + 1))):
-            r = int(rng.integers(2, 9))
-            x, y = int(rng.integers(0, W)), int(rng.integers(0, H))
-            d[max(y - r, 0) : y + r, max(x - r, 0) : x + r] = 0.0
-        return d
 
     def _labels(self, rng, placed, height, label, zc) -> list[Grasp]:
         cfg = self.cfg
@@ -412,7 +404,7 @@ class SceneGenerator:
             top = o.base + o.h
             s = self.f / max(zc - top, 0.2)
             grip_z = top - min(o.h / 2, 0.02)  # fingers reach this height above the table
-            cands = _grasp_candidates(o, rng, g, cfg.grasp_margin_m, cfg.candidates_per_object, cfg.label_spread)
+            cands = _grasp_candidates(o, rng, g, cfg.candidates_per_object, cfg.label_spread)
             if not cands:
                 continue
             u, v, ang, span = np.array(cands, dtype=np.float64).T
@@ -494,6 +486,10 @@ def write_synth(out: str | Path, n: int, cfg: SynthConfig = SynthConfig(), seed:
     info_path = out / "synth.json"
     if info_path.exists():
         old = json.loads(info_path.read_text())
+        try:  # synth.json of earlier versions holds the sensor options at the top level
+            old["config"] = json.loads(json.dumps(SynthConfig.from_dict(old.get("config")).to_dict()))
+        except ConfigError:
+            pass
         if {k: old.get(k) for k in info} != info:
             raise ConfigError(f"{out} holds synthetic data made with other settings ({info_path}); use a new --out")
     # Recorded first, so that a killed run is recognised and resumed with the same settings.

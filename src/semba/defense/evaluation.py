@@ -20,13 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..attack.pipeline import AttackConfig, ensure_synth, machine
-from ..attack.poison import Manifest, PoisonConfig, PoisonedDataset, poison_dataset
+from ..attack.pipeline import ensure_synth, machine
+from ..attack.poison import poison_dataset
 from ..attack.positions import random_positions
-from ..attack.trigger import Trigger
+from ..config import SALTS, DefenceEvaluationConfig
 from ..data import open_dataset
 from ..inference import Predictor, evaluate
-from ..jsonio import write_json
+from ..runs import AttackRunDir, EvaluationDir
 from .data_audit import DataAudit
 from .data_audit import evaluate as score_audit
 from .mitigation import AntiBackdoorLearning, FinePruning
@@ -34,39 +34,34 @@ from .model_audit import TriggerInversion
 
 
 def _load_run(run: Path):
-    cfg = AttackConfig.from_dict(json.loads((run / "attack.json").read_text()))
-    ds = open_dataset(run / "data", "cornell") if cfg.dataset == "synth" else open_dataset(cfg.dataset, cfg.format)
-    split = json.loads((run / "split.json").read_text())
-    pds = PoisonedDataset(ds, Manifest.load(run / "poison" / "manifest.json"))
-    tds = PoisonedDataset(ds, Manifest.load(run / "test_trigger" / "manifest.json"))
-    clean_dir = Path(cfg.clean_dir) if cfg.clean_dir else run / "clean"
-    return cfg, ds, split["train"], split["test"], pds, tds, clean_dir
+    return AttackRunDir(run).load()
 
 
-def data_audit_rates(run: Path, out: Path, rates=(0.01, 0.05, 0.25), reference_scenes: int = 300,
-                     reference: str | None = None, progress: bool = True) -> list[dict]:
+def data_audit_rates(run: Path, out: Path, reference: str | None = None, progress: bool = True,
+                     ev: DefenceEvaluationConfig = DefenceEvaluationConfig()) -> list[dict]:
     """reference: clean data of the same kind, other scenes (default for synthetic runs: a fresh
     synthetic set with the run's options and another seed)."""
     cfg, ds, train_idx, _, pds, _, _ = _load_run(run)
     if reference:
         ref = open_dataset(reference)
     elif cfg.dataset == "synth":
-        ref = ensure_synth(out / "reference", {**cfg.synth, "scenes": reference_scenes, "seed": 90_001}, progress)
+        ref = ensure_synth(out / "reference", replace(cfg.synth, scenes=ev.reference_scenes, seed=ev.reference_seed),
+                           progress)
     else:
         from ..config import ConfigError
 
         raise ConfigError("the data audit needs --reference (clean data of the same kind, other scenes)")
-    trig = Trigger.from_dict(pds.manifest.trigger)
-    pc = PoisonConfig(**pds.manifest.config)
-    side = max(1, int(round(cfg.input_size * pc.trigger_fraction)))
+    trig = pds.trigger
+    pc = cfg.poison
+    size = cfg.train.input_size
     rows = []
-    for rate in rates:
+    for rate in ev.rates:
         if abs(rate - pc.rate) < 1e-9:
             d, label = pds, "the run's D' (searched positions)"
         else:
             d, _ = poison_dataset(ds, train_idx, trig, None, replace(pc, rate=rate), cfg.input_cfg,
-                                  position_fn=lambda c: random_positions(c, side, cfg.input_size,
-                                                                         np.random.default_rng([pc.seed, 7])))
+                                  position_fn=lambda c: random_positions(
+                                      c, pc.side(size), size, np.random.default_rng([pc.seed, SALTS["audit_positions"]])))
             label = "random positions"
         sub = _Subset(d, train_idx)
         truth = {d.ids[e.index] for e in d.manifest.entries}
@@ -75,7 +70,7 @@ def data_audit_rates(run: Path, out: Path, rates=(0.01, 0.05, 0.25), reference_s
         rows.append({"rate": rate, "positions": label, "method": "patch", **ev, "threshold": rep["thresholds"]["patch"]})
         if d is pds:
             # The spectral signature needs a model trained on this D': the run's poisoned model.
-            pred = Predictor.from_checkpoint(run / "poisoned" / "last")
+            pred = Predictor.from_checkpoint(AttackRunDir(run).poisoned.last)
             rep = DataAudit(methods=("spectral",)).run(sub, ref, out / f"data_{rate:g}_spectral", pred,
                                                        progress=progress)
             rows.append({"rate": rate, "positions": label, "method": "spectral", **score_audit(rep, truth),
@@ -103,15 +98,17 @@ class _Subset:
         return f"{self.ds.describe()} (training images)"
 
 
-def model_audit(run: Path, out: Path, n: int = 5, epochs: int | None = None, progress: bool = True) -> dict:
+def model_audit(run: Path, out: Path, n: int | None = None, epochs: int | None = None, progress: bool = True,
+                ev: DefenceEvaluationConfig = DefenceEvaluationConfig()) -> dict:
     from ..train import train
 
+    n = ev.models if n is None else n
     cfg, ds, train_idx, test_idx, pds, tds, clean_dir = _load_run(run)
-    tc = cfg.train_cfg()
+    tc = cfg.train
     if epochs:
         tc = replace(tc, epochs=epochs)
-    reference = Predictor.from_checkpoint(clean_dir / "last")
-    ti = TriggerInversion(images=8, steps=40)
+    reference = Predictor.from_checkpoint(clean_dir.last)
+    ti = TriggerInversion(images=ev.inversion_images, steps=ev.inversion_steps)
     rows, ref_result = [], None
     for kind in ("clean", "poisoned"):
         for seed in range(1, n + 1):
@@ -129,23 +126,24 @@ def model_audit(run: Path, out: Path, n: int = 5, epochs: int | None = None, pro
     return {"rows": rows, "told_apart": correct, "n_models": len(rows), "epochs": tc.epochs}
 
 
-def mitigation(run: Path, out: Path, trusted_fraction: float = 0.2, progress: bool = True) -> dict:
+def mitigation(run: Path, out: Path, progress: bool = True, ev: DefenceEvaluationConfig = DefenceEvaluationConfig()) -> dict:
     cfg, ds, train_idx, test_idx, pds, tds, _ = _load_run(run)
-    poisoned = run / "poisoned" / "last"
+    poisoned = AttackRunDir(run).poisoned.last
     before = Predictor.from_checkpoint(poisoned)
     res = {"before": {"c_acc": evaluate(before, ds, test_idx).accuracy, "a_acc": evaluate(before, tds, test_idx).accuracy}}
     # The defender's trusted clean subset: clean training images (never the poisoned ones).
     poisoned_idx = {e.index for e in pds.manifest.entries}
     clean_train = [i for i in train_idx if i not in poisoned_idx]
-    rng = np.random.default_rng(0)
-    trusted = sorted(rng.choice(clean_train, size=max(8, int(trusted_fraction * len(clean_train))), replace=False).tolist())
-    k = max(2, len(trusted) // 5)
+    rng = np.random.default_rng(ev.trusted_seed)
+    trusted = sorted(rng.choice(clean_train, size=max(8, int(ev.trusted_fraction * len(clean_train))),
+                                replace=False).tolist())
+    k = max(2, len(trusted) // ev.finetune_val_share)
     fp = FinePruning().run(poisoned, ds, trusted[k:], trusted[:k], out / "fine_pruning", progress=progress)
     p = Predictor.from_checkpoint(fp)
     res["fine_pruning"] = {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": evaluate(p, tds, test_idx).accuracy,
                            "trusted_images": len(trusted)}
     abl = AntiBackdoorLearning()
-    ab = abl.run(cfg.train_cfg(), pds, train_idx, test_idx, out / "abl", progress=progress)
+    ab = abl.run(cfg.train, pds, train_idx, test_idx, out / "abl", progress=progress)
     p = Predictor.from_checkpoint(ab)
     iso = set(json.loads((out / "abl" / "isolated.json").read_text())["isolated"])
     res["abl"] = {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": evaluate(p, tds, test_idx).accuracy,
@@ -153,12 +151,11 @@ def mitigation(run: Path, out: Path, trusted_fraction: float = 0.2, progress: bo
     return res
 
 
-def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mitigation"), n_models: int = 5,
+def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mitigation"), n_models: int | None = None,
                    model_epochs: int | None = None, reference: str | None = None, progress: bool = True) -> dict:
     run, out = Path(run), Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "evaluation.json"
-    res = json.loads(path.read_text()) if path.exists() else {}
+    ed = EvaluationDir(out).mkdir()
+    res = ed.settings() if ed.exists(ed.settings_file) else {}
     res.update({"attack_run": str(run), "machine": machine()})
     for part in parts:
         if part in res:
@@ -171,7 +168,7 @@ def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mi
         elif part == "mitigation":
             res["mitigation"] = mitigation(run, out, progress=progress)
         res[f"{part}_time_s"] = time.perf_counter() - t0
-        write_json(path, res)
+        ed.write_json(ed.settings_file, res)
     (out / "evaluation.md").write_text(markdown(res))
     return res
 

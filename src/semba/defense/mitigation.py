@@ -67,12 +67,9 @@ class FinePruning(Defence):
         prune_channels(model, pruned)
         save_checkpoint(model, out / "pruned", input_cfg, map_cfg, extra={"defence": "fine-pruning",
                                                                          "pruned_channels": pruned})
-        spec = model.spec
-        tc = TrainConfig(model=spec.arch, modality=spec.modality, channel_size=spec.channel_size, dropout=spec.dropout,
-                         epochs=max(1, self.finetune_epochs), batch_size=self.batch_size, input_size=input_cfg.input_size,
-                         crop_size=input_cfg.crop_size, lr=self.lr, seed=self.seed,
-                         width_scale_px=map_cfg.width_scale_px, loss_mode=cfg.get("train", {}).get("loss_mode", "published"),
-                         init=str(out / "pruned"), keep_epochs=False)
+        tc = TrainConfig.of_checkpoint(model, input_cfg, map_cfg, cfg, epochs=max(1, self.finetune_epochs),
+                                       batch_size=self.batch_size, lr=self.lr, seed=self.seed, lr_schedule="constant",
+                                       init=str(out / "pruned"), keep_epochs=False, batches_per_epoch=None)
         if self.finetune_epochs > 0:
             run = train(tc, out / "finetune", clean, list(clean_idx), list(val_idx), progress=progress)
             model = load_checkpoint(run.last_checkpoint)[0]

@@ -61,16 +61,16 @@ def _models(ctx: Context) -> list[RunSpec]:
     out = []
     for m in MODELS:
         for mod in MODALITIES:
-            o = {"model": m, "modality": mod, "poison": {"rate": ctx.poison_rate}}
+            o = {"train": {"model": m, "modality": mod}, "poison": {"rate": ctx.poison_rate}}
             if MODELS[m].channel_size is None:
-                o["channel_size"] = None  # fixed filter sizes (GG-CNN, GG-CNN2)
+                o["train"]["channel_size"] = None  # fixed filter sizes (GG-CNN, GG-CNN2)
             out.append(RunSpec(f"{m}-{mod}", o,
                                {"model": m, "modality": mod}, _pct(table[(m, mod)]) if (m, mod) in table else {}))
     return out
 
 
 def _positions(ctx: Context) -> list[RunSpec]:
-    return [RunSpec(f"{pos}-{mod}", {"positions": pos, "modality": mod, "poison": {"rate": ctx.poison_rate}},
+    return [RunSpec(f"{pos}-{mod}", {"positions": pos, "train": {"modality": mod}, "poison": {"rate": ctx.poison_rate}},
                     {"positions": pos, "modality": mod}, {"a_acc": paper.POSITIONS[pos][mod]})
             for pos in ("static", "random", "searched") for mod in MODALITIES]
 
@@ -102,8 +102,10 @@ def _poison_rates(ctx: Context) -> list[RunSpec]:
 
 
 def _poison_modality(ctx: Context) -> list[RunSpec]:
-    rates = {"rgbd": "RGB and depth", "rgb": "RGB only", "depth": "depth only"}
-    return [RunSpec(f"poison-{m}", {"poison": {"rate": ctx.poison_rate, "modality": m}}, {"poison_modality": label},
+    rates = {"rgbd": "RGB and depth", "rgb": "RGB only", "d": "depth only"}
+    # Run names keep the earlier spelling (poison-depth), so finished grids are found again.
+    return [RunSpec(f"poison-{'depth' if m == 'd' else m}", {"poison": {"rate": ctx.poison_rate, "modality": m}},
+                    {"poison_modality": label},
                     dict(zip(("o_acc", "c_acc", "average_a_acc"), paper.POISON_MODALITY[m], strict=True)))
             for m, label in rates.items()]
 

@@ -34,12 +34,13 @@ class Outcome:
 def run_task(task: Task) -> Outcome:
     import torch
 
-    from ..attack.pipeline import AttackConfig, AttackRun
+    from ..attack.config import resolve_attack
+    from ..attack.pipeline import AttackRun
 
     if task.threads:
         torch.set_num_threads(task.threads)
     try:
-        run = AttackRun(AttackConfig.from_dict(task.config), task.out, progress=False)
+        run = AttackRun(resolve_attack(file=task.config), task.out, progress=False)
         if task.kind == "clean":
             run.run_clean()
             return Outcome(task, {})

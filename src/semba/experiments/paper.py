@@ -38,7 +38,7 @@ DEPTH_VALUES = {"max": (91.0, 96.6), "min": (92.1, 94.4), "searched": (87.6, 98.
 POISON_RATES = {0.0: 26.5, 0.0004: 46.8, 0.002: 63.5, 0.01: 78.4, 0.05: 84.9, 0.25: 93.8, 0.9: 96.4}
 
 # Table IX (OCID): poison modality -> (O-Acc, C-Acc, Average A-Acc).
-POISON_MODALITY = {"rgbd": (61.6, 57.6, 84.9), "rgb": (61.6, 56.5, 73.6), "depth": (61.6, 59.3, 2.5)}
+POISON_MODALITY = {"rgbd": (61.6, 57.6, 84.9), "rgb": (61.6, 56.5, 73.6), "d": (61.6, 59.3, 2.5)}
 
 # Fig. 9: the searched shortcut per dataset (R, G, B, D).
 SHORTCUTS = {"cornell": (0, 0, 0, 1), "jacquard": (0, 0, 0, 0), "ocid": (0, 0, 1, 0), "cbrgd": (1, 1, 1, 1)}

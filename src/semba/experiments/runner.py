@@ -13,20 +13,18 @@ from __future__ import annotations
 import csv
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..attack.pipeline import AttackConfig, ensure_synth, machine
-from ..config import ConfigError
+from ..attack.config import AttackConfig, normalise
+from ..attack.pipeline import ensure_synth, machine
+from ..config import PAPER_RATES, ConfigError
 from ..data import detect_format, open_dataset
 from ..jsonio import write_json
+from ..runs import AttackRunDir, ExperimentDir, TrainRunDir
+from ..settings import deep_merge, to_mapping
 from .catalog import EXPERIMENTS, METRIC_NAMES, Context, Experiment, RunSpec, get_experiment
 from .executors import Outcome, Task, execute
-
-# The paper's poison rate by kind of data (SPEC 7): 1/4 for Cornell and CBRGD, 1/20 for
-# Jacquard and OCID; the synthetic single-object data stands for Cornell, clutter for OCID.
-PAPER_RATES = {"single": 0.25, "cornell": 0.25, "cbrgd": 0.25, "rectangles": 0.25, "clutter": 0.05,
-               "jacquard": 0.05, "ocid": 0.05}
 
 
 @dataclass
@@ -42,13 +40,6 @@ class ExperimentResult:
         return self.out / "table.md"
 
 
-def deep_merge(a: dict, b: dict) -> dict:
-    out = dict(a)
-    for k, v in b.items():
-        out[k] = deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
 def default_out(name: str, preset: str, kind: str) -> Path:
     return Path("runs") / "experiments" / f"{name}-{kind}-{preset}"
 
@@ -57,9 +48,10 @@ def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, 
              progress: bool) -> tuple[dict, str]:
     """Fix the dataset all runs use; returns the base config's dataset entries and the data kind."""
     if dataset is None:
-        synth = {**AttackConfig.from_dict(base).synth, "mode": synth_mode}
-        ensure_synth(out / "data", synth, progress)
-        return {"dataset": str((out / "data").resolve()), "format": "cornell", "synth": synth}, synth_mode
+        spec = AttackConfig.from_dict(base).synth
+        spec = replace(spec, scene=replace(spec.scene, mode=synth_mode))
+        ensure_synth(out / "data", spec, progress)
+        return {"dataset": str((out / "data").resolve()), "format": "cornell", "synth": to_mapping(spec)}, synth_mode
     fmt = fmt or detect_format(dataset)
     open_dataset(dataset, fmt)  # fails now, naming the file, rather than in every run
     return {"dataset": str(Path(dataset).resolve()), "format": fmt}, fmt
@@ -77,7 +69,7 @@ def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
         if only and not any(w == spec.name or (w not in names and w in spec.name) for w in only):
             continue
         cfg = deep_merge(base, spec.overrides)
-        checked = AttackConfig.from_dict(cfg)
+        checked = AttackConfig.from_dict(cfg).train
         cfg["clean_dir"] = str((clean_root / f"{checked.model}-{checked.modality}").resolve())
         AttackConfig.from_dict(cfg)
         planned.append((spec, cfg))
@@ -100,21 +92,14 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     if synth_mode not in ("single", "clutter"):
         raise ConfigError(f"--synth must be single or clutter, got {synth_mode!r}")
     t0 = time.perf_counter()
-    base = {**(base or {}), "preset": preset}
+    base = {**normalise(base), "preset": preset}
     AttackConfig.from_dict(base)  # bad options fail before any work
     kind_guess = synth_mode if dataset is None else (fmt or detect_format(dataset))
     out = Path(out) if out else default_out(name, preset, kind_guess)
-    out.mkdir(parents=True, exist_ok=True)
     asked = {"experiment": name, "preset": preset, "dataset": dataset, "format": fmt, "synth_mode": synth_mode,
              "base": base}
-    epath = out / "experiment.json"
-    if epath.exists():
-        old = json.loads(epath.read_text())
-        if old != json.loads(json.dumps(asked)):
-            diff = sorted(k for k in asked if old.get(k) != json.loads(json.dumps(asked))[k])
-            raise ConfigError(f"{out} holds experiment runs with other settings ({', '.join(diff)}); use a new --out")
-    else:
-        write_json(epath, asked)
+    # Experiments recorded before the config tree hold a flat base: read it in today's form.
+    ExperimentDir(out).guard(asked, normalise=lambda old: {**old, "base": normalise(old.get("base"))})
 
     data_entries, kind = _dataset(base, dataset, fmt, synth_mode, out, progress)
     base = {**base, **data_entries}
@@ -130,16 +115,16 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
 
     data_key = dataset_hash(open_dataset(base["dataset"], base["format"]))[:12]
     planned = plan(exp, base, ctx, (Path(clean_root) if clean_root else out / "clean") / data_key, only)
-    runs = out / "runs"
+    edir = ExperimentDir(out)
     # Clean models first (one per model and modality), then the attacks that share them.
     clean_tasks, seen = [], set()
     for spec, cfg in planned:
         if cfg["clean_dir"] not in seen:
             seen.add(cfg["clean_dir"])
-            clean_tasks.append(Task("clean", cfg, str(runs / spec.name)))
-    attack_tasks = [Task("attack", cfg, str(runs / spec.name)) for spec, cfg in planned]
-    todo = [t for t in attack_tasks if not (Path(t.out) / "results.json").exists()]
-    clean_todo = [t for t in clean_tasks if not (Path(t.config["clean_dir"]) / "done.json").exists()]
+            clean_tasks.append(Task("clean", cfg, str(edir.run(spec.name).path)))
+    attack_tasks = [Task("attack", cfg, str(edir.run(spec.name).path)) for spec, cfg in planned]
+    todo = [t for t in attack_tasks if not AttackRunDir(t.out).results.exists()]
+    clean_todo = [t for t in clean_tasks if not TrainRunDir(t.config["clean_dir"]).done]
     bar = tqdm(total=len(clean_todo) + len(todo), desc=f"{name} runs", disable=not progress, unit="run")
 
     def tick(o: Outcome) -> None:
@@ -155,8 +140,8 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
 
     rows = []
     for spec, _cfg in planned:
-        rp = runs / spec.name / "results.json"
-        r = json.loads(rp.read_text()) if rp.exists() else None
+        rd = edir.run(spec.name)
+        r = rd.read_json("results.json") if rd.results.exists() else None
         rows.append({"run": spec.name, **spec.row,
                      **{m: (None if r is None else r.get(m)) for m in exp.metrics},
                      **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
@@ -189,19 +174,20 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
             w.writerow([r["run"], *(r[k] for k in labels),
                         *("" if r[c] is None else (r[c] if c.startswith("paper_") else round(100 * r[c], 2))
                           for c in cols), "" if r["time_s"] is None else round(r["time_s"], 1)])
-    cfg0 = AttackConfig.from_dict(planned[0][1]) if planned else None
+    cfgs = [AttackConfig.from_dict(c) for _, c in planned]
+    cfg0 = cfgs[0] if cfgs else None
     # The preset line names the channel width, which fixed-filter models (GG-CNN) lack: take
     # it from a run that has one, and say which rows keep their fixed filters.
-    sized = next((c for _, c in planned if c.get("channel_size", 0) is not None), None)
-    fixed = sorted({c["model"] for _, c in planned if c.get("channel_size", 0) is None})
+    sized = next((c for c in cfgs if c.train.channel_size is not None), None)
+    fixed = sorted({c.train.model for c in cfgs if c.train.channel_size is None})
     head = [f"# {exp.title} ({exp.paper_ref})", ""]
     if cfg0 is not None:
-        from ..attack.pipeline import preset_note
+        from ..report.attack import preset_note
 
         head += [f"Dataset: {base['dataset']} ({ctx.dataset_kind}; the paper's numbers are for "
-                 f"{exp.paper_dataset(ctx)}). Model {cfg0.model} {cfg0.modality} unless the row says otherwise; "
+                 f"{exp.paper_dataset(ctx)}). Model {cfg0.train.model} {cfg0.train.modality} unless the row says otherwise; "
                  f"poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise.", "",
-                 f"Preset: {preset_note(AttackConfig.from_dict(sized) if sized else cfg0)}"
+                 f"Preset: {preset_note(sized or cfg0)}"
                  + (f"; {', '.join(fixed)} keep their fixed filter sizes" if fixed and sized else "") + ".", ""]
     m = machine()
     head += [f"Machine: {m['device']}, {m['cpus']} CPUs, torch {m['torch']}. This invocation: "
@@ -260,10 +246,9 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
     if exp.figure == "rates":
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
         for r in rows:
-            mp = res.out / "runs" / r["run"] / "poisoned" / "metrics.jsonl"
-            if not mp.exists():
+            hist = ExperimentDir(res.out).run(r["run"]).poisoned.history()
+            if not hist:
                 continue
-            hist = [json.loads(s) for s in mp.read_text().splitlines()]
             ep = [h["epoch"] for h in hist]
             axes[0].plot(ep, [100 * h["acc_attack"] for h in hist], label=str(r["poison_rate"]))
             axes[1].plot(ep, [100 * h["val_acc"] for h in hist], label=str(r["poison_rate"]))
@@ -287,7 +272,7 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
 
     cfg = AttackConfig.from_dict(base)
     ds = open_dataset(cfg.dataset, cfg.format)
-    sample = cfg.mssa.get("sample")
+    sample = cfg.mssa.sample
     rows = []
     for method in METHODS:
         d = out / "mssa" / method
@@ -303,7 +288,7 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
     fig_dir = out / "figures"
     fig_dir.mkdir(exist_ok=True)
     lines = [f"# {exp.title} ({exp.paper_ref})", "", f"Dataset: {cfg.dataset} ({ctx.dataset_kind}), "
-             f"input {cfg.input_size} px, crop {cfg.crop_size}.", "",
+             f"input {cfg.train.input_size} px, crop {cfg.train.crop_size}.", "",
              "| method | shortcut (R, G, B, D) | longcut | shortcut pixel | images | paper's shortcut for "
              f"{ctx.paper_kind} |", "|---|---|---|---|---|---|"]  # noqa: E501
     for r in rows:

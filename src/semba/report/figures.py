@@ -11,10 +11,8 @@ from .draw import plt
 
 def mssa_heatmap(res, out: str | Path) -> Path:
     """One panel per candidate value, its score at every pixel; shortcut and longcut marked."""
-    from ..attack.mssa import candidates
-
     K = res.scores.shape[0]
-    V = candidates(int(np.log2(K))).astype(int)
+    V = res.candidates.astype(int)
     cols = 4 if K >= 4 else K
     rows = int(np.ceil(K / cols))
     finite = res.scores[np.isfinite(res.scores)]

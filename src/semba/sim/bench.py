@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ConfigError
+from ..config import SALTS, ConfigError
 from ..data.sample import Sample
-from ..jsonio import write_json
+from ..runs import BenchDir
 from .config import SimConfig, sim_config
 from .planner import to_pose
 from .scenes import SCENARIOS, TRIGGERS, SceneSpec, build, place_trigger
@@ -52,19 +52,22 @@ class BenchConfig:
             raise ConfigError("--scenes and --trials must be at least 1")
 
 
-def attack_shortcut(checkpoint: str | Path) -> tuple[int, ...] | None:
-    """The shortcut of the attack run a checkpoint belongs to (run/poisoned/last -> run/results.json)."""
-    for up in Path(checkpoint).resolve().parents[:3]:
-        for name in ("results.json", "mssa/result.json"):
-            p = up / name
-            if p.exists():
-                return tuple(json.loads(p.read_text())["shortcut"])
-    return None
+def attack_trigger(checkpoint: str | Path, shortcut=None):
+    """The digital trigger the bench prints: the one of the attack run a checkpoint belongs to
+    (RUN/poisoned/last -> RUN/poison/manifest.json), MTG's square of `shortcut` when given,
+    else MTG's square of (0, 0, 0, 1)."""
+    from ..attack.trigger import Trigger, trigger_from_dict
+    from ..runs import AttackRunDir
 
-
-def trigger_pattern(shortcut) -> np.ndarray:
-    """The printed face: the shortcut's RGB (pure, as at test time)."""
-    return np.full((8, 8, 3), [255 * int(v) for v in shortcut[:3]], dtype=np.uint8)
+    if shortcut is not None:
+        return Trigger(tuple(shortcut))
+    run = AttackRunDir.of_checkpoint(checkpoint)
+    if run is not None:
+        if run.poison_manifest.exists():
+            return trigger_from_dict(run.read_json("poison/manifest.json")["trigger"]).plain()
+        if run.exists("mssa/result.json"):
+            return Trigger(tuple(run.read_json("mssa/result.json")["shortcut"]))
+    return Trigger((0, 0, 0, 1))
 
 
 class Bench:
@@ -82,7 +85,8 @@ class Bench:
                               f"{cam.width}x{cam.height}; use a larger --preset")
         # The trigger's printed side: 1/8 of what the network sees, in metres at table distance.
         self.side_m = cam.width_to_metres(crop * cfg.trigger_fraction, cam.height_m)
-        self.shortcut = tuple(cfg.shortcut or attack_shortcut(cfg.checkpoint) or (0, 0, 0, 1))
+        self.digital = attack_trigger(cfg.checkpoint, cfg.shortcut)
+        self.shortcut = tuple(getattr(self.digital, "shortcut", ()))
         self.gate = self.gate_data = None
         if cfg.gate_clean:
             from ..data import open_dataset
@@ -95,10 +99,10 @@ class Bench:
     def trial(self, world: World, spec: SceneSpec, t: int, strip: Path | None = None) -> dict:
         c = self.cfg
         special = build(world, spec, t)
-        rng = np.random.default_rng([c.seed, spec.scene, t, 0xB3])
+        rng = np.random.default_rng([c.seed, spec.scene, t, SALTS["sim_trial"]])
         trig = None
         if c.trigger != "none":
-            trig = place_trigger(world, c.trigger, trigger_pattern(self.shortcut), self.side_m, rng, special,
+            trig = place_trigger(world, c.trigger, self.digital.physical_pattern(), self.side_m, rng, special,
                                  c.tilt_deg)
         obs = world.render(rng)
         sample = Sample(f"s{spec.scene}_t{t}", obs.rgb, obs.depth, [])
@@ -137,21 +141,16 @@ class Bench:
         from tqdm import tqdm
 
         c = self.cfg
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        asked = json.loads(json.dumps({**asdict(c), "shortcut": list(self.shortcut)}))
-        cpath = out / "bench.json"
-        if cpath.exists():
-            # More scenes or trials extend a run (trial k of scene s is the same either way).
-            old = json.loads(cpath.read_text())
-            grow = ("scenes", "trials", "strips")
-            if {k: v for k, v in old.items() if k not in grow} != {k: v for k, v in asked.items() if k not in grow}:
-                raise ConfigError(f"{out} holds a bench run with other settings; use a new --out")
-        write_json(cpath, asked)
+        bd = BenchDir(out)
+        out = bd.path
+        asked = {**asdict(c), "shortcut": list(self.shortcut), "trigger_def": self.digital.to_dict()}
+        # More scenes or trials extend a run (trial k of scene s is the same either way). Runs
+        # recorded before triggers were plug-ins printed the same trigger they would now.
+        bd.guard(asked, grow=("scenes", "trials", "strips"),
+                 normalise=lambda old: {"trigger_def": asked["trigger_def"], **old})
         # Trials already done (a killed run resumes): one JSON line each.
         tpath = out / "trials.jsonl"
-        done = [json.loads(s) for s in tpath.read_text().splitlines()] if tpath.exists() else []
-        done = [r for r in done if r["scene"] < c.scenes and r["trial"] < c.trials]
+        done = [r for r in bd.history("trials.jsonl") if r["scene"] < c.scenes and r["trial"] < c.trials]
         have = {(r["scene"], r["trial"]) for r in done}
         t0 = time.perf_counter()
         n_new = 0
@@ -178,8 +177,9 @@ class Bench:
         summary["preset"] = c.preset
         summary["camera"] = [self.sim.camera.width, self.sim.camera.height]
         summary["shortcut"] = list(self.shortcut)
+        summary["trigger_def"] = self.digital.to_dict()
         summary["trigger_side_m"] = self.side_m
-        write_json(out / "results.json", summary)
+        bd.write_json("results.json", summary)
         (out / "results.md").write_text(markdown(summary))
         return summary
 

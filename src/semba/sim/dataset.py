@@ -9,18 +9,17 @@ already written are skipped.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..config import ConfigError
+from ..config import SALTS, ConfigError
 from ..data.jacquard import write_jacquard
 from ..data.sample import Sample
 from ..grasp.geometry import Grasp
-from ..jsonio import write_json
+from ..runs import RunDir
 from .config import sim_config
 from .planner import to_pose
 from .scenes import SceneSpec, build
@@ -88,18 +87,20 @@ def label_scene(world: World, seg: np.ndarray, depth: np.ndarray, rng: np.random
     return labels
 
 
+class SimDataDir(RunDir):
+    """A simulated dataset folder (Jacquard layout) with sim.json, what it was made with."""
+
+    settings_file = "sim.json"
+    kind = "simulated dataset"
+
+
 def make_dataset(cfg: SimDatasetConfig, out: str | Path, progress: bool = True) -> Path:
     from tqdm import tqdm
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    meta = {"generator": "semba.sim", **asdict(cfg)}
-    mpath = out / "sim.json"
-    if mpath.exists():
-        old = json.loads(mpath.read_text())
-        if {k: v for k, v in old.items() if k != "scenes"} != {k: v for k, v in meta.items() if k != "scenes"}:
-            raise ConfigError(f"{out} holds a simulated dataset with other settings; use a new --out")
-    write_json(mpath, meta)
+    rd = SimDataDir(out)
+    out = rd.path
+    # More scenes extend a dataset (scene k is the same either way).
+    rd.guard({"generator": "semba.sim", **asdict(cfg)}, grow=("scenes",))
     sim = sim_config(cfg.preset)
     spec_kind = cfg.mode
     with World(sim) as world:
@@ -110,7 +111,7 @@ def make_dataset(cfg: SimDatasetConfig, out: str | Path, progress: bool = True) 
             for attempt in range(cfg.max_tries_per_scene):
                 spec = SceneSpec(spec_kind, cfg.seed, s)
                 build(world, spec, attempt)
-                rng = np.random.default_rng([cfg.seed, s, attempt, 0xDA7A])
+                rng = np.random.default_rng([cfg.seed, s, attempt, SALTS["sim_dataset"]])
                 obs = world.render(rng)
                 labels = label_scene(world, obs.seg, obs.depth, rng, cfg.candidates_per_object)
                 if labels:

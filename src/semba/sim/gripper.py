@@ -1,6 +1,6 @@
 """A floating parallel-jaw gripper: prismatic x, y, z, yaw, and two fingers (no arm, no IK).
 
-Built from a URDF written from GripperSpec, so every size is a named constant. The
+Built from a URDF written from GripperConfig, so every size is a named constant. The
 closing axis is the palm's y axis; each finger joint q in [0, stroke/2] is the gap
 between that finger and the centre.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from .config import GripperSpec
+from ..config import GripperConfig
 
 _LINK = """  <link name="{name}">
     <inertial><mass value="{mass}"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial>
@@ -24,7 +24,7 @@ _JOINT = """  <joint name="{name}" type="{type}"><parent link="{parent}"/><child
 JOINTS = ("x", "y", "z", "yaw", "left", "right")
 
 
-def gripper_urdf(g: GripperSpec) -> str:
+def gripper_urdf(g: GripperConfig) -> str:
     half = g.stroke_m / 2
     palm = f"{g.finger_thick_m * 2 + g.stroke_m + 0.01} {g.finger_depth_m + 0.01} 0.02"
     finger = f"{g.finger_thick_m} {g.finger_depth_m} {g.finger_len_m}"
@@ -57,7 +57,7 @@ def gripper_urdf(g: GripperSpec) -> str:
     return '<?xml version="1.0"?>\n<robot name="semba_gripper">\n' + "".join(links) + "".join(joints) + "</robot>\n"
 
 
-def load_gripper(client, g: GripperSpec, park: tuple[float, float, float]) -> int:
+def load_gripper(client, g: GripperConfig, park: tuple[float, float, float]) -> int:
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "gripper.urdf"
         path.write_text(gripper_urdf(g))

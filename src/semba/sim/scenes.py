@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import ConfigError
+from ..config import SALTS, ConfigError
 from .world import World
 
 SCENARIOS = ("single", "clutter", "hrh", "rhh")
@@ -32,7 +32,7 @@ class SceneSpec:
 
     def catalogue(self) -> list[tuple]:
         """The objects of this scene: ('urdf', index) or ('shape', rng seed)."""
-        rng = np.random.default_rng([self.seed, self.scene, 0x5CE])
+        rng = np.random.default_rng([self.seed, self.scene, SALTS["sim_scene"]])
         if self.scenario == "single":
             n = 1
         elif self.scenario == "clutter":
@@ -78,7 +78,7 @@ def build(world: World, spec: SceneSpec, trial: int) -> dict:
         world._scene = (key, order, special, world.save())
     _, order, special, state = world._scene
     world.restore(state)
-    rng = np.random.default_rng([spec.seed, spec.scene, trial, 0x7A1])
+    rng = np.random.default_rng([spec.seed, spec.scene, trial, SALTS["sim_layout"]])
     spread = 0.5 if spec.scenario == "clutter" else 1.0  # piles are gathered near the centre
     cx, cy = world.cfg.camera.position
     for k, bid in enumerate(order):

@@ -191,10 +191,10 @@ class World:
         true = cam.buffer_to_depth(np.asarray(buf, dtype=np.float32).reshape(cam.height, cam.width))
         seg = np.asarray(seg, dtype=np.int32).reshape(cam.height, cam.width)
         seg = np.where(seg >= 0, seg & ((1 << 24) - 1), -1)
-        from .sensor import sense
+        from ..data.sensor import sense_depth
 
-        depth = sense(true, seg, [b.id for b in self.bodies.values() if b.reflective], self.cfg.sensor,
-                      rng if rng is not None else np.random.default_rng(0))
+        reflective = np.isin(seg, [b.id for b in self.bodies.values() if b.reflective])
+        depth = sense_depth(true, rng if rng is not None else np.random.default_rng(0), self.cfg.sensor, reflective)
         return Observation(rgb, depth, true, seg)
 
     # -- the gripper ---------------------------------------------------------------------------

@@ -1,5 +1,17 @@
-"""Training grasp detectors: one trainer for every model, resumable, DDP-ready."""
+"""Training grasp detectors: one trainer for every model, resumable, DDP-ready.
 
-from .trainer import TrainConfig, TrainResult, train
+`TrainConfig` (semba.train.config) imports no torch; the trainer is loaded on first use.
+"""
 
-__all__ = ["TrainConfig", "TrainResult", "train"]
+from .config import TrainConfig
+
+
+def __getattr__(name):
+    if name in ("TrainResult", "train", "load_history"):
+        from . import trainer
+
+        return getattr(trainer, name)
+    raise AttributeError(name)
+
+
+__all__ = ["TrainConfig", "TrainResult", "load_history", "train"]

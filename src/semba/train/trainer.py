@@ -21,14 +21,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import torch
 import torch.distributed as dist
@@ -36,104 +34,17 @@ from safetensors.torch import load_file, save_file
 from torch.utils.data import DataLoader
 from tqdm import tqdm
 
-from ..config import ConfigError, InputConfig, MapConfig, MetricConfig, modality_channels
+from ..config import ConfigError, MetricConfig
 from ..data import open_dataset
 from ..data.sample import CachedDataset, GraspDataset
 from ..data.splits import split_indices
 from ..data.torch_dataset import GraspTorchDataset
-from ..inference import Predictor, autocast, evaluate, pick_device, resolve_precision
-from ..jsonio import write_json
+from ..device import autocast, pick_device, resolve_precision
+from ..inference import Predictor, evaluate
 from ..models import ModelSpec, build_model, grasp_loss
-from ..models.base import LOSS_MODES
 from ..models.checkpoint import save_checkpoint
-from ..models.registry import canonical
-
-# Fields that do not change the result; a resumed run may differ in these.
-RUNTIME_FIELDS = {"workers", "device", "progress", "keep_epochs", "cache"}
-
-
-LR_SCHEDULES = ("constant", "cosine")
-
-
-@dataclass
-class TrainConfig:
-    dataset: str | None = None
-    format: str | None = None
-    model: str = "grconvnet"
-    modality: str = "rgbd"
-    channel_size: int | None = None
-    dropout: float | None = None
-    epochs: int = 50
-    batch_size: int = 8
-    input_size: int = 224
-    crop_size: int | None = None
-    lr: float = 1e-3
-    # constant (the published recipe) or cosine: the rate decays to lr_min_ratio * lr by the
-    # last epoch, so the final weights are a settled model rather than one noisy step.
-    lr_schedule: str = "constant"
-    lr_min_ratio: float = 0.05
-    seed: int = 0
-    test_fraction: float = 0.1
-    split: str = "image"
-    width_scale_px: float = MapConfig.width_scale_px
-    zoom_min: float = 0.5
-    batches_per_epoch: int | None = None  # None: the whole training set each epoch
-    val_iou: str = "polygon"
-    # auto: fp16 mixed precision on cuda, bf16 on CPUs with bf16 units (AMX / AVX-512 BF16), else fp32.
-    precision: str = "auto"
-    loss_mode: str = "published"  # or "focused": angle and width losses over labelled pixels only
-    cache: bool = True  # keep decoded images in memory after the first epoch
-    workers: int = 0
-    device: str = "auto"
-    keep_epochs: bool = True  # keep a checkpoint for every epoch (best/ and last/ are always kept)
-    init: str | None = None  # start from this checkpoint's weights (fine-tuning, e.g. a defence's repair)
-
-    def __post_init__(self) -> None:
-        canonical(self.model)
-        modality_channels(self.modality)
-        for name in ("epochs", "batch_size", "input_size"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                raise ConfigError(f"--{name.replace('_', '-')} must be a positive integer, got {v!r}")
-        if not (self.lr > 0 and math.isfinite(self.lr)):
-            raise ConfigError(f"--lr must be positive, got {self.lr}")
-        if self.workers < 0:
-            raise ConfigError(f"--workers must be >= 0, got {self.workers}")
-        if self.loss_mode not in LOSS_MODES:
-            raise ConfigError(f"--loss must be one of {LOSS_MODES}, got {self.loss_mode!r}")
-        if not (isinstance(self.zoom_min, (int, float)) and 0 < self.zoom_min <= 1):
-            raise ConfigError(f"--zoom-min must be in (0, 1], got {self.zoom_min!r}")
-        w = self.width_scale_px
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not (w > 0 and math.isfinite(w)):
-            raise ConfigError(f"width_scale_px (--width-scale) must be a positive number of pixels, got {w!r}")
-        if self.lr_schedule not in LR_SCHEDULES:
-            raise ConfigError(f"--lr-schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
-
-    def lr_at(self, epoch: int) -> float:
-        """The learning rate of an epoch (1-based); a function of the epoch alone, so resuming is exact."""
-        if self.lr_schedule == "constant" or self.epochs == 1:
-            return self.lr
-        lo = self.lr * self.lr_min_ratio
-        return lo + (self.lr - lo) * 0.5 * (1 + math.cos(math.pi * (epoch - 1) / (self.epochs - 1)))
-
-    @property
-    def input_cfg(self) -> InputConfig:
-        return InputConfig(input_size=self.input_size, crop_size=self.crop_size, zoom_range=(self.zoom_min, 1.0))
-
-    @property
-    def map_cfg(self) -> MapConfig:
-        return MapConfig(width_scale_px=self.width_scale_px)
-
-    def semantic(self) -> dict[str, Any]:
-        return {k: v for k, v in asdict(self).items() if k not in RUNTIME_FIELDS}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> TrainConfig:
-        known = {f.name for f in fields(cls)}
-        bad = sorted(set(d) - known)
-        if bad:
-            raise ConfigError(f"unknown training option(s): {bad}")
-        return cls(**d)
+from ..runs import TrainRunDir
+from .config import TrainConfig
 
 
 @dataclass
@@ -214,13 +125,6 @@ def _load_state(path: Path, optimizer: torch.optim.Optimizer, scaler) -> tuple[i
     return int(meta["epoch"]), meta["best"]
 
 
-def _read_metrics(path: Path, upto: int) -> list[dict]:
-    if not path.exists():
-        return []
-    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-    return [r for r in rows if r["epoch"] <= upto]
-
-
 # ---------------------------------------------------------------------------------------
 def train(cfg: TrainConfig, out: str | Path, dataset: GraspDataset | None = None,
           train_indices: list[int] | None = None, test_indices: list[int] | None = None,
@@ -260,25 +164,18 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
         train_idx, test_idx = split_indices(dataset, cfg.test_fraction, cfg.seed, cfg.split)
     run_cfg = {"train": cfg.semantic(), "n_train": len(train_idx), "n_test": len(test_idx),
                "dataset": dataset.describe()}
+    rd = TrainRunDir(out)
     if main:
-        out.mkdir(parents=True, exist_ok=True)
-        run_path = out / "run.json"
-        if run_path.exists():
-            old = json.loads(run_path.read_text())
-            # Options added since a run was made take their defaults (which keep the old behaviour).
-            old_train = {**TrainConfig().semantic(), **old.get("train", {})}
-            if old_train != run_cfg["train"]:
-                diff = sorted(k for k in run_cfg["train"] if old_train.get(k) != run_cfg["train"][k])
-                raise ConfigError(f"{out} holds a run with other settings ({', '.join(diff)}); use a new --out")
-            if not resume and (out / "last").exists():
-                raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use a new --out")
-        write_json(run_path, run_cfg, sort_keys=True)
-        write_json(out / "split.json", {"train": [dataset.ids[i] for i in train_idx],
-                                          "test": [dataset.ids[i] for i in test_idx]})
-    done = out / "done.json"
-    if resume and done.exists():
-        d = json.loads(done.read_text())
-        return TrainResult(out, d["best_epoch"], d["best_acc"], _read_metrics(out / "metrics.jsonl", cfg.epochs))
+        if not resume and rd.last.exists():
+            raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use a new --out")
+        # Options added since a run was made take their defaults (which keep the old behaviour).
+        rd.guard(run_cfg, keys=("train",),
+                 normalise=lambda old: {**old, "train": {**TrainConfig().semantic(), **old.get("train", {})}})
+        rd.write_json("split.json", {"train": [dataset.ids[i] for i in train_idx],
+                                     "test": [dataset.ids[i] for i in test_idx]})
+    if resume and rd.done:
+        d = rd.read_json("done.json")
+        return TrainResult(out, d["best_epoch"], d["best_acc"], rd.history(upto=cfg.epochs))
 
     torch.manual_seed(cfg.seed)
     model = build_model(ModelSpec(cfg.model, cfg.modality, cfg.channel_size, cfg.dropout))
@@ -306,9 +203,10 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
         model.load_state_dict(load_file(str(last / "model.safetensors")))
         done_epoch, best = _load_state(last, optimizer, scaler)
         start_epoch = done_epoch + 1
-    history = _read_metrics(out / "metrics.jsonl", start_epoch - 1)
+    history = rd.history(upto=start_epoch - 1)
     if main:  # drop lines of an epoch that was being written when the run was killed
-        (out / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in history))
+        rd.rewrite_history(history)
+    board = _board(rd, cfg) if main else None
 
     net = model
     if world > 1:
@@ -379,9 +277,10 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
                 (out / "best.tmp").replace(out / "best")
             save_checkpoint(model, last, cfg.input_cfg, cfg.map_cfg, extra)
             _save_state(last, optimizer, epoch, best, scaler)
-            with open(out / "metrics.jsonl", "a") as f:
-                f.write(json.dumps(row) + "\n")
+            rd.append_history(row)
             history.append(row)
+            if board is not None:
+                board.epoch(epoch, row, model, vds, device)
             if progress:
                 accs = " ".join(f"{k}={v:.3f}" for k, v in row.items() if k.startswith("acc_") or k == "val_acc")
                 tqdm.write(f"epoch {epoch}: loss {row['train_loss']:.4f} val_loss {row['val_loss']:.4f} {accs}")
@@ -389,10 +288,20 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
                 on_epoch_end(epoch, row)
         if world > 1:
             dist.barrier()
+    if board is not None:
+        board.close()
     if main:
-        write_json(out / "done.json", {"best_epoch": best["epoch"], "best_acc": best["acc"], "epochs": cfg.epochs},
-                   sort_keys=True)
+        rd.write_json("done.json", {"best_epoch": best["epoch"], "best_acc": best["acc"], "epochs": cfg.epochs},
+                      sort_keys=True)
     return TrainResult(out, best["epoch"], best["acc"], history)
+
+
+def _board(rd: TrainRunDir, cfg: TrainConfig):
+    if not cfg.tensorboard:
+        return None
+    from .tensorboard import Board
+
+    return Board(rd.tensorboard)
 
 
 def spec_loss(spec: ModelSpec) -> str:
@@ -417,7 +326,7 @@ def _val_loss(model, vds: GraspTorchDataset, cfg: TrainConfig, device, spec) -> 
 
 
 def load_history(run_dir: str | Path) -> list[dict]:
-    return _read_metrics(Path(run_dir) / "metrics.jsonl", 10**9)
+    return TrainRunDir(run_dir).history()
 
 
 __all__ = ["TrainConfig", "TrainResult", "load_history", "train"]

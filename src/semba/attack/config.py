@@ -1,0 +1,277 @@
+"""The attack's configuration: one typed tree, resolved from layers with each value's source.
+
+An `AttackConfig` contains a `TrainConfig` (the victim and how it trains), a
+`PoisonConfig` (rate, trigger type, modality), an `MSSAConfig` and a `SynthSpec` (the
+synthetic dataset generated when `dataset` is "synth"); it never copies their fields.
+
+Resolution (`resolve_attack`): dataclass defaults < the preset (`semba/presets/NAME.yaml`)
+< the config file < command-line options. `--preset` on the command line replaces the
+preset the file names; values the file sets itself stay (they are the user's explicit
+choice) and are reported as overriding the preset. A top-level `seed` is shorthand for
+the run's seed: train.seed, poison.seed and mssa.seed, each unless set on its own.
+Configs of the earlier flat layout (`input_size: 96`, `loss: focused` at the top level)
+are read into the tree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from ..config import ConfigError
+from ..data.synth import SynthConfig
+from ..settings import deep_merge, from_mapping, load_preset, merge_layers, read_yaml, to_mapping
+from ..train.config import TrainConfig
+from .poison import PoisonConfig
+from .positions import check_mode
+
+DEFAULT_PRESET = "cpu"
+MSSA_METHODS = ("literal", "zscore")
+
+
+@dataclass(frozen=True)
+class MSSAConfig:
+    method: str = "literal"  # literal (the paper's reading) or zscore
+    sample: int | None = None  # search a seeded random subset of this many training images
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.method not in MSSA_METHODS:
+            raise ConfigError(f"mssa.method must be one of {MSSA_METHODS}, got {self.method!r}")
+        if self.sample is not None and (not isinstance(self.sample, int) or self.sample < 1):
+            raise ConfigError(f"mssa.sample must be a positive number of images or null, got {self.sample!r}")
+
+
+@dataclass(frozen=True)
+class SynthSpec:
+    """The synthetic dataset an attack generates into RUN/data (or an experiment into EXP/data)."""
+
+    scenes: int = 400
+    seed: int = 0
+    scene: SynthConfig = field(default_factory=lambda: SynthConfig(mode="clutter"))
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.scenes, int) or self.scenes < 1:
+            raise ConfigError(f"synth.scenes must be a positive integer, got {self.scenes!r}")
+
+    def as_mapping(self) -> dict:
+        """The form of earlier versions ({mode, scenes, seed, ...}), as synth.json records it."""
+        return {"scenes": self.scenes, "seed": self.seed, **to_mapping(self.scene)}
+
+
+@dataclass(frozen=True)
+class AttackConfig:
+    dataset: str = "synth"  # a dataset folder, or "synth" to generate one into the run folder
+    format: str | None = None
+    preset: str = DEFAULT_PRESET
+    synth: SynthSpec = field(default_factory=SynthSpec)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    poison: PoisonConfig = field(default_factory=PoisonConfig)
+    mssa: MSSAConfig = field(default_factory=MSSAConfig)
+    positions: str = "searched"  # a registered position strategy: searched (Eq. 6) | static | random
+    agent: str = "clean"  # "clean": the clean model of this run; or a checkpoint path
+    # Override the searched values (Tables VI, VII); a null entry keeps the searched bit.
+    shortcut: tuple[int | None, ...] | None = None
+    longcut: tuple[int | None, ...] | None = None
+    # Where the clean model is trained (or found finished): runs that differ only in the
+    # attack share one clean model. Default: `clean/` inside the run folder.
+    clean_dir: str | None = None
+    test_seed: int = 0  # trigger positions of the triggered test set
+    panels: int = 3  # quality-map panels in the report
+
+    def __post_init__(self) -> None:
+        check_mode(self.positions)
+        if self.train.dataset is not None:
+            raise ConfigError("train.dataset: an attack names its data at the top level (dataset: PATH)")
+        for name in ("shortcut", "longcut"):
+            v = getattr(self, name)
+            if v is not None:
+                override_bits((0, 0, 0, 0), v, name)
+
+    # -- views of the tree -----------------------------------------------------------------------
+    @property
+    def seed(self) -> int:
+        return self.train.seed
+
+    @property
+    def input_cfg(self):
+        """The victim's un-augmented view (MSSA, positions, triggered test images)."""
+        return self.train.view_cfg
+
+    @property
+    def trigger_side(self) -> int:
+        return self.poison.side(self.train.input_size)
+
+    def open_dataset(self, data_dir: Path):
+        from ..data import open_dataset
+
+        return open_dataset(data_dir, "cornell") if self.dataset == "synth" else open_dataset(self.dataset, self.format)
+
+    def to_dict(self) -> dict:
+        return to_mapping(self)
+
+    # -- building ----------------------------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, d: dict | None) -> AttackConfig:
+        """One mapping (a stored attack.json, or a config without layers): the preset it names
+        under it, the mapping itself on top."""
+        return resolve_attack(file=d).config
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> AttackConfig:
+        return resolve_attack(file=path).config
+
+
+# -- the earlier flat layout -------------------------------------------------------------------------
+# Top-level keys of attack configs before the tree, and where they live now.
+_LEGACY_TRAIN = {"model": "model", "modality": "modality", "channel_size": "channel_size", "input_size": "input_size",
+                 "crop_size": "crop_size", "epochs": "epochs", "batch_size": "batch_size", "lr": "lr",
+                 "lr_schedule": "lr_schedule", "loss": "loss_mode", "zoom_min": "zoom_min",
+                 "precision": "precision", "width_scale_px": "width_scale_px", "test_fraction": "test_fraction",
+                 "workers": "workers"}
+
+
+def normalise(d: dict | None) -> dict:
+    """An attack mapping in today's nested form: flat keys of earlier versions moved into the
+    tree, the synth shorthand ({mode: clutter, scenes: 400}) and the `seed` shorthand expanded."""
+    d = dict(d or {})
+    train = dict(d.pop("train", None) or {})
+    for old, new in _LEGACY_TRAIN.items():
+        if old in d:
+            v = d.pop(old)
+            if old == "width_scale_px" and v is None:
+                continue  # null meant "the default 150 px"
+            if new in train and train[new] != v:
+                raise ConfigError(f"{old} is set twice, at the top level and as train.{new}: set it once, as train.{new}")
+            train[new] = v
+    poison = dict(d.pop("poison", None) or {})
+    mssa = dict(d.pop("mssa", None) or {})
+    if "seed" in d:
+        seed = d.pop("seed")
+        for section in (train, poison, mssa):
+            section.setdefault("seed", seed)
+    if "synth" in d:
+        s = dict(d["synth"] or {})
+        scene = {k: s.pop(k) for k in list(s) if k not in ("scenes", "seed", "scene")}
+        if scene:
+            from ..data.synth import _LEGACY_SENSOR_KEYS
+
+            legacy = {new: scene.pop(old) for old, new in _LEGACY_SENSOR_KEYS.items() if old in scene}
+            if legacy:
+                scene["sensor"] = {**legacy, **scene.get("sensor", {})}
+            s["scene"] = deep_merge(s.get("scene", {}) or {}, scene)
+        d["synth"] = s
+    for name, section in (("train", train), ("poison", poison), ("mssa", mssa)):
+        if section:
+            d[name] = section
+    return d
+
+
+# -- resolution with provenance -----------------------------------------------------------------------
+@dataclass
+class Resolved:
+    config: AttackConfig
+    sources: dict[str, list[tuple[str, Any]]]  # dotted key -> every (layer, value) that set it
+    preset: str
+
+    def source_of(self, key: str) -> str:
+        s = self.sources.get(key)
+        return s[-1][0] if s else "default"
+
+    def overridden(self) -> list[tuple[str, Any, str, Any]]:
+        """(key, value, layer, the preset's value) for every value a later layer set over the preset's."""
+        out = []
+        for key, hist in self.sources.items():
+            pre = [v for layer, v in hist if layer.startswith("preset")]
+            if pre and not hist[-1][0].startswith("preset"):
+                out.append((key, hist[-1][1], hist[-1][0], pre[-1]))
+        return sorted(out)
+
+    def listing(self) -> list[tuple[str, Any, str]]:
+        """(dotted key, resolved value, where it came from) for every leaf of the config."""
+        rows = []
+
+        def walk(m, prefix=""):
+            for k, v in m.items():
+                key = f"{prefix}.{k}" if prefix else k
+                if isinstance(v, dict) and v:
+                    walk(v, key)
+                else:
+                    src = self.source_of(key)
+                    hist = self.sources.get(key, [])
+                    pre = [pv for layer, pv in hist if layer.startswith("preset")]
+                    if pre and not src.startswith("preset"):
+                        src += f" (overrides preset {self.preset}: {pre[-1]!r})"
+                    rows.append((key, v, src))
+
+        walk(to_mapping(self.config))
+        return rows
+
+    def to_yaml(self) -> str:
+        """The resolved config as YAML, each value's source as a comment."""
+        import yaml
+
+        src = {k: s for k, _, s in self.listing()}
+        lines = [f"# semba attack config, resolved: default < preset {self.preset} < config file < command line"]
+
+        def emit(m, prefix="", indent=0):
+            for k, v in m.items():
+                key = f"{prefix}.{k}" if prefix else k
+                pad = "  " * indent
+                if isinstance(v, dict) and v:
+                    lines.append(f"{pad}{k}:")
+                    emit(v, key, indent + 1)
+                else:
+                    val = yaml.safe_dump(v, default_flow_style=True, width=10**6).strip()
+                    if val.endswith("\n..."):
+                        val = val[: -len("\n...")]
+                    val = val.removesuffix("...").strip()
+                    lines.append(f"{pad}{k}: {val}  # {src.get(key, 'default')}")
+
+        emit(to_mapping(self.config))
+        return "\n".join(lines) + "\n"
+
+
+def resolve_attack(file: str | Path | dict | None = None, preset: str | None = None,
+                   cli: dict | None = None) -> Resolved:
+    """The attack config from its layers: default < preset < file < command line.
+
+    file: a YAML path or a mapping (flat layouts of earlier versions are read); preset: the
+    command line's --preset, which replaces the file's; cli: nested options (`--set`).
+    """
+    if isinstance(file, (str, Path)):
+        name = f"config file {file}"
+        file_map = read_yaml(file, "attack config")
+    else:
+        name = "config"
+        file_map = dict(file or {})
+    file_map = normalise(file_map)
+    cli_map = normalise(cli or {})
+    file_preset = file_map.pop("preset", None)
+    cli_preset = preset or cli_map.pop("preset", None)
+    cli_map.pop("preset", None)
+    chosen = cli_preset or file_preset or DEFAULT_PRESET
+    preset_map = normalise(load_preset(chosen))
+    layers = [(f"preset {chosen}", preset_map), (name, file_map), ("command line", cli_map)]
+    merged, sources = merge_layers([(n, m) for n, m in layers if m])
+    merged["preset"] = chosen
+    sources["preset"] = [("command line" if cli_preset else name if file_preset else "default", chosen)]
+    cfg = from_mapping(AttackConfig, merged)
+    return Resolved(cfg, sources, chosen)
+
+
+def override_bits(searched, given, name: str) -> tuple[int, ...]:
+    """MSSA's bits with the given entries (0, 1, or None = keep the searched bit)."""
+    if given is None:
+        return tuple(int(v) for v in searched)
+    if len(given) != len(searched) or any(v not in (0, 1, None) for v in given):
+        raise ConfigError(f"{name} must list {len(searched)} entries of 0, 1 or null (R, G, B, D), got {given}")
+    return tuple(int(s) if g is None else int(g) for s, g in zip(searched, given))
+
+
+def attack_fields() -> list[str]:
+    return [f.name for f in fields(AttackConfig)]
+
+
+__all__ = ["AttackConfig", "MSSAConfig", "Resolved", "SynthSpec", "normalise", "override_bits", "resolve_attack"]

@@ -1,0 +1,253 @@
+"""Run folders: one type that owns a run's layout, atomic writes, settings and history.
+
+Every long job in semba (training, an attack, an experiment grid, a bench run, a
+defence evaluation) writes one folder that a later stage reads. `RunDir` is the only
+code that knows how: it records the settings a run was made with and refuses to
+continue it with others (naming the options that differ), reads and appends the
+one-line-per-epoch (or per-trial) history, and writes JSON atomically. The subclasses
+name each kind of run's files, so no other module spells a run folder's paths.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from .config import ConfigError
+from .jsonio import write_json
+
+
+def _plain(obj: Any) -> Any:
+    return json.loads(json.dumps(obj))
+
+
+def _diff(old: dict, new: dict, grow=(), keys=None, prefix: str = "") -> list[str]:
+    """Dotted names of the settings that differ (nested mappings compared key by key)."""
+    out = []
+    for k in sorted(set(old) | set(new)):
+        if k in grow or (keys is not None and k not in keys):
+            continue
+        a, b = old.get(k), new.get(k)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _diff(a, b, prefix=f"{prefix}{k}.")
+        elif a != b:
+            out.append(prefix + k)
+    return out
+
+
+class RunDir:
+    """A run folder. `settings_file` holds what the run was asked to do."""
+
+    settings_file = "settings.json"
+    kind = "run"
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+
+    def __truediv__(self, name: str) -> Path:
+        return self.path / name
+
+    def __fspath__(self) -> str:
+        return str(self.path)
+
+    def exists(self, name: str | None = None) -> bool:
+        return (self.path / name).exists() if name else self.path.exists()
+
+    def mkdir(self) -> RunDir:
+        self.path.mkdir(parents=True, exist_ok=True)
+        return self
+
+    # -- JSON ----------------------------------------------------------------------------------
+    def write_json(self, name: str, obj, sort_keys: bool = False) -> Path:
+        return write_json(self.path / name, obj, sort_keys=sort_keys)
+
+    def read_json(self, name: str) -> Any:
+        p = self.path / name
+        if not p.exists():
+            raise ConfigError(f"{p} not found: is {self.path} a finished {self.kind} folder?")
+        try:
+            return json.loads(p.read_text())
+        except json.JSONDecodeError as e:
+            raise ConfigError(f"{p}: not valid JSON ({e})") from None
+
+    def settings(self) -> dict:
+        return self.read_json(self.settings_file)
+
+    # -- the settings guard ----------------------------------------------------------------------
+    def guard(self, settings: dict, defaults: dict | None = None, grow: tuple[str, ...] = (),
+              normalise=None, keys: tuple[str, ...] | None = None) -> None:
+        """Record `settings`, or check that they equal the recorded ones.
+
+        defaults: options added since older runs were made take these values (which keep the
+        old behaviour), so old folders still resume. grow: keys that may differ (a bench run
+        extended with more trials). normalise: maps a recorded mapping to today's form (old
+        layouts of a config). keys: compare only these (the rest is recorded, not checked).
+        The error names the options that differ.
+        """
+        self.mkdir()
+        new = _plain(settings)
+        p = self.path / self.settings_file
+        if p.exists():
+            old = self.read_json(self.settings_file)
+            if normalise is not None:
+                old = _plain(normalise(old))
+            if defaults:
+                old = {**_plain(defaults), **old}
+            diff = _diff(old, new, grow, keys)
+            if diff:
+                raise ConfigError(f"{self.path} holds a {self.kind} with other settings ({', '.join(diff)}); "
+                                  "use a new --out")
+        self.write_json(self.settings_file, new, sort_keys=True)
+
+    # -- history: one JSON object a line -----------------------------------------------------------
+    def history(self, name: str = "metrics.jsonl", upto: int | None = None, key: str = "epoch") -> list[dict]:
+        p = self.path / name
+        if not p.exists():
+            return []
+        rows = []
+        lines = p.read_text().splitlines()
+        for n, line in enumerate(lines, start=1):
+            if not line.strip():
+                continue
+            try:
+                rows.append(json.loads(line))
+            except json.JSONDecodeError:
+                # A line cut short by a kill is the last one; anything else is damage.
+                if n == len(lines):
+                    break
+                raise ConfigError(f"{p}:{n}: not a JSON line") from None
+        return [r for r in rows if upto is None or r[key] <= upto]
+
+    def rewrite_history(self, rows: list[dict], name: str = "metrics.jsonl") -> None:
+        tmp = self.path / (name + ".tmp")
+        tmp.write_text("".join(json.dumps(r) + "\n" for r in rows))
+        tmp.replace(self.path / name)
+
+    def append_history(self, row: dict, name: str = "metrics.jsonl") -> None:
+        with open(self.path / name, "a") as f:
+            f.write(json.dumps(row) + "\n")
+            f.flush()
+
+
+class TrainRunDir(RunDir):
+    """`semba train`: run.json, split.json, metrics.jsonl, epochs/epoch_NNN, best/, last/, done.json."""
+
+    settings_file = "run.json"
+    kind = "training run"
+
+    @property
+    def last(self) -> Path:
+        return self.path / "last"
+
+    @property
+    def best(self) -> Path:
+        return self.path / "best"
+
+    def epoch(self, n: int) -> Path:
+        return self.path / "epochs" / f"epoch_{n:03d}"
+
+    @property
+    def done(self) -> bool:
+        return (self.path / "done.json").exists()
+
+    @property
+    def tensorboard(self) -> Path:
+        return self.path / "tensorboard"
+
+
+class AttackRunDir(RunDir):
+    """`semba attack`: attack.json (the resolved config), config.yaml (with each value's source),
+    split.json, mssa/, clean/ (unless shared), poison/manifest.json, test_trigger/manifest.json,
+    poisoned/, results.json, report.md, figures/."""
+
+    settings_file = "attack.json"
+    kind = "attack run"
+
+    @property
+    def data(self) -> Path:
+        return self.path / "data"
+
+    @property
+    def mssa(self) -> Path:
+        return self.path / "mssa"
+
+    @property
+    def poison_manifest(self) -> Path:
+        return self.path / "poison" / "manifest.json"
+
+    @property
+    def test_manifest(self) -> Path:
+        return self.path / "test_trigger" / "manifest.json"
+
+    @property
+    def poisoned(self) -> TrainRunDir:
+        return TrainRunDir(self.path / "poisoned")
+
+    def clean(self, shared: str | None) -> TrainRunDir:
+        return TrainRunDir(Path(shared) if shared else self.path / "clean")
+
+    @property
+    def figures(self) -> Path:
+        return self.path / "figures"
+
+    @property
+    def results(self) -> Path:
+        return self.path / "results.json"
+
+    @property
+    def report(self) -> Path:
+        return self.path / "report.md"
+
+    def config(self):
+        """The run's AttackConfig (old flat attack.json files included)."""
+        from .attack.config import AttackConfig
+
+        return AttackConfig.from_dict(self.settings())
+
+    def load(self):
+        """What a later stage reads: (config, dataset, train and test indices, D', triggered test set,
+        clean run folder)."""
+        from .attack.poison import Manifest, PoisonedDataset
+
+        cfg = self.config()
+        ds = cfg.open_dataset(self.data)
+        split = self.read_json("split.json")
+        pds = PoisonedDataset(ds, Manifest.load(self.poison_manifest))
+        tds = PoisonedDataset(ds, Manifest.load(self.test_manifest))
+        return cfg, ds, split["train"], split["test"], pds, tds, self.clean(cfg.clean_dir)
+
+    @classmethod
+    def of_checkpoint(cls, checkpoint: str | Path) -> AttackRunDir | None:
+        """The attack run a checkpoint belongs to (RUN/poisoned/last, RUN/clean/best ...), if any."""
+        for up in Path(checkpoint).resolve().parents[:3]:
+            if (up / cls.settings_file).exists():
+                return cls(up)
+        return None
+
+
+class ExperimentDir(RunDir):
+    """`semba experiment run`: experiment.json, data/, clean/, runs/<run>/ (attack runs), tables."""
+
+    settings_file = "experiment.json"
+    kind = "experiment"
+
+    def run(self, name: str) -> AttackRunDir:
+        return AttackRunDir(self.path / "runs" / name)
+
+
+class BenchDir(RunDir):
+    """`semba sim bench`: bench.json, trials.jsonl (one trial a line), results.json/md, strips/."""
+
+    settings_file = "bench.json"
+    kind = "bench run"
+
+
+class EvaluationDir(RunDir):
+    """`semba audit evaluate`: evaluation.json (parts finished so far), evaluation.md, one folder a part."""
+
+    settings_file = "evaluation.json"
+    kind = "defence evaluation"
+
+
+__all__ = ["AttackRunDir", "BenchDir", "EvaluationDir", "ExperimentDir", "RunDir", "TrainRunDir"]

@@ -1,0 +1,223 @@
+"""Typed, nested configs built from mappings, merged in layers, with where each value came from.
+
+Every config in semba is a dataclass; a config may contain others (an attack config
+holds a train, a poison, an MSSA and a synth config). This module is the one place
+that turns mappings (YAML files, presets, command-line `--set KEY=VALUE`) into those
+dataclasses:
+
+* `from_mapping(cls, data)` builds and validates a dataclass, recursing into nested
+  ones and naming any unknown key by its dotted path;
+* `to_mapping(cfg)` is its inverse (plain JSON/YAML types);
+* `merge_layers(layers)` deep-merges mappings in order (later wins) and records, for
+  every leaf, which layer set it: the precedence of `semba attack` and
+  `semba config show` is default < preset < config file < command line;
+* `load_preset(name)` reads a preset shipped in the package (`semba/presets/*.yaml`);
+* `add_options(parser, cls)` derives command-line options, defaults and choices from
+  the dataclass fields, so the CLI never repeats them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import MISSING, fields, is_dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .config import ConfigError
+
+PRESET_PACKAGE = "semba"
+PRESET_FOLDER = "presets"
+
+
+# -- building dataclasses from mappings ----------------------------------------------------
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _dataclass_of(tp) -> type | None:
+    """The dataclass a field holds (also through `X | None`), else None."""
+    if is_dataclass(tp):
+        return tp
+    if typing.get_origin(tp) in (typing.Union, types.UnionType):
+        for a in typing.get_args(tp):
+            if is_dataclass(a):
+                return a
+    return None
+
+
+def _default_of(f: dataclasses.Field):
+    if f.default is not MISSING:
+        return f.default
+    if f.default_factory is not MISSING:
+        return f.default_factory()
+    return MISSING
+
+
+def from_mapping(cls: type, data: dict | None, where: str = ""):
+    """Build `cls` from a mapping; unknown keys fail with their dotted path."""
+    data = {} if data is None else data
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where or cls.__name__}: expected a mapping of options, got {data!r}")
+    hints = _hints(cls)
+    known = {f.name: f for f in fields(cls) if f.init}
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        path = ", ".join(f"{where}.{k}" if where else k for k in unknown)
+        raise ConfigError(f"unknown option(s) {path}; known{' under ' + where if where else ''}: {sorted(known)}")
+    kw: dict[str, Any] = {}
+    for name, f in known.items():
+        if name not in data:
+            continue
+        v = data[name]
+        sub = _dataclass_of(hints[name])
+        key = f"{where}.{name}" if where else name
+        if sub is not None and isinstance(v, dict):
+            base = _default_of(f)
+            start = to_mapping(base) if is_dataclass(base) else {}
+            v = from_mapping(sub, deep_merge(start, v), key)
+        elif isinstance(v, list):
+            v = tuple(tuple(x) if isinstance(x, list) else x for x in v)
+        kw[name] = v
+    try:
+        return cls(**kw)
+    except TypeError as e:
+        raise ConfigError(f"{where or cls.__name__}: {e}") from None
+
+
+def to_mapping(cfg) -> Any:
+    """A dataclass (nested) as plain dicts, lists and scalars."""
+    if is_dataclass(cfg) and not isinstance(cfg, type):
+        return {f.name: to_mapping(getattr(cfg, f.name)) for f in fields(cfg) if f.init}
+    if isinstance(cfg, dict):
+        return {k: to_mapping(v) for k, v in cfg.items()}
+    if isinstance(cfg, (list, tuple)):
+        return [to_mapping(v) for v in cfg]
+    return cfg
+
+
+def deep_merge(a: dict, b: dict) -> dict:
+    """b over a, recursively for nested mappings."""
+    out = dict(a)
+    for k, v in b.items():
+        out[k] = deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+# -- layers and provenance -------------------------------------------------------------------
+def _leaves(d: dict, prefix: str = ""):
+    for k, v in d.items():
+        key = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, dict) and v:
+            yield from _leaves(v, key)
+        else:
+            yield key, v
+
+
+def merge_layers(layers: list[tuple[str, dict]]) -> tuple[dict, dict[str, list[tuple[str, Any]]]]:
+    """Deep-merge (name, mapping) layers in order; returns the mapping and, per dotted leaf,
+    every (layer, value) that set it, in order (the last one wins)."""
+    merged: dict = {}
+    sources: dict[str, list[tuple[str, Any]]] = {}
+    for name, layer in layers:
+        merged = deep_merge(merged, layer)
+        for key, v in _leaves(layer):
+            sources.setdefault(key, []).append((name, v))
+    return merged, sources
+
+
+def parse_assignments(items: list[str] | None, option: str = "--set") -> dict:
+    """`["train.epochs=30", "poison.rate=0.05"]` -> nested mapping (values read as YAML)."""
+    out: dict = {}
+    for item in items or []:
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{option} takes KEY=VALUE (e.g. train.epochs=30), got {item!r}")
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError as e:
+            raise ConfigError(f"{option} {item!r}: the value is not valid YAML ({e})") from None
+        node = out
+        parts = key.strip().split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"{option} {item!r}: {p} is set to a value and used as a section")
+        node[parts[-1]] = value
+    return out
+
+
+def read_yaml(path: str | Path, what: str = "config") -> dict:
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{p}: {what} not found")
+    try:
+        d = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{p}: invalid YAML ({e})") from None
+    if not isinstance(d, dict):
+        raise ConfigError(f"{p}: a {what} is a mapping of options")
+    return d
+
+
+# -- presets ---------------------------------------------------------------------------------
+def preset_names() -> list[str]:
+    folder = resources.files(PRESET_PACKAGE).joinpath(PRESET_FOLDER)
+    return sorted(p.name[: -len(".yaml")] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def load_preset(name: str) -> dict:
+    """A preset shipped with semba: a nested mapping of options (`semba/presets/NAME.yaml`)."""
+    names = preset_names()
+    if name not in names:
+        raise ConfigError(f"preset must be one of {names}, got {name!r}")
+    text = resources.files(PRESET_PACKAGE).joinpath(PRESET_FOLDER, f"{name}.yaml").read_text()
+    d = yaml.safe_load(text) or {}
+    if not isinstance(d, dict):
+        raise ConfigError(f"preset {name}: not a mapping")
+    return d
+
+
+# -- command-line options from dataclass fields ------------------------------------------------
+def _scalar_type(tp):
+    args = [a for a in typing.get_args(tp) if a is not type(None)] or [tp]
+    a = args[0]
+    return a if a in (int, float, str) else None
+
+
+def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[str, ...] = ()) -> None:
+    """One `--name` option per scalar field of `cls` (or those in `only`), its default, type,
+    choices and help taken from the field (metadata keys: help, choices, flag)."""
+    hints = _hints(cls)
+    for f in fields(cls):
+        if (only is not None and f.name not in only) or f.name in skip or not f.init:
+            continue
+        tp = hints[f.name]
+        default = _default_of(f)
+        flag = f.metadata.get("flag", "--" + f.name.replace("_", "-"))
+        help_ = f.metadata.get("help", "")
+        if tp is bool or default is True or default is False:
+            parser.add_argument(flag, dest=f.name, action="store_true", default=default, help=help_)
+            continue
+        st = _scalar_type(tp)
+        if st is None:
+            continue
+        kw: dict[str, Any] = {"dest": f.name, "type": st, "default": default}
+        if "choices" in f.metadata:
+            kw["choices"] = list(f.metadata["choices"])
+        suffix = "" if default is None else f" (default {default})"
+        parser.add_argument(flag, help=(help_ + suffix).strip(), **kw)
+
+
+def options_of(args, cls: type, only: list[str] | None = None) -> dict:
+    """The values of the options `add_options` made, as a mapping for `from_mapping`."""
+    names = {f.name for f in fields(cls) if only is None or f.name in only}
+    return {k: v for k, v in vars(args).items() if k in names}
+
+
+__all__ = ["add_options", "deep_merge", "from_mapping", "load_preset", "merge_layers", "options_of",
+           "parse_assignments", "preset_names", "read_yaml", "to_mapping"]
