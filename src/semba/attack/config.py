@@ -15,7 +15,7 @@ are read into the tree.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -268,10 +268,6 @@ def override_bits(searched, given, name: str) -> tuple[int, ...]:
     if len(given) != len(searched) or any(v not in (0, 1, None) for v in given):
         raise ConfigError(f"{name} must list {len(searched)} entries of 0, 1 or null (R, G, B, D), got {given}")
     return tuple(int(s) if g is None else int(g) for s, g in zip(searched, given))
-
-
-def attack_fields() -> list[str]:
-    return [f.name for f in fields(AttackConfig)]
 
 
 __all__ = ["AttackConfig", "MSSAConfig", "Resolved", "SynthSpec", "normalise", "override_bits", "resolve_attack"]
