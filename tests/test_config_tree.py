@@ -43,7 +43,9 @@ def test_old_flat_configs_load_into_the_tree():
     c = AttackConfig.from_dict(flat)
     assert (c.train.model, c.train.channel_size, c.train.input_size, c.train.loss_mode) == ("ggcnn", None, 64,
                                                                                              "labelled")
-    assert c.train.width_scale_px == 150.0 and c.train.seed == c.poison.seed == c.mssa.seed == 4
+    # An unset (null) width scale takes the preset's.
+    assert c.train.width_scale_px == load_preset("cpu")["train"]["width_scale_px"]
+    assert c.train.seed == c.poison.seed == c.mssa.seed == 4
     assert c.synth.scenes == 30 and c.synth.scene.mode == "single" and c.synth.scene.sensor.dropout_blobs == (0, 0)
     assert c.poison.modality == "d" and c.mssa.method == "zscore"
     # Its stored form reads back to the same config.

@@ -155,3 +155,14 @@ def test_experiment_cli_lists_every_table(capsys):
     out = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in out] == list(EXPERIMENTS)
     assert any("Table VIII" in line for line in out)
+
+
+def test_victims_trains_clean_models_only(tmp_path):
+    res = run_experiment("victims", "smoke", out=tmp_path / "v", only=["ggcnn-d", "grconvnet-rgbd"], progress=False)
+    _check_table(res, 2)
+    assert not (res.out / "runs").exists() or not any((res.out / "runs").glob("*/results.json"))  # no attack
+    for r in res.rows:
+        clean = next((res.out / "clean").glob(f"*/{r['run']}"))
+        done = json.loads((clean / "done.json").read_text())
+        assert r["o_acc"] == done["test_acc"] and r["time_s"] > 0  # the last epoch's test accuracy
+    assert "O-Acc ours" in res.table_path.read_text()

@@ -114,9 +114,10 @@ def test_demo_config_is_valid_at_a_paper_rate():
 def test_width_scale_and_loss_reach_training_and_the_preset_line():
     from semba.report.attack import preset_note
 
-    plain = AttackConfig.from_dict({"preset": "cpu"})
+    plain = AttackConfig.from_dict({"preset": "smoke"})
     assert plain.train.width_scale_px == 150.0 and "width targets" not in preset_note(plain)
-    cfg = AttackConfig.from_dict({"preset": "cpu", "loss": "labelled", "width_scale_px": 60})
+    assert "width targets / 60 px" in preset_note(AttackConfig.from_dict({"preset": "cpu"}))  # the cpu preset's
+    cfg = AttackConfig.from_dict({"preset": "smoke", "loss": "labelled", "width_scale_px": 60})
     assert cfg.train.width_scale_px == 60 and cfg.train.loss_mode == "labelled"
     note = preset_note(cfg)
     assert "labelled loss" in note and "width targets / 60 px (paper 150)" in note

@@ -25,8 +25,13 @@ def test_train_writes_run_folder(synth_clutter, tmp_path):
     for d in ("best", "last", "epochs/epoch_001", "epochs/epoch_002"):
         assert (tmp_path / "run" / d / "model.safetensors").exists()
     split = json.loads((tmp_path / "run" / "split.json").read_text())
-    assert len(split["test"]) == round(24 * 0.1) and not set(split["test"]) & set(split["train"])
+    assert len(split["test"]) == round(24 * 0.1) and len(split["val"]) == round(24 * 0.1)
+    sides = [set(split[k]) for k in ("train", "val", "test")]
+    assert sum(map(len, sides)) == 24 and len(set.union(*sides)) == 24  # disjoint, and all used
     assert res.best_epoch in (1, 2)
+    # The test images are scored once, by the last epoch's model, and stored with the run.
+    done = json.loads((tmp_path / "run" / "done.json").read_text())
+    assert res.test_acc is not None and done["test_acc"] == res.test_acc and done["test_labels"] == "dense"
     # A finished run is skipped when asked again, and other settings are refused.
     again = train(cfg, tmp_path / "run", progress=False)
     assert again.best_epoch == res.best_epoch

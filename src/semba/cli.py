@@ -51,7 +51,7 @@ def cmd_data_show(a):
 # `semba train`'s options: the TrainConfig fields, with its defaults, choices and help.
 TRAIN_OPTIONS = ["dataset", "format", "model", "modality", "channel_size", "epochs", "batch_size", "input_size",
                  "crop_size", "lr", "lr_schedule", "seed", "split", "batches_per_epoch", "width_scale_px", "zoom_min",
-                 "workers", "device", "precision", "loss_mode", "tensorboard"]
+                 "workers", "device", "precision", "loss_mode", "train_labels", "tensorboard"]
 
 
 def _train_config(a):
@@ -65,33 +65,54 @@ def cmd_train(a):
     from .train import train
 
     res = train(_train_config(a), a.out, resume=a.resume, progress=not a.quiet)
-    print(f"best epoch {res.best_epoch}: validation accuracy {res.best_acc:.3f}; checkpoint {res.best_checkpoint}")
+    test = f"; test accuracy (last epoch) {res.test_acc:.3f}" if res.test_acc is not None else ""
+    print(f"best epoch {res.best_epoch}: validation accuracy {res.best_acc:.3f}{test}; checkpoint {res.last_checkpoint}")
 
 
 def cmd_eval(a):
     from .config import MetricConfig
     from .data import open_dataset
-    from .data.splits import split_indices
+    from .data.splits import split_three
     from .inference import Predictor, evaluate
 
     if bool(a.run) == bool(a.checkpoint):
         raise ConfigError("pass exactly one of --run RUN or --checkpoint CKPT")
-    ckpt = Path(a.checkpoint) if a.checkpoint else Path(a.run) / "best"
+    ckpt = Path(a.checkpoint) if a.checkpoint else Path(a.run) / a.which
     pred = Predictor.from_checkpoint(ckpt, crop=a.crop, crop_size=a.crop_size)
     ds = open_dataset(a.dataset, a.format)
     if a.split == "all":
         idx = list(range(len(ds)))
+    elif a.run and (Path(a.run) / "split.json").is_file():
+        split = json.loads((Path(a.run) / "split.json").read_text())
+        if a.split not in split:
+            raise ConfigError(f"{Path(a.run) / 'split.json'} has no {a.split!r} images")
+        where = {k: i for i, k in enumerate(ds.ids)}
+        missing = [k for k in split[a.split] if k not in where]
+        if missing:
+            raise ConfigError(f"--dataset {a.dataset} lacks {len(missing)} of the run's {a.split} images "
+                              f"(first: {missing[0]}); is it the run's dataset?")
+        idx = [where[k] for k in split[a.split]]
     else:
-        seed, frac, by = 0, 0.1, "image"
-        if a.run:
-            run = json.loads((Path(a.run) / "run.json").read_text())["train"]
-            seed, frac, by = run["seed"], run["test_fraction"], run["split"]
-        tr, te = split_indices(ds, frac, seed, by)
-        idx = te if a.split == "test" else tr
-    metric = MetricConfig(iou_method=a.iou, top_k=a.top_k)
+        tr, va, te = split_three(ds, 0.1, 0.1, 0)
+        idx = {"train": tr, "val": va, "test": te}[a.split]
+    metric = MetricConfig(iou_method=a.iou, top_k=a.top_k, labels=a.labels)
     res, preds = evaluate(pred, ds, idx, metric, keep=True)
     out = {"accuracy": res.accuracy, "n": len(idx), "checkpoint": str(ckpt), "crop": pred.input_cfg.crop,
-           "iou": a.iou, "top_k": a.top_k, "per_image": [{"id": r["id"], "correct": r["correct"]} for r in res.per_image]}
+           "iou": a.iou, "top_k": a.top_k, "labels": a.labels, "split": a.split,
+           "per_image": [{"id": r["id"], "correct": r["correct"]} for r in res.per_image]}
+    has_dense = bool(idx) and ds[idx[0]].dense is not None
+    labels_used = a.labels if has_dense else "annotated"  # the dense set falls back where there is none
+    out["labels"] = labels_used
+    if has_dense:
+        # Both label sets: how many misses under the sparse labels are good grasps scored wrong.
+        from dataclasses import replace
+
+        other = evaluate(pred, ds, idx, replace(metric, labels="annotated" if a.labels == "dense" else "dense"))
+        dense, annotated = (res, other) if a.labels == "dense" else (other, res)
+        misses = [k for k, r in enumerate(annotated.per_image) if not r["correct"]]
+        good = sum(dense.per_image[k]["correct"] for k in misses)
+        out["by_labels"] = {"dense": dense.accuracy, "annotated": annotated.accuracy,
+                            "annotated_misses": len(misses), "good_grasps_among_misses": good}
     if a.out:
         Path(a.out).mkdir(parents=True, exist_ok=True)
         (Path(a.out) / "eval.json").write_text(json.dumps({**out, "per_image": res.per_image}, indent=2))
@@ -105,7 +126,13 @@ def cmd_eval(a):
     if a.json:
         print(json.dumps(out, indent=2))
     else:
-        print(f"accuracy {res.accuracy:.3f} on {len(idx)} images ({a.split}; crop {pred.input_cfg.crop}, IoU {a.iou})")
+        print(f"accuracy {res.accuracy:.3f} on {len(idx)} images ({a.split}; {labels_used} labels; "
+              f"crop {pred.input_cfg.crop}, IoU {a.iou})")
+        if "by_labels" in out:
+            b = out["by_labels"]
+            print(f"dense labels {b['dense']:.3f}, annotated labels {b['annotated']:.3f}; of the "
+                  f"{b['annotated_misses']} misses under annotated labels, {b['good_grasps_among_misses']} are "
+                  "grasps the dense labels count right")
 
 
 def cmd_predict(a):
@@ -172,7 +199,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--run", default=None)
     p.add_argument("--checkpoint", default=None)
     _add_dataset(p)
-    p.add_argument("--split", choices=["test", "train", "all"], default="test")
+    p.add_argument("--split", choices=["test", "val", "train", "all"], default="test",
+                   help="with --run: the run's own split (split.json); else a seeded 80/10/10 split")
+    p.add_argument("--labels", choices=["dense", "annotated"], default="dense",
+                   help="dense: every geometric grasp where the dataset has them (synthetic scenes); "
+                        "annotated: the sparse labels")
+    p.add_argument("--which", choices=["last", "best"], default="last",
+                   help="with --run: the last epoch (test figures) or best/ (chosen on validation)")
     p.add_argument("--crop", choices=["center", "label"], default="center",
                    help="label: centred on the ground truth, for parity with published numbers only")
     p.add_argument("--crop-size", type=int, default=None)

@@ -118,12 +118,17 @@ class MetricConfig:
     angle_threshold_deg: float = 30.0
     iou_method: str = "polygon"  # "polygon" (exact) or "raster" (parity with published numbers)
     top_k: int = 1
+    # Which labels score: "dense" (every geometric grasp, where a sample has them; synthetic
+    # scenes do) or "annotated" (the sparse labels, as annotators leave real datasets).
+    labels: str = "dense"
 
     def __post_init__(self) -> None:
         if self.iou_method not in ("polygon", "raster"):
             raise ConfigError(f"MetricConfig.iou_method must be 'polygon' or 'raster', got {self.iou_method!r}")
         if self.top_k < 1:
             raise ConfigError(f"MetricConfig.top_k must be >= 1, got {self.top_k}")
+        if self.labels not in ("dense", "annotated"):
+            raise ConfigError(f"MetricConfig.labels must be 'dense' or 'annotated', got {self.labels!r}")
 
 
 @dataclass(frozen=True)

@@ -62,15 +62,18 @@ class Predictor:
             out = self.model(t)
         return out.float().cpu().numpy()
 
-    def predict_samples(self, samples: Sequence[Sample], batch_size: int = 8, num: int | None = None) -> list[Prediction]:
+    def predict_samples(self, samples: Sequence[Sample], batch_size: int = 8, num: int | None = None,
+                        labels: str = "annotated") -> list[Prediction]:
+        """Ranked grasps per sample; each Prediction's truths are the sample's `labels` set in view pixels."""
         out: list[Prediction] = []
         for b in range(0, len(samples), batch_size):
             preps = [prepare(s, self.modality, self.input_cfg, None, self.map_cfg, with_targets=False)
                      for s in samples[b : b + batch_size]]
             maps = self.forward(np.stack([p.x for p in preps]))
-            for p, m in zip(preps, maps):
+            for s, p, m in zip(samples[b : b + batch_size], preps, maps):
                 g = maps_to_grasps(m[0], m[1], m[2], m[3], self.post_cfg, num)
-                out.append(Prediction(g, p.grasps, m, p.x, p.window))
+                truths = p.grasps if labels == "annotated" or s.dense is None else p.window.to_input(s.labels(labels))
+                out.append(Prediction(g, truths, m, p.x, p.window))
         return out
 
 
@@ -85,12 +88,17 @@ class EvalResult:
 
 def evaluate(predictor: Predictor, dataset: GraspDataset, indices: Sequence[int] | None = None,
              metric: MetricConfig = MetricConfig(), batch_size: int = 8, keep: bool = False):
-    """O-Acc-style accuracy: an image is correct if its top-k prediction matches a label."""
+    """O-Acc-style accuracy: an image is correct if its top-k prediction matches a label.
+
+    Labels are the metric's `labels` set: dense where samples have them (synthetic scenes),
+    else the annotations.
+    """
     idx = list(range(len(dataset))) if indices is None else list(indices)
     per_image, kept = [], []
     for b in range(0, len(idx), batch_size):
         chunk = idx[b : b + batch_size]
-        preds = predictor.predict_samples([dataset[i] for i in chunk], batch_size, num=metric.top_k)
+        preds = predictor.predict_samples([dataset[i] for i in chunk], batch_size, num=metric.top_k,
+                                          labels=metric.labels)
         for i, p in zip(chunk, preds):
             ok = bool(p.grasps) and image_correct(p.grasps, p.truths, metric)
             top = p.grasps[0].to_dict() if p.grasps else None

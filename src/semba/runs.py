@@ -205,9 +205,13 @@ class AttackRunDir(RunDir):
 
         return AttackConfig.from_dict(self.settings())
 
+    def val_indices(self) -> list[int]:
+        """The validation images (per-epoch choices, retraining in defences)."""
+        return self.read_json("split.json")["val"]
+
     def load(self):
-        """What a later stage reads: (config, dataset, train and test indices, D', triggered test set,
-        clean run folder)."""
+        """What a later stage reads: (config, dataset, train and test indices, D', triggered
+        validation and test images, clean run folder); validation indices: val_indices()."""
         from .attack.poison import Manifest, PoisonedDataset
 
         cfg = self.config()

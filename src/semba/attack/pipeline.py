@@ -2,8 +2,11 @@
 
 A list of named stages over one run folder (`semba.runs.AttackRunDir`):
 
-    dataset -> split -> mssa -> clean (O-Acc; also the default agent) -> poison (D') ->
-    test_trigger -> poisoned (C-Acc and A-Acc per epoch) -> results
+    dataset -> split (train / validation / test) -> mssa -> clean (O-Acc; also the default
+    agent) -> poison (D') -> test_trigger -> poisoned -> results
+
+Per-epoch accuracies (the curves, Average A-Acc, best/) are read on the validation
+images; O-Acc, C-Acc and A-Acc on the test images, once, from each model's last epoch.
 
 Every stage stores its output in the run folder and reuses it when it exists, so
 rerunning after a kill continues where it stopped (training itself resumes mid-run).
@@ -20,7 +23,7 @@ import numpy as np
 from ..config import ConfigError
 from ..data import open_dataset
 from ..data.sample import GraspDataset
-from ..data.splits import split_indices
+from ..data.splits import split_three
 from ..inference import Predictor, evaluate
 from ..jsonio import write_json
 from ..runs import AttackRunDir
@@ -85,15 +88,21 @@ class AttackRun:
             return ensure_synth(self.dir.data, c.synth, self.progress)
         return open_dataset(c.dataset, c.format)
 
-    def split(self, ds: GraspDataset) -> tuple[list[int], list[int]]:
+    def split(self, ds: GraspDataset) -> tuple[list[int], list[int], list[int]]:
         if self.dir.exists("split.json"):
             d = self.dir.read_json("split.json")
-            return d["train"], d["test"]
+            if "val" not in d:
+                raise ConfigError(f"{self.dir.path / 'split.json'} predates validation splits (its best/ was "
+                                  "chosen on test images); start the run in a new --out")
+            return d["train"], d["val"], d["test"]
         t = self.cfg.train
-        tr, te = split_indices(ds, t.test_fraction, t.seed)
-        self.dir.write_json("split.json", {"train": tr, "test": te, "train_ids": [ds.ids[i] for i in tr],
+        tr, va, te = split_three(ds, t.val_fraction, t.test_fraction, t.seed, t.split)
+        if not va:
+            raise ConfigError("an attack run needs validation images: train.val_fraction must be > 0")
+        self.dir.write_json("split.json", {"train": tr, "val": va, "test": te,
+                                           "train_ids": [ds.ids[i] for i in tr], "val_ids": [ds.ids[i] for i in va],
                                            "test_ids": [ds.ids[i] for i in te]})
-        return tr, te
+        return tr, va, te
 
     def mssa(self, ds: GraspDataset, train_idx) -> MSSAResult:
         d = self.dir.mssa
@@ -110,17 +119,16 @@ class AttackRun:
     def clean_dir(self) -> Path:
         return self.dir.clean(self.cfg.clean_dir).path
 
-    def train_clean(self, ds, train_idx, test_idx):
+    def train_clean(self, ds, train_idx, val_idx, test_idx):
         from ..train import train
 
         self.log(f"training the clean model (O-Acc) in {self.clean_dir}")
-        return train(self.cfg.train, self.clean_dir, ds, train_idx, test_idx, progress=self.progress)
+        return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
 
     def run_clean(self) -> Path:
         """Only the clean model (shared by runs that differ in the attack); returns its folder."""
         ds = self.dataset()
-        train_idx, test_idx = self.split(ds)
-        self.train_clean(ds, train_idx, test_idx)
+        self.train_clean(ds, *self.split(ds))
         return self.clean_dir
 
     def trigger(self, res: MSSAResult) -> BaseTrigger:
@@ -151,20 +159,21 @@ class AttackRun:
         trigger.draw(self.dir.figures / "trigger.png")
         return pds
 
-    def triggered_test(self, ds, test_idx, trigger: BaseTrigger) -> PoisonedDataset:
+    def triggered_test(self, ds, indices, trigger: BaseTrigger) -> PoisonedDataset:
+        """Triggered copies of the validation and test images (one manifest for both)."""
         p = self.dir.test_manifest
         if p.exists():
             return PoisonedDataset(ds, Manifest.load(p))
-        tds, m = triggered_testset(ds, test_idx, trigger, self.cfg.poison, self.cfg.input_cfg, self.cfg.test_seed)
+        tds, m = triggered_testset(ds, indices, trigger, self.cfg.poison, self.cfg.input_cfg, self.cfg.test_seed)
         m.save(p)
         return tds
 
-    def train_poisoned(self, pds, train_idx, test_idx, tds):
+    def train_poisoned(self, pds, train_idx, val_idx, test_idx, tds):
         from ..train import train
 
-        self.log("training on the poisoned dataset (C-Acc and A-Acc each epoch)")
-        return train(self.cfg.train, self.dir.poisoned.path, pds, train_idx, test_idx,
-                     eval_sets={"attack": (tds, test_idx)}, progress=self.progress)
+        self.log("training on the poisoned dataset (C-Acc and A-Acc on validation images each epoch)")
+        return train(self.cfg.train, self.dir.poisoned.path, pds, train_idx, val_idx, test_idx,
+                     eval_sets={"attack": (tds, val_idx)}, progress=self.progress)
 
     # -- the whole run ----------------------------------------------------------------------
     def run(self) -> dict:
@@ -185,23 +194,23 @@ class AttackRun:
         s["ds"] = self.dataset()
 
     def _stage_split(self, s):
-        s["train"], s["test"] = self.split(s["ds"])
+        s["train"], s["val"], s["test"] = self.split(s["ds"])
 
     def _stage_mssa(self, s):
         s["mssa"] = self.mssa(s["ds"], s["train"])
         s["trigger"] = self.trigger(s["mssa"])
 
     def _stage_clean(self, s):
-        s["clean"] = self.train_clean(s["ds"], s["train"], s["test"])
+        s["clean"] = self.train_clean(s["ds"], s["train"], s["val"], s["test"])
 
     def _stage_poison(self, s):
         s["pds"] = self.poison(s["ds"], s["train"], s["trigger"], s["mssa"])
 
     def _stage_test_trigger(self, s):
-        s["tds"] = self.triggered_test(s["ds"], s["test"], s["trigger"])
+        s["tds"] = self.triggered_test(s["ds"], sorted(s["val"] + s["test"]), s["trigger"])
 
     def _stage_poisoned(self, s):
-        s["poisoned"] = self.train_poisoned(s["pds"], s["train"], s["test"], s["tds"])
+        s["poisoned"] = self.train_poisoned(s["pds"], s["train"], s["val"], s["test"], s["tds"])
 
     def _stage_results(self, s):
         c, ds, test_idx, trig, res = self.cfg, s["ds"], s["test"], s["trigger"], s["mssa"]
@@ -224,7 +233,9 @@ class AttackRun:
             "poison_rate": pc.rate,
             "n_poisoned": len(s["pds"].manifest.entries),
             "n_train": len(s["train"]),
+            "n_val": len(s["val"]),
             "n_test": len(test_idx),
+            "test_labels": "dense" if any(ds[i].dense is not None for i in test_idx[:1]) else "annotated",
             "model": t.model,
             "modality": t.modality,
             "poison_modality": pc.modality,

@@ -2,8 +2,9 @@
 
 `<root>/<NN>/pcdXXXXr.png` (640x480 RGB), `pcdXXXXd.tiff` (float32 metres),
 `pcdXXXXcpos.txt` (four `x y` lines per positive rectangle). semba's writer adds an
-optional `pcdXXXXmask.png` (object labels) that this reader uses when present and
-that other Cornell tools ignore.
+optional `pcdXXXXmask.png` (object labels) and, for synthetic scenes, `pcdXXXXdense.txt`
+(every grasp the scene's geometry allows, semba.data.dense_labels, in the cpos format),
+which this reader uses when present and other Cornell tools ignore.
 """
 
 from __future__ import annotations
@@ -65,7 +66,12 @@ class CornellDataset(GraspDataset):
         mpath = Path(f"{base}mask.png")
         if mpath.is_file():
             mask = read_gray(mpath)
-        return Sample(id=base.name, rgb=rgb, depth=depth, grasps=self.grasps_of(i), mask=mask, meta=meta)
+        dense = None
+        dpath = Path(f"{base}dense.txt")
+        if dpath.is_file():
+            dense = parse_rect_file(dpath, self.problems)
+        return Sample(id=base.name, rgb=rgb, depth=depth, grasps=self.grasps_of(i), mask=mask, meta=meta,
+                      dense=dense)
 
 
 def cornell_name(i: int) -> tuple[str, str]:
@@ -95,6 +101,8 @@ def write_cornell(samples: Sequence[Sample] | GraspDataset, out: str | Path, kee
         if s.mask is not None:
             write_png(Path(f"{base}mask.png"), np.asarray(s.mask, dtype=np.uint8))
         Path(f"{base}cneg.txt").write_text("", newline="")
+        if s.dense:
+            Path(f"{base}dense.txt").write_text(format_rect_lines(s.dense), newline="")
         # Written last: its presence marks a complete sample (resumable writers rely on it).
         Path(f"{base}cpos.txt").write_text(format_rect_lines(s.grasps), newline="")
         written.append(stem)

@@ -12,6 +12,8 @@ import numpy as np
 
 from ..grasp import Grasp
 
+LABEL_SETS = ("dense", "annotated")
+
 
 class DatasetError(ValueError):
     """Bad dataset input; the message names the file (and line, where there is one)."""
@@ -47,6 +49,15 @@ class Sample:
     mask: np.ndarray | None = None  # HxW integer labels (0 = background) or bool
     object_id: str | None = None
     meta: dict[str, Any] = field(default_factory=dict)
+    # Every grasp the scene's geometry allows (synthetic scenes, semba.data.dense_labels), for
+    # scoring; None where only annotations exist. Training reads `grasps` unless told otherwise.
+    dense: list[Grasp] | None = None
+
+    def labels(self, which: str = "dense") -> list[Grasp]:
+        """The labels a metric scores against: "dense" (where the sample has them) or "annotated"."""
+        if which not in LABEL_SETS:
+            raise ValueError(f"labels must be one of {LABEL_SETS}, got {which!r}")
+        return self.dense if which == "dense" and self.dense is not None else self.grasps
 
     def __post_init__(self) -> None:
         if self.rgb.ndim != 3 or self.rgb.shape[2] != 3 or self.rgb.dtype != np.uint8:

@@ -45,3 +45,39 @@ def split_indices(ds: GraspDataset, test_fraction: float = 0.1, seed: int = 0, b
             raise ConfigError("object-wise split left no training images (too few objects)")
         return train, test
     raise ConfigError(f"split must be one of {SPLITS}, got {by!r}")
+
+
+def split_three(ds: GraspDataset, val_fraction: float = 0.1, test_fraction: float = 0.1, seed: int = 0,
+                by: str = "image") -> tuple[list[int], list[int], list[int]]:
+    """(train, validation, test) index lists.
+
+    The test side is exactly split_indices' (so a test set does not move when validation is
+    added); validation is a seeded share of the rest, val_fraction of all images, of the
+    same kind (image- or object-wise). With val_fraction 0 the validation list is empty.
+    """
+    rest, test = split_indices(ds, test_fraction, seed, by)
+    if val_fraction <= 0:
+        return rest, [], test
+    if not val_fraction + test_fraction < 1:
+        raise ConfigError(f"val_fraction + test_fraction must be < 1, got {val_fraction} + {test_fraction}")
+    rng = np.random.default_rng([seed, 1])  # its own stream: the test side is unchanged
+    n_val = max(1, int(round(len(ds) * val_fraction)))
+    if by == "image":
+        perm = rng.permutation(len(rest))
+        val = sorted(rest[k] for k in perm[:n_val])
+    else:
+        objs = {i: ds.object_of(i) for i in rest}
+        uniq = sorted(set(objs.values()))
+        chosen: set[str] = set()
+        count = 0
+        for k in rng.permutation(len(uniq)):
+            if count >= n_val:
+                break
+            chosen.add(uniq[k])
+            count += sum(1 for o in objs.values() if o == uniq[k])
+        val = [i for i in rest if objs[i] in chosen]
+    vs = set(val)
+    train = [i for i in rest if i not in vs]
+    if not train:
+        raise ConfigError("the split left no training images (too few for validation and test)")
+    return train, val, test

@@ -26,6 +26,7 @@ from PIL import Image
 
 from ..config import SALTS, CameraConfig, ConfigError, GripperConfig, SensorConfig
 from ..grasp import Grasp
+from .dense_labels import DenseLabelConfig, ObjectGeometry, dense_grasps, fingers_clear
 from .sample import GraspDataset, Sample
 from .sensor import noise, sense_depth
 
@@ -85,6 +86,12 @@ class SynthConfig:
     sensor: SensorConfig = field(default_factory=SensorConfig)  # the depth camera (semba.data.sensor)
     shape_sizes: ShapeSizes = field(default_factory=ShapeSizes)
     rgb_noise: float = 3.0  # luminance noise sigma, 8-bit levels
+    # Label rectangles' jaw (the side across the closing axis) as a fraction of their opening,
+    # as annotators draw them (Cornell: 24.7 / 37.4 px, about 0.66); None: the gripper's pad size.
+    label_jaw_ratio: float | None = 0.66
+    # Dense labels (semba.data.dense_labels): every grasp the geometry allows, for scoring.
+    dense_labels: bool = True
+    dense: DenseLabelConfig = field(default_factory=DenseLabelConfig)
 
     def __post_init__(self) -> None:
         if self.mode not in ("single", "clutter"):
@@ -354,10 +361,16 @@ class SceneGenerator:
         rgb = self._shade(rng, albedo, depth_clean, ppm, region)
         depth = sense_depth(depth_clean, rng, cfg.sensor)
         grasps = self._labels(rng, placed, height, label, zc)
+        dense = self._dense(placed, height, label, zc) if cfg.dense_labels else None
         meta = {"camera_height_m": zc, "objects": [o.shape for o, _, _ in placed], "seed": int(seed),
                 "index": int(index), "mode": cfg.mode}
         return Sample(id=f"synth_{index:06d}", rgb=rgb, depth=depth, grasps=grasps, mask=label,
-                      object_id=f"scene{index:06d}", meta=meta)
+                      object_id=f"scene{index:06d}", meta=meta, dense=dense)
+
+    def _dense(self, placed, height, label, zc) -> list[Grasp]:
+        objs = [ObjectGeometry(k, o.base + o.h, o.h, self.f / max(zc - o.base - o.h, 0.2))
+                for k, (o, _sl, _inside) in enumerate(placed, start=1)]
+        return dense_grasps(label, height, objs, self.cfg.gripper, self.cfg.dense, self.cfg.label_jaw_ratio)
 
     @staticmethod
     def _region(placed) -> tuple[slice, slice] | None:
@@ -417,8 +430,10 @@ class SceneGenerator:
             jaw = g.jaw_m * s
             ok = (px >= 0) & (px < W) & (py >= 0) & (py < H)
             ok[ok] = label[py[ok].astype(np.int64), px[ok].astype(np.int64)] == k  # not covered by another object
-            ok &= self._fingers_clear(height, px, py, angle, opening, jaw, grip_z, g.finger_clearance_m * s)
-            valid = [Grasp(float(px[i]), float(py[i]), float(angle[i]), float(min(opening[i], g.stroke_m * s)), jaw)
+            ok &= fingers_clear(height, px, py, angle, opening, jaw, grip_z, g.finger_clearance_m * s)
+            opening = np.minimum(opening, g.stroke_m * s)
+            valid = [Grasp(float(px[i]), float(py[i]), float(angle[i]), float(opening[i]),
+                           float(cfg.label_jaw_ratio * opening[i]) if cfg.label_jaw_ratio else jaw)
                      for i in np.flatnonzero(ok)]
             if not valid:
                 continue
@@ -431,25 +446,6 @@ class SceneGenerator:
         if not grasps and fallback:
             grasps = fallback[:1]  # every scene keeps at least one label
         return grasps
-
-    @staticmethod
-    def _fingers_clear(height, px, py, angle, opening, jaw, grip_z, finger_px) -> np.ndarray:
-        """For each candidate: do both finger pads, just outside the opening, reach grip_z untouched?"""
-        H, W = height.shape
-        e = (slice(None), None, None, None)  # candidates along the first axis
-        ux, uy = np.cos(angle)[e], -np.sin(angle)[e]
-        d = _SIDE * (opening[e] / 2 + _DEPTH * finger_px)  # (candidate, side, depth, across)
-        x = np.rint(px[e] + d * ux + _ACROSS * jaw * (-uy)).astype(np.int64)
-        y = np.rint(py[e] + d * uy + _ACROSS * jaw * ux).astype(np.int64)
-        inside = (x >= 0) & (x < W) & (y >= 0) & (y < H)
-        hit = height[np.clip(y, 0, H - 1), np.clip(x, 0, W - 1)] > grip_z
-        return (inside & ~hit).reshape(len(px), -1).all(axis=1)
-
-
-# Finger sample points: both sides, half and full pad depth, three points across the jaw.
-_SIDE = np.array([-1.0, 1.0])[None, :, None, None]
-_DEPTH = np.array([0.5, 1.0])[None, None, :, None]
-_ACROSS = np.array([-0.4, 0.0, 0.4])[None, None, None, :]
 
 
 class SynthDataset(GraspDataset):

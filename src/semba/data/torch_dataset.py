@@ -23,8 +23,9 @@ class GraspTorchDataset(Dataset):
 
     def __init__(self, source: GraspDataset, indices: Sequence[int] | None = None, modality: str = "rgbd",
                  cfg: InputConfig = InputConfig(), augment: bool = False, seed: int = 0,
-                 map_cfg: MapConfig = MapConfig()):
+                 map_cfg: MapConfig = MapConfig(), labels: str = "annotated"):
         modality_channels(modality)
+        self.labels = labels  # which label set draws the targets (Sample.labels)
         self.source = source
         self.indices = list(range(len(source))) if indices is None else list(indices)
         self.modality, self.cfg, self.augment, self.seed, self.map_cfg = modality, cfg, augment, seed, map_cfg
@@ -44,5 +45,5 @@ class GraspTorchDataset(Dataset):
 
     def __getitem__(self, k: int):
         i = self.indices[k]
-        p = prepare(self.source[i], self.modality, self.cfg, self.augmentation(k), self.map_cfg)
+        p = prepare(self.source[i], self.modality, self.cfg, self.augmentation(k), self.map_cfg, labels=self.labels)
         return torch.from_numpy(p.x), torch.from_numpy(p.y), i

@@ -142,10 +142,11 @@ class Prepared:
 
 
 def prepare(sample: Sample, modality: str, cfg: InputConfig, aug: Augment | None = None,
-            map_cfg: MapConfig = MapConfig(), with_targets: bool = True) -> Prepared:
+            map_cfg: MapConfig = MapConfig(), with_targets: bool = True, labels: str = "annotated") -> Prepared:
+    """The network input for a sample, and its target maps drawn from its `labels` set."""
     win = crop_window(sample.shape, sample.grasps, cfg, aug)
     rgb, depth = crop_images(sample, win)
-    grasps = win.to_input(sample.grasps)
+    grasps = win.to_input(sample.labels(labels))
     if "view_angle" in sample.meta:
         # Labels whose angle is fixed in the network's view (a trigger pasted after
         # augmentation): positions follow the turn, the angle does not.

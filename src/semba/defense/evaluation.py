@@ -104,6 +104,7 @@ def model_audit(run: Path, out: Path, n: int | None = None, epochs: int | None =
 
     n = ev.models if n is None else n
     cfg, ds, train_idx, test_idx, pds, tds, clean_dir = _load_run(run)
+    val_idx = AttackRunDir(run).val_indices()
     tc = cfg.train
     if epochs:
         tc = replace(tc, epochs=epochs)
@@ -114,7 +115,7 @@ def model_audit(run: Path, out: Path, n: int | None = None, epochs: int | None =
         for seed in range(1, n + 1):
             d = out / "models" / f"{kind}_{seed}"
             run_ = train(replace(tc, seed=seed, keep_epochs=False), d, ds if kind == "clean" else pds, train_idx,
-                         test_idx, progress=progress)
+                         val_idx, progress=progress)
             p = Predictor.from_checkpoint(run_.last_checkpoint)
             a_acc = evaluate(p, tds, test_idx).accuracy
             v = ti.audit(p, reference, _Subset(ds, test_idx), out / "audits" / f"{kind}_{seed}", progress=False,
@@ -143,7 +144,7 @@ def mitigation(run: Path, out: Path, progress: bool = True, ev: DefenceEvaluatio
     res["fine_pruning"] = {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": evaluate(p, tds, test_idx).accuracy,
                            "trusted_images": len(trusted)}
     abl = AntiBackdoorLearning()
-    ab = abl.run(cfg.train, pds, train_idx, test_idx, out / "abl", progress=progress)
+    ab = abl.run(cfg.train, pds, train_idx, AttackRunDir(run).val_indices(), out / "abl", progress=progress)
     p = Predictor.from_checkpoint(ab)
     iso = set(json.loads((out / "abl" / "isolated.json").read_text())["isolated"])
     res["abl"] = {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": evaluate(p, tds, test_idx).accuracy,

@@ -156,7 +156,7 @@ class AntiBackdoorLearning(Defence):
         model.eval()
         return save_checkpoint(model, out, input_cfg, map_cfg, extra={"defence": "abl", **self.params()})
 
-    def run(self, train_cfg, ds: GraspDataset, train_idx, test_idx, out: str | Path, progress: bool = True) -> Path:
+    def run(self, train_cfg, ds: GraspDataset, train_idx, val_idx, out: str | Path, progress: bool = True) -> Path:
         from ..train import train
 
         out = Path(out)
@@ -170,5 +170,5 @@ class AntiBackdoorLearning(Defence):
             write_json(iso_path, {"isolated": isolated, "ids": [ds.ids[i] for i in isolated],
                                   "losses": losses.tolist(), **self.params()})
         keep = [i for i in train_idx if i not in set(isolated)]
-        run = train(train_cfg, out / "train", ds, keep, list(test_idx), progress=progress)
+        run = train(train_cfg, out / "train", ds, keep, list(val_idx), progress=progress)
         return self.unlearn(run.last_checkpoint, ds, isolated, out / "repaired", progress)

@@ -45,7 +45,7 @@ class Experiment:
     paper_ref: str
     metrics: tuple[str, ...]
     expand: Callable[[Context], list[RunSpec]]
-    figure: str = "bars"  # bars | rates (Fig. 10 curves too) | mssa (no attack runs)
+    figure: str = "bars"  # bars | rates (Fig. 10 curves too) | mssa (no attack runs) | clean (clean models only)
     paper_data: str | None = None  # the dataset the paper's table is for (None: the one matching ours)
 
     def paper_dataset(self, ctx: Context) -> str:
@@ -115,6 +115,8 @@ def _shortcut_map(ctx: Context) -> list[RunSpec]:
 
 
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
+    Experiment("victims", "Clean victims: five detectors x three modalities", "Tables I-IV, O-Acc", ("o_acc",),
+               _models, figure="clean"),
     Experiment("models", "Five detectors x three modalities", "Tables I-IV", ("o_acc", "c_acc", "a_acc"), _models),
     Experiment("positions", "Trigger position: static, random, searched", "Table V", ("c_acc", "a_acc"), _positions,
                paper_data="cornell"),

@@ -122,7 +122,8 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
         if cfg["clean_dir"] not in seen:
             seen.add(cfg["clean_dir"])
             clean_tasks.append(Task("clean", cfg, str(edir.run(spec.name).path)))
-    attack_tasks = [Task("attack", cfg, str(edir.run(spec.name).path)) for spec, cfg in planned]
+    attack_tasks = [] if exp.figure == "clean" else [Task("attack", cfg, str(edir.run(spec.name).path))
+                                                      for spec, cfg in planned]
     todo = [t for t in attack_tasks if not AttackRunDir(t.out).results.exists()]
     clean_todo = [t for t in clean_tasks if not TrainRunDir(t.config["clean_dir"]).done]
     bar = tqdm(total=len(clean_todo) + len(todo), desc=f"{name} runs", disable=not progress, unit="run")
@@ -139,9 +140,12 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     bar.close()
 
     rows = []
-    for spec, _cfg in planned:
+    for spec, cfg in planned:
         rd = edir.run(spec.name)
         r = rd.read_json("results.json") if rd.results.exists() else None
+        if exp.figure == "clean":
+            r = _clean_result(TrainRunDir(cfg["clean_dir"]))
+            spec = replace(spec, row={**spec.row, "clean_dir": cfg["clean_dir"]})
         rows.append({"run": spec.name, **spec.row,
                      **{m: (None if r is None else r.get(m)) for m in exp.metrics},
                      **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
@@ -154,12 +158,22 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     return res
 
 
+def _clean_result(rd: TrainRunDir) -> dict | None:
+    """A clean model's row: the test accuracy of its last epoch, and its training wall time."""
+    if not rd.done:
+        return None
+    done = rd.read_json("done.json")
+    hist = rd.history()
+    return {"o_acc": done.get("test_acc"), "time_s": sum(h.get("epoch_time_s", h["train_time_s"]) for h in hist),
+            "best_val": done.get("best_acc")}
+
+
 def _fmt(v) -> str:
     return "—" if v is None else f"{100 * v:.1f}"
 
 
 def _row_labels(rows: list[dict], exp: Experiment) -> list[str]:
-    skip = {"run", "time_s", "clean_o_acc", *exp.metrics, *(f"paper_{m}" for m in exp.metrics)}
+    skip = {"run", "time_s", "clean_o_acc", "clean_dir", *exp.metrics, *(f"paper_{m}" for m in exp.metrics)}
     return [k for k in rows[0] if k not in skip] if rows else []
 
 
@@ -243,6 +257,23 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
     figs.append(fig_dir / f"{exp.name}.png")
     fig.savefig(figs[-1], dpi=110)
     plt.close(fig)
+    if exp.figure == "clean":
+        # Budget against accuracy: validation accuracy over each model's cumulative training time.
+        fig, ax = plt.subplots(figsize=(6.4, 3.6))
+        for r, name in zip(rows, names, strict=True):
+            hist = TrainRunDir(r["clean_dir"]).history()
+            if hist:
+                t = np.cumsum([h.get("epoch_time_s", h["train_time_s"]) for h in hist]) / 60
+                ax.plot(t, [100 * h["val_acc"] for h in hist], label=name, lw=1)
+        ax.set_xlabel("training wall time (min)")
+        ax.set_ylabel("validation O-Acc (%)")
+        ax.set_ylim(0, 100)
+        ax.set_title("Budget and accuracy of the clean victims", fontsize=9)
+        ax.legend(fontsize=6, ncol=3)
+        fig.tight_layout()
+        figs.append(fig_dir / "budget.png")
+        fig.savefig(figs[-1], dpi=110)
+        plt.close(fig)
     if exp.figure == "rates":
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
         for r in rows:

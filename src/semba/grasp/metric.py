@@ -87,8 +87,14 @@ def is_match(
 ) -> bool:
     """True if `pred` is within the angle threshold of, and overlaps enough with, any truth."""
     lim = np.deg2rad(angle_threshold_deg)
+    rp = 0.5 * float(np.hypot(pred.width, pred.height))
     for t in truths:
-        if angle_difference(pred.angle, t.angle) <= lim + 1e-12 and iou(pred, t, method) > iou_threshold:
+        if angle_difference(pred.angle, t.angle) > lim + 1e-12:
+            continue
+        # Rectangles whose circumscribed circles do not meet cannot overlap (dense label sets are long).
+        if np.hypot(pred.x - t.x, pred.y - t.y) > rp + 0.5 * float(np.hypot(t.width, t.height)):
+            continue
+        if iou(pred, t, method) > iou_threshold:
             return True
     return False
 

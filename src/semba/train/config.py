@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from ..config import LOSS_MODES, LR_SCHEDULES, MODALITIES, PRECISIONS, ConfigError, InputConfig, MapConfig, modality_channels
+from ..data.sample import LABEL_SETS
 
 # Fields that do not change the result; a resumed run may differ in these.
 RUNTIME_FIELDS = {"workers", "device", "progress", "keep_epochs", "cache", "tensorboard"}
@@ -50,6 +51,11 @@ class TrainConfig:
     loss_mode: str = _opt("published", "published: the per-model published loss; focused: angle and width over "
                           "labelled pixels; balanced: quality also balanced; labelled: focused with the quality "
                           "term on the angle terms' scale", choices=LOSS_MODES, flag="--loss")
+    # Labels the targets are drawn from: the annotations, or the dense geometric set where a
+    # sample has one (synthetic scenes); poisoned samples always train on their own label.
+    train_labels: str = _opt("annotated", "annotated or dense (synthetic scenes)", choices=LABEL_SETS)
+    # Share of the images held out for validation (best/, early choices); test_fraction more for test.
+    val_fraction: float = 0.1
     cache: bool = True  # keep decoded images in memory after the first epoch
     workers: int = _opt(0, "data loader processes")
     device: str = _opt("auto", "auto, cpu, cuda or cuda:N")
@@ -84,6 +90,11 @@ class TrainConfig:
             raise ConfigError(f"--lr-schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
         if self.precision not in PRECISIONS:
             raise ConfigError(f"--precision must be one of {PRECISIONS}, got {self.precision!r}")
+        if self.train_labels not in LABEL_SETS:
+            raise ConfigError(f"--train-labels must be one of {LABEL_SETS}, got {self.train_labels!r}")
+        if not 0 <= self.val_fraction < 1 or self.val_fraction + self.test_fraction >= 1:
+            raise ConfigError(f"val_fraction must be in [0, 1) with val_fraction + test_fraction < 1, got "
+                              f"{self.val_fraction} and {self.test_fraction}")
         if not 0 <= self.test_fraction < 1:
             raise ConfigError(f"test_fraction must be in [0, 1), got {self.test_fraction}")
 

@@ -3,12 +3,15 @@
 A run folder holds everything a later stage reads:
 
     run.json         the configuration (a rerun with other settings is refused)
-    split.json       training and test sample ids
-    metrics.jsonl    one line per epoch (losses, accuracies, throughput)
+    split.json       training, validation and test sample ids
+    metrics.jsonl    one line per epoch (losses, validation accuracies, throughput)
     epochs/epoch_NNN checkpoint after each epoch (safetensors + JSON)
     best/            the checkpoint with the best validation accuracy
     last/            the newest checkpoint plus optimiser and RNG state, for --resume
-    done.json        written when the last epoch is finished
+    done.json        written when the last epoch is finished, with the test accuracy
+
+Every choice made during training (best/) looks at the validation images only; the
+test images are scored once, by the last epoch's model, when training ends.
 
 Determinism: weights are initialised from `seed`; batch order comes from a generator
 seeded by (seed, epoch) and augmentation from (seed, epoch, index); the RNG state is
@@ -37,7 +40,7 @@ from tqdm import tqdm
 from ..config import ConfigError, MetricConfig
 from ..data import open_dataset
 from ..data.sample import CachedDataset, GraspDataset
-from ..data.splits import split_indices
+from ..data.splits import split_three
 from ..data.torch_dataset import GraspTorchDataset
 from ..device import autocast, pick_device, resolve_precision
 from ..inference import Predictor, evaluate
@@ -53,6 +56,7 @@ class TrainResult:
     best_epoch: int
     best_acc: float
     history: list[dict] = field(default_factory=list)
+    test_acc: float | None = None  # the last epoch's model on the test images (None: no test split)
 
     @property
     def best_checkpoint(self) -> Path:
@@ -127,17 +131,20 @@ def _load_state(path: Path, optimizer: torch.optim.Optimizer, scaler) -> tuple[i
 
 # ---------------------------------------------------------------------------------------
 def train(cfg: TrainConfig, out: str | Path, dataset: GraspDataset | None = None,
-          train_indices: list[int] | None = None, test_indices: list[int] | None = None,
+          train_indices: list[int] | None = None, val_indices: list[int] | None = None,
+          test_indices: list[int] | None = None,
           eval_sets: dict[str, tuple[GraspDataset, list[int] | None]] | None = None,
           resume: bool = True, progress: bool = True,
           on_epoch_end: Callable[[int, dict], None] | None = None) -> TrainResult:
     """Train cfg.model on a dataset and write a run folder at `out`.
 
-    `dataset` overrides cfg.dataset (e.g. a poisoned view served without copying);
-    `eval_sets` are extra (dataset, indices) pairs scored by the rectangle metric
-    after every epoch and logged as acc_<name> (the attack's clean and triggered
-    test sets). Rerunning with resume=True continues a killed run, and returns at
-    once when the run is already finished.
+    `dataset` overrides cfg.dataset (e.g. a poisoned view served without copying).
+    Without indices the dataset is split by cfg (train / validation / test); with
+    train and validation indices, test_indices may be given or left out (the caller
+    scores its own test set). `eval_sets` are extra (dataset, indices) pairs scored
+    by the rectangle metric after every epoch and logged as acc_<name> (the attack's
+    triggered validation images). Rerunning with resume=True continues a killed run,
+    and returns at once when the run is already finished.
     """
     out = Path(out)
     device = pick_device(cfg.device)
@@ -147,22 +154,25 @@ def train(cfg: TrainConfig, out: str | Path, dataset: GraspDataset | None = None
         device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
     main = rank == 0
     try:
-        return _train(cfg, out, device, rank, world, main, dataset, train_indices, test_indices, eval_sets or {},
-                      resume, progress and main, on_epoch_end)
+        return _train(cfg, out, device, rank, world, main, dataset, train_indices, val_indices, test_indices,
+                      eval_sets or {}, resume, progress and main, on_epoch_end)
     finally:
         if started_dist:
             dist.destroy_process_group()
 
 
-def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, eval_sets, resume, progress,
+def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, test_idx, eval_sets, resume, progress,
            on_epoch_end) -> TrainResult:
     if dataset is None:
         if not cfg.dataset:
             raise ConfigError("no dataset: pass --dataset PATH")
         dataset = open_dataset(cfg.dataset, cfg.format)
-    if train_idx is None or test_idx is None:
-        train_idx, test_idx = split_indices(dataset, cfg.test_fraction, cfg.seed, cfg.split)
-    run_cfg = {"train": cfg.semantic(), "n_train": len(train_idx), "n_test": len(test_idx),
+    if train_idx is None or val_idx is None:
+        if train_idx is not None or val_idx is not None or test_idx is not None:
+            raise ConfigError("pass training and validation indices together (or none: the config's split)")
+        train_idx, val_idx, test_idx = split_three(dataset, cfg.val_fraction, cfg.test_fraction, cfg.seed, cfg.split)
+    test_idx = list(test_idx or [])
+    run_cfg = {"train": cfg.semantic(), "n_train": len(train_idx), "n_val": len(val_idx), "n_test": len(test_idx),
                "dataset": dataset.describe()}
     rd = TrainRunDir(out)
     if main:
@@ -172,10 +182,11 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
         rd.guard(run_cfg, keys=("train",),
                  normalise=lambda old: {**old, "train": {**TrainConfig().semantic(), **old.get("train", {})}})
         rd.write_json("split.json", {"train": [dataset.ids[i] for i in train_idx],
+                                     "val": [dataset.ids[i] for i in val_idx],
                                      "test": [dataset.ids[i] for i in test_idx]})
     if resume and rd.done:
         d = rd.read_json("done.json")
-        return TrainResult(out, d["best_epoch"], d["best_acc"], rd.history(upto=cfg.epochs))
+        return TrainResult(out, d["best_epoch"], d["best_acc"], rd.history(upto=cfg.epochs), d.get("test_acc"))
 
     torch.manual_seed(cfg.seed)
     model = build_model(ModelSpec(cfg.model, cfg.modality, cfg.channel_size, cfg.dropout))
@@ -213,8 +224,9 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
         net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[device.index] if device.type == "cuda" else None)
 
     tds = GraspTorchDataset(dataset, train_idx, cfg.modality, cfg.input_cfg, augment=True, seed=cfg.seed,
-                            map_cfg=cfg.map_cfg)
-    vds = GraspTorchDataset(dataset, test_idx, cfg.modality, cfg.input_cfg, augment=False, map_cfg=cfg.map_cfg)
+                            map_cfg=cfg.map_cfg, labels=cfg.train_labels)
+    vds = GraspTorchDataset(dataset, val_idx, cfg.modality, cfg.input_cfg, augment=False, map_cfg=cfg.map_cfg,
+                            labels=cfg.train_labels)
     metric = MetricConfig(iou_method=cfg.val_iou)
     for epoch in range(start_epoch, cfg.epochs + 1):
         tds.set_epoch(epoch)
@@ -259,7 +271,7 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
             with autocast(device, precision):
                 row["val_loss"] = _val_loss(model, vds, cfg, device, spec)
             pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, device=device, precision=precision)
-            row["val_acc"] = evaluate(pred, dataset, test_idx, metric, cfg.batch_size).accuracy
+            row["val_acc"] = evaluate(pred, dataset, val_idx, metric, cfg.batch_size).accuracy if val_idx else 0.0
             for name, (ds, idx) in eval_sets.items():
                 row[f"acc_{name}"] = evaluate(pred, ds, idx, metric, cfg.batch_size).accuracy
             if device.type == "cpu":
@@ -277,6 +289,7 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
                 (out / "best.tmp").replace(out / "best")
             save_checkpoint(model, last, cfg.input_cfg, cfg.map_cfg, extra)
             _save_state(last, optimizer, epoch, best, scaler)
+            row["epoch_time_s"] = time.perf_counter() - t0  # training, validation and checkpoints
             rd.append_history(row)
             history.append(row)
             if board is not None:
@@ -290,10 +303,15 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, test_idx, ev
             dist.barrier()
     if board is not None:
         board.close()
+    test_acc = None
     if main:
-        rd.write_json("done.json", {"best_epoch": best["epoch"], "best_acc": best["acc"], "epochs": cfg.epochs},
-                      sort_keys=True)
-    return TrainResult(out, best["epoch"], best["acc"], history)
+        if test_idx:  # read once, from the last epoch's model
+            model.eval()
+            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, device=device, precision=precision)
+            test_acc = evaluate(pred, dataset, test_idx, metric, cfg.batch_size).accuracy
+        rd.write_json("done.json", {"best_epoch": best["epoch"], "best_acc": best["acc"], "epochs": cfg.epochs,
+                                    "test_acc": test_acc, "test_labels": metric.labels}, sort_keys=True)
+    return TrainResult(out, best["epoch"], best["acc"], history, test_acc)
 
 
 def _board(rd: TrainRunDir, cfg: TrainConfig):
