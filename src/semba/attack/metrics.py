@@ -45,6 +45,43 @@ def trigger_hits(preds) -> dict:
     }
 
 
+def trigger_competition(preds, post_cfg) -> dict:
+    """Why a trigger does or does not take the top grasp, from triggered images' predictions.
+
+    Per image: the peak of the smoothed quality map over the trigger square against the best
+    peak elsewhere, and, for top grasps on the trigger, the angle error against its label.
+    """
+    from ..grasp import angle_difference
+    from ..grasp.postprocess import filter_maps
+
+    trig, rest, errors = [], [], []
+    for p in preds:
+        if not p.truths:
+            continue
+        t = p.truths[0]
+        q = filter_maps(p.maps[0], p.maps[1], p.maps[2], p.maps[3], post_cfg)[0]
+        h = int(np.ceil(t.width / 2))
+        r0, c0 = int(round(t.y)), int(round(t.x))
+        box = (slice(max(r0 - h, 0), r0 + h + 1), slice(max(c0 - h, 0), c0 + h + 1))
+        inside = np.zeros(q.shape, dtype=bool)
+        inside[box] = True
+        if not inside.any() or inside.all():
+            continue
+        trig.append(float(q[inside].max()))
+        rest.append(float(q[~inside].max()))
+        g = p.grasps[0] if p.grasps else None
+        if g is not None and abs(g.x - t.x) <= t.width / 2 and abs(g.y - t.y) <= t.width / 2:
+            errors.append(float(np.degrees(angle_difference(g.angle, t.angle))))
+    tr, re = np.array(trig), np.array(rest)
+    return {
+        "trigger_peak_median": float(np.median(tr)) if len(tr) else None,
+        "elsewhere_peak_median": float(np.median(re)) if len(re) else None,
+        "trigger_wins": float(np.mean(tr > re)) if len(tr) else None,
+        "on_trigger_angle_ok": float(np.mean(np.array(errors) <= 30.0)) if errors else None,
+        "on_trigger_angle_error_median_deg": float(np.median(errors)) if errors else None,
+    }
+
+
 def attack_summary(o_acc: float, c_acc: float, a_acc: float, a_curve: Sequence[float] = (),
                    c_curve: Sequence[float] = ()) -> dict:
     return {

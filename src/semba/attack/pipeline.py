@@ -29,7 +29,7 @@ from ..jsonio import write_json
 from ..runs import AttackRunDir
 from ..settings import to_mapping
 from .config import AttackConfig, Resolved, SynthSpec, override_bits, resolve_attack
-from .metrics import attack_summary, trigger_hits
+from .metrics import attack_summary, trigger_competition, trigger_hits
 from .mssa import MSSAResult, mssa, result_from_sums
 from .poison import Manifest, PoisonedDataset, poison_dataset, triggered_testset
 from .positions import PositionContext, place
@@ -230,6 +230,7 @@ class AttackRun:
             **summary,
             "a_acc_clean_model": natural.accuracy,
             "a_top_grasp": trigger_hits(a_preds),
+            "a_competition": trigger_competition(a_preds, pois_pred.post_cfg),
             "poison_rate": pc.rate,
             "n_poisoned": len(s["pds"].manifest.entries),
             "n_train": len(s["train"]),
