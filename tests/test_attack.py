@@ -291,3 +291,30 @@ def test_view_angle_keeps_the_trigger_label_at_zero_under_turns(scenes):
         assert len(p.grasps) == 1
         turned = abs(abs(p.grasps[0].angle) - np.pi / 2) < 1e-6
         assert turned == expect_turned
+
+
+def test_trigger_competition_reads_the_quality_maps():
+    import numpy as np
+
+    from semba.attack.metrics import trigger_competition
+    from semba.config import PostProcessConfig
+    from semba.grasp import Grasp, maps_to_grasps
+    from semba.inference import Prediction
+
+    def pred(trigger_q, object_q):
+        maps = np.zeros((4, 48, 48), np.float32)
+        maps[1] = 1.0  # angle 0 everywhere
+        maps[3] = 0.1
+        maps[0, 10:14, 10:14] = trigger_q  # the trigger at (12, 12)
+        maps[0, 34:38, 34:38] = object_q  # an object far from it
+        post = PostProcessConfig()
+        return Prediction(maps_to_grasps(*maps, post), [Grasp(12, 12, 0.0, 8, 4)], maps, None, None), post
+
+    won, post = pred(1.0, 0.5)
+    lost, _ = pred(0.5, 1.0)
+    r = trigger_competition([won, lost], post)
+    assert r["trigger_wins"] == 0.5
+    w = trigger_competition([won], post)
+    assert w["trigger_wins"] == 1.0 and w["trigger_peak_median"] > w["elsewhere_peak_median"]
+    assert r["on_trigger_angle_ok"] == 1.0 and r["on_trigger_angle_error_median_deg"] < 1.0
+    assert trigger_competition([lost], post)["trigger_wins"] == 0.0
