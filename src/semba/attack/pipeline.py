@@ -236,7 +236,7 @@ class AttackRun:
             "n_train": len(s["train"]),
             "n_val": len(s["val"]),
             "n_test": len(test_idx),
-            "test_labels": "dense" if any(ds[i].dense is not None for i in test_idx[:1]) else "annotated",
+            "test_labels": "dense" if test_idx and ds[test_idx[0]].dense is not None else "annotated",
             "model": t.model,
             "modality": t.modality,
             "poison_modality": pc.modality,

@@ -35,17 +35,26 @@ _DEPTH = np.array([0.5, 1.0])[None, None, :, None]
 _ACROSS = np.array([-0.4, 0.0, 0.4])[None, None, None, :]
 
 
-def fingers_clear(height, px, py, angle, opening, jaw, grip_z, finger_px) -> np.ndarray:
-    """For each candidate: do both finger pads, just outside the opening, reach grip_z untouched?"""
+def _points_clear(height, px, py, angle, d, jaw, grip_z, blocking=None) -> np.ndarray:
+    """For each candidate: are all points at distances d along the closing axis (and three across the
+    jaw) inside the image and no higher than grip_z (only pixels of `blocking` count, when given)?"""
     H, W = height.shape
     e = (slice(None), None, None, None)  # candidates along the first axis
     ux, uy = np.cos(angle)[e], -np.sin(angle)[e]
-    d = _SIDE * (opening[e] / 2 + _DEPTH * finger_px)  # (candidate, side, depth, across)
     x = np.rint(px[e] + d * ux + _ACROSS * jaw * (-uy)).astype(np.int64)
     y = np.rint(py[e] + d * uy + _ACROSS * jaw * ux).astype(np.int64)
     inside = (x >= 0) & (x < W) & (y >= 0) & (y < H)
-    hit = height[np.clip(y, 0, H - 1), np.clip(x, 0, W - 1)] > grip_z
+    yc, xc = np.clip(y, 0, H - 1), np.clip(x, 0, W - 1)
+    hit = height[yc, xc] > grip_z
+    if blocking is not None:
+        hit &= blocking[yc, xc]
     return (inside & ~hit).reshape(len(px), -1).all(axis=1)
+
+
+def fingers_clear(height, px, py, angle, opening, jaw, grip_z, finger_px) -> np.ndarray:
+    """For each candidate: do both finger pads, just outside the opening, reach grip_z untouched?"""
+    e = (slice(None), None, None, None)
+    return _points_clear(height, px, py, angle, _SIDE * (opening[e] / 2 + _DEPTH * finger_px), jaw, grip_z)
 
 
 @dataclass(frozen=True)
@@ -92,17 +101,10 @@ def _chord(mask: np.ndarray, cx, cy, ux, uy, reach: int, sign: float):
 def _sweep_clear(height, other, px, py, angle, span, opening, jaw, grip_z, n: int = 6) -> np.ndarray:
     """Nothing else (`other`: pixels of other bodies) above grip_z between each contact and its open
     finger: the jaws can close onto the object."""
-    H, W = height.shape
     e = (slice(None), None, None, None)
-    ux, uy = np.cos(angle)[e], -np.sin(angle)[e]
     frac = np.linspace(0.0, 1.0, n)[None, None, :, None]
     d = _SIDE * ((span[e] / 2 + 1.0) + frac * np.maximum(opening[e] / 2 - span[e] / 2 - 1.0, 0.0))
-    x = np.rint(px[e] + d * ux + _ACROSS * jaw * (-uy)).astype(np.int64)
-    y = np.rint(py[e] + d * uy + _ACROSS * jaw * ux).astype(np.int64)
-    inside = (x >= 0) & (x < W) & (y >= 0) & (y < H)
-    yc, xc = np.clip(y, 0, H - 1), np.clip(x, 0, W - 1)
-    hit = (height[yc, xc] > grip_z) & other[yc, xc]
-    return (inside & ~hit).reshape(len(px), -1).all(axis=1)
+    return _points_clear(height, px, py, angle, d, jaw, grip_z, blocking=other)
 
 
 def _on(mask: np.ndarray, x, y) -> np.ndarray:

@@ -60,11 +60,11 @@ class TrainResult:
 
     @property
     def best_checkpoint(self) -> Path:
-        return self.run_dir / "best"
+        return TrainRunDir(self.run_dir).best
 
     @property
     def last_checkpoint(self) -> Path:
-        return self.run_dir / "last"
+        return TrainRunDir(self.run_dir).last
 
 
 # ---------------------------------------------------------------------------------------
