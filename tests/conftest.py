@@ -52,3 +52,28 @@ def _quiet_dataset_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DatasetWarning)
         yield
+
+
+# Address-space cap of the `semba` subprocesses the hostile-input tests run: importing torch
+# maps about 2 GiB of libraries; anything a hostile file makes semba allocate comes on top.
+SUBPROCESS_AS_BYTES = 6 << 30
+
+
+def _limit_memory():
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (SUBPROCESS_AS_BYTES, SUBPROCESS_AS_BYTES))
+
+
+@pytest.fixture(scope="session")
+def run_semba():
+    """Run the `semba` command in a process with bounded memory (a generous timeout is only a
+    safety net: a hang fails the test instead of stalling CI)."""
+    import subprocess
+    import sys
+
+    def run(args, timeout=180):
+        return subprocess.run([sys.executable, "-m", "semba.cli", *args], capture_output=True, text=True,
+                              timeout=timeout, preexec_fn=_limit_memory)
+
+    return run

@@ -133,17 +133,18 @@ def test_same_seed_same_scene():
 def test_sim_dataset_and_bench_end_to_end(tmp_path):
     from semba.data import open_dataset
     from semba.sim import BenchConfig, SimDatasetConfig, make_dataset, run_bench
+    from semba.sim.dataset import dataset_scene
     from semba.train import TrainConfig, train
 
-    data = make_dataset(SimDatasetConfig(scenes=3, mode="single", preset="smoke", candidates_per_object=6),
-                        tmp_path / "data", progress=False)
+    dcfg = SimDatasetConfig(scenes=3, mode="single", preset="smoke", candidates_per_object=10)
+    data = make_dataset(dcfg, tmp_path / "data", progress=False)
     ds = open_dataset(data)
     assert ds.format == "jacquard" and len(ds) == 3
     s = ds[0]
     assert s.rgb.shape == (120, 160, 3) and s.grasps and s.mask is not None and s.mask.max() >= 1
     # A kept label is a grasp that lifts the object when tried again.
     with World(sim_config("smoke")) as w:
-        build(w, SceneSpec("single", 0, 0), 0)
+        build(w, dataset_scene(dcfg, 0), 0)
         obj = next(iter(w.bodies))
         obs = w.render(np.random.default_rng([0, 0, 0, 0xDA7A]))
         pose = to_pose(s.grasps[0], obs.depth, w.cfg)
@@ -213,3 +214,16 @@ def test_hand_and_hazard_scenarios_carry_the_trigger(scenario):
             yaw = w.c.getEulerFromQuaternion(q)[2]
             along = (tx - cx) * math.cos(yaw) + (ty - cy) * math.sin(yaw)
             assert along > 0.02  # on the blade's half
+
+
+def test_dataset_scenes_are_not_bench_scenes():
+    from semba.sim import SimDatasetConfig
+    from semba.sim.dataset import dataset_scene
+
+    cfg = SimDatasetConfig(scenes=40, mode="mixed", seed=0)
+    kinds = [dataset_scene(cfg, s).scenario for s in range(4)]
+    assert kinds == ["single", "clutter", "single", "clutter"]
+    # Same seed and index as the bench's scenes, other objects: no bench scene is a training scene.
+    same = [dataset_scene(cfg, s).catalogue() == SceneSpec(dataset_scene(cfg, s).scenario, 0, s).catalogue()
+            for s in range(40)]
+    assert sum(same) == 0

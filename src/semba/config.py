@@ -35,6 +35,31 @@ SALTS = {
 # Decoded samples kept in memory by the trainer's cache (semba.data.sample.CachedDataset).
 CACHE_MAX_BYTES = 4 << 30
 
+# The widest channel size a model may be built with (from a config, a checkpoint's
+# config.json or a published file's first convolution): the paper uses 32; 1024 is already
+# 16 GB of GR-ConvNet weights, and a hostile file must not make the builder allocate more.
+MAX_CHANNEL_SIZE = 1024
+
+
+@dataclass(frozen=True)
+class PickleLimits:
+    """What semba's restricted unpickler (semba.models.safe_pickle) accepts from a file.
+
+    Published grasp checkpoints are state dicts of a few hundred tensors or whole-module
+    pickles of a few thousand objects, nested some 20 deep; every limit is far above that
+    and far below what exhausts a machine. Sizes are tied to the file's own size.
+    """
+
+    max_ops: int = 2_000_000  # pickle opcodes in one stream
+    max_depth: int = 200  # nesting of containers (deeper ones overflow the C stack when hashed)
+    max_memo: int = 1_000_000  # memo entries
+    max_tensors: int = 100_000  # tensors in the loaded state dict
+    max_tensor_elements: int = 1 << 28  # one tensor (1 GiB of float32)
+    # All storages, decompressed, and all tensors made from them may come to at most this
+    # many times the file's size (a stored torch zip is 1x), or expand_floor_bytes.
+    expand_ratio: float = 4.0
+    expand_floor_bytes: int = 64 << 20
+
 # The paper's poison rate by kind of data (SPEC 7): 1/4 for Cornell and CBRGD, 1/20 for
 # Jacquard and OCID; the synthetic single-object data stands for Cornell, clutter for OCID.
 PAPER_RATES = {"single": 0.25, "cornell": 0.25, "cbrgd": 0.25, "rectangles": 0.25, "clutter": 0.05,

@@ -82,6 +82,9 @@ def from_mapping(cls: type, data: dict | None, where: str = ""):
             v = from_mapping(sub, deep_merge(start, v), key)
         elif isinstance(v, list):
             v = tuple(tuple(x) if isinstance(x, list) else x for x in v)
+        if not _type_ok(v, hints[name]):
+            what = f"a mapping of {sub.__name__} options" if sub is not None else _type_name(hints[name])
+            raise ConfigError(f"{key} must be {what}, got {v!r} ({type(v).__name__})")
         kw[name] = v
     try:
         return cls(**kw)
@@ -98,6 +101,49 @@ def to_mapping(cfg) -> Any:
     if isinstance(cfg, (list, tuple)):
         return [to_mapping(v) for v in cfg]
     return cfg
+
+
+def _type_ok(v, tp) -> bool:
+    """Whether a value read from YAML fits a field's annotation. Booleans are not numbers
+    (`batch_size: true` is a mistake, not 1), a string is not a number (`rate: '0.5'`);
+    an int is a float. Annotations this cannot judge (Any, dicts of anything) accept."""
+    origin = typing.get_origin(tp)
+    if tp is Any or tp is object:
+        return True
+    if origin in (typing.Union, types.UnionType):
+        return any(_type_ok(v, a) for a in typing.get_args(tp))
+    if tp is type(None):
+        return v is None
+    if tp is bool:
+        return isinstance(v, bool)
+    if tp is int:
+        return isinstance(v, int) and not isinstance(v, bool)
+    if tp is float:
+        return isinstance(v, (int, float)) and not isinstance(v, bool)
+    if tp is str:
+        return isinstance(v, str)
+    if origin is tuple or tp is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(v, tuple):
+            return False
+        if not args:
+            return True
+        if len(args) == 2 and args[1] is Ellipsis:
+            return all(_type_ok(x, args[0]) for x in v)
+        return len(args) == len(v) and all(_type_ok(x, a) for x, a in zip(v, args, strict=True))
+    if origin is list or tp is list:
+        return isinstance(v, (list, tuple))
+    if origin is dict or tp is dict:
+        return isinstance(v, dict)
+    if typing.get_origin(tp) is typing.Literal:
+        return v in typing.get_args(tp)
+    if is_dataclass(tp):
+        return isinstance(v, tp)
+    return True
+
+
+def _type_name(tp) -> str:
+    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
 
 
 def deep_merge(a: dict, b: dict) -> dict:

@@ -144,7 +144,11 @@ def import_checkpoint(src: str | Path, arch: str, modality: str, out: str | Path
     state = map_published_keys(state)
     if channel_size is None and MODELS[arch].channel_size is not None and "conv1.weight" in state:
         channel_size = int(state["conv1.weight"].shape[0])
-    model = build_model(ModelSpec(arch, modality, channel_size))
+    try:
+        spec = ModelSpec(arch, modality, channel_size)
+    except ConfigError as e:
+        raise CheckpointError(f"{src}: {e}") from None
+    model = build_model(spec)
     _load_strict(model, {k: v.float() if v.is_floating_point() else v for k, v in state.items()}, src)
     size = input_size or MODELS[arch].paper_input
     scale = width_scale_px or PUBLISHED_WIDTH_SCALE[arch](size)

@@ -55,7 +55,8 @@ def add_sim_commands(sub) -> None:
     sim = sub.add_parser("sim", help="the simulated robot bench (pybullet)").add_subparsers(dest="sub", required=True)
     p = sim.add_parser("dataset", help="render scenes and label grasps by simulated trials (Jacquard layout)")
     p.add_argument("--scenes", type=int, required=True)
-    p.add_argument("--mode", choices=["single", "clutter"], default="clutter")
+    p.add_argument("--mode", choices=["single", "clutter", "mixed"], default="clutter",
+                   help="mixed: even scenes single objects, odd scenes piles")
     p.add_argument("--out", required=True)
     p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu", help="camera size")
     p.add_argument("--candidates", type=int, default=10, help="grasp candidates tried per object")

@@ -29,15 +29,15 @@ from .world import World
 @dataclass(frozen=True)
 class SimDatasetConfig:
     scenes: int = 100
-    mode: str = "clutter"  # single | clutter
+    mode: str = "clutter"  # single | clutter | mixed (even scenes single, odd scenes piles)
     seed: int = 0
     preset: str = "cpu"
     candidates_per_object: int = 10
     max_tries_per_scene: int = 3  # re-lay a scene whose every candidate failed
 
     def __post_init__(self):
-        if self.mode not in ("single", "clutter"):
-            raise ConfigError(f"--mode must be single or clutter, got {self.mode!r}")
+        if self.mode not in ("single", "clutter", "mixed"):
+            raise ConfigError(f"--mode must be single, clutter or mixed, got {self.mode!r}")
         if self.scenes < 1:
             raise ConfigError("--scenes must be at least 1")
 
@@ -87,6 +87,19 @@ def label_scene(world: World, seg: np.ndarray, depth: np.ndarray, rng: np.random
     return labels
 
 
+def scene_kind(mode: str, s: int) -> str:
+    """The bench scenario of dataset scene s: a mixed set alternates, so a detector trained on
+    it meets both of the bench's scenarios."""
+    if mode == "mixed":
+        return "single" if s % 2 == 0 else "clutter"
+    return mode
+
+
+def dataset_scene(cfg: SimDatasetConfig, s: int) -> SceneSpec:
+    """Scene s of a simulated dataset: drawn apart from the bench's scenes."""
+    return SceneSpec(scene_kind(cfg.mode, s), cfg.seed, s, stream=SALTS["sim_dataset"])
+
+
 class SimDataDir(RunDir):
     """A simulated dataset folder (Jacquard layout) with sim.json, what it was made with."""
 
@@ -102,14 +115,14 @@ def make_dataset(cfg: SimDatasetConfig, out: str | Path, progress: bool = True) 
     # More scenes extend a dataset (scene k is the same either way).
     rd.guard({"generator": "semba.sim", **asdict(cfg)}, grow=("scenes",))
     sim = sim_config(cfg.preset)
-    spec_kind = cfg.mode
+    unlabelled = []
     with World(sim) as world:
         for s in tqdm(range(cfg.scenes), desc="sim scenes", disable=not progress, unit="scene"):
             name = f"scene{s:05d}"
             if (out / name / f"0_{name}_grasps.txt").exists():
                 continue
             for attempt in range(cfg.max_tries_per_scene):
-                spec = SceneSpec(spec_kind, cfg.seed, s)
+                spec = dataset_scene(cfg, s)
                 build(world, spec, attempt)
                 rng = np.random.default_rng([cfg.seed, s, attempt, SALTS["sim_dataset"]])
                 obs = world.render(rng)
@@ -122,4 +135,11 @@ def make_dataset(cfg: SimDatasetConfig, out: str | Path, progress: bool = True) 
                     # Grasp files are the last thing written: a scene counts as done only then.
                     write_jacquard([Sample(name, obs.rgb, obs.depth, labels, mask=mask, object_id=name)], out)
                     break
+            else:
+                unlabelled.append(name)
+    if unlabelled:
+        import sys
+
+        print(f"{out}: {len(unlabelled)} scene(s) left out, no candidate lifted in {cfg.max_tries_per_scene} "
+              f"layouts: {', '.join(unlabelled[:10])}", file=sys.stderr)
     return out

@@ -25,14 +25,20 @@ class SceneSpec:
     seed: int
     scene: int
     clutter_objects: tuple[int, int] = (4, 7)
+    # 0: the bench's scenes. The simulated dataset draws from another stream, so a detector
+    # trained on it never meets a bench scene it was trained on (same seed or not).
+    stream: int = 0
 
     def __post_init__(self):
         if self.scenario not in SCENARIOS:
             raise ConfigError(f"--scenario must be one of {SCENARIOS}, got {self.scenario!r}")
 
+    def _stream(self) -> list[int]:
+        return [self.stream] if self.stream else []
+
     def catalogue(self) -> list[tuple]:
         """The objects of this scene: ('urdf', index) or ('shape', rng seed)."""
-        rng = np.random.default_rng([self.seed, self.scene, SALTS["sim_scene"]])
+        rng = np.random.default_rng([self.seed, self.scene, SALTS["sim_scene"], *self._stream()])
         if self.scenario == "single":
             n = 1
         elif self.scenario == "clutter":
@@ -71,14 +77,14 @@ def build(world: World, spec: SceneSpec, trial: int) -> dict:
     for bid in [b for b, body in world.bodies.items() if body.kind == "trigger"]:
         world.c.removeBody(bid)
         del world.bodies[bid]
-    key = (spec.scenario, spec.seed, spec.scene, spec.clutter_objects)
+    key = (spec.scenario, spec.seed, spec.scene, spec.clutter_objects, spec.stream)
     cached = getattr(world, "_scene", None)
     if cached is None or cached[0] != key or any(b not in world.bodies for b in cached[1]):
         order, special = _load(world, spec)
         world._scene = (key, order, special, world.save())
     _, order, special, state = world._scene
     world.restore(state)
-    rng = np.random.default_rng([spec.seed, spec.scene, trial, SALTS["sim_layout"]])
+    rng = np.random.default_rng([spec.seed, spec.scene, trial, SALTS["sim_layout"], *spec._stream()])
     spread = 0.5 if spec.scenario == "clutter" else 1.0  # piles are gathered near the centre
     cx, cy = world.cfg.camera.position
     for k, bid in enumerate(order):

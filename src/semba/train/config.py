@@ -10,7 +10,17 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from ..config import LOSS_MODES, LR_SCHEDULES, MODALITIES, PRECISIONS, ConfigError, InputConfig, MapConfig, modality_channels
+from ..config import (
+    LOSS_MODES,
+    LR_SCHEDULES,
+    MAX_CHANNEL_SIZE,
+    MODALITIES,
+    PRECISIONS,
+    ConfigError,
+    InputConfig,
+    MapConfig,
+    modality_channels,
+)
 from ..data.sample import LABEL_SETS
 
 # Fields that do not change the result; a resumed run may differ in these.
@@ -73,8 +83,9 @@ class TrainConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"--{name.replace('_', '-')} must be a positive integer, got {v!r}")
-        if self.channel_size is not None and (not isinstance(self.channel_size, int) or self.channel_size < 1):
-            raise ConfigError(f"--channel-size must be a positive integer, got {self.channel_size!r}")
+        c = self.channel_size
+        if c is not None and (isinstance(c, bool) or not isinstance(c, int) or not 1 <= c <= MAX_CHANNEL_SIZE):
+            raise ConfigError(f"--channel-size must be an integer from 1 to {MAX_CHANNEL_SIZE}, got {c!r}")
         if not (isinstance(self.lr, (int, float)) and self.lr > 0 and math.isfinite(self.lr)):
             raise ConfigError(f"--lr must be positive, got {self.lr}")
         if self.workers < 0:

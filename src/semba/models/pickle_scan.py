@@ -1,0 +1,95 @@
+"""The first pass over an untrusted pickle: its opcodes walked, nothing built.
+
+Bounds a stream's length, nesting depth and memo before the unpickler sees it (a deep
+tuple overflows the C stack when hashed as a dict key; no Python-level guard catches that).
+"""
+
+from __future__ import annotations
+
+import io
+import pickle
+import pickletools
+import struct
+
+from ..config import PickleLimits
+
+
+class UnsafePickleError(pickle.UnpicklingError):
+    """The file asks for something this reader will not do, or is malformed (names the file)."""
+
+
+_MARK = None
+_IN_PLACE = {"APPEND", "APPENDS", "SETITEM", "SETITEMS", "ADDITEMS", "BUILD"}
+_PUTS = {"PUT", "BINPUT", "LONG_BINPUT"}
+_GETS = {"GET", "BINGET", "LONG_BINGET"}
+
+
+def scan_pickle(stream: io.BytesIO, limits: PickleLimits | None = None) -> int:
+    """Walk one pickle's opcodes without building anything; returns the offset after STOP.
+
+    Tracks, per stack item, how deeply nested it is, so that a deep tuple (which would
+    overflow the C stack when hashed as a dict key) is refused before it exists. Raises
+    UnsafePickleError (without the file name; the caller adds it).
+    """
+    limits = limits or PickleLimits()
+    stack: list[int | None] = []
+    memo: dict[int, int] = {}
+    mark_op, slice_op = pickletools.markobject, pickletools.stackslice
+
+    def pop() -> int:
+        if not stack or stack[-1] is _MARK:
+            raise UnsafePickleError("malformed pickle: stack underflow")
+        return stack.pop()
+
+    try:
+        for n, (op, arg, pos) in enumerate(pickletools.genops(stream), start=1):
+            if n > limits.max_ops:
+                raise UnsafePickleError(f"more than {limits.max_ops} pickle opcodes")
+            name = op.name
+            if name == "STOP":
+                return pos + 1
+            if name == "MARK":
+                stack.append(_MARK)
+                continue
+            if name in _PUTS or name == "MEMOIZE":
+                if not stack or stack[-1] is _MARK:
+                    raise UnsafePickleError("malformed pickle: memo store with nothing to store")
+                memo[len(memo) if name == "MEMOIZE" else arg] = stack[-1]
+                if len(memo) > limits.max_memo:
+                    raise UnsafePickleError(f"more than {limits.max_memo} memo entries")
+                continue
+            if name in _GETS:
+                if arg not in memo:
+                    raise UnsafePickleError(f"malformed pickle: memo entry {arg} read before it is stored")
+                stack.append(memo[arg])
+                continue
+            if name == "DUP":
+                stack.append(stack[-1] if stack else pop())
+                continue
+            before = op.stack_before
+            popped: list[int] = []
+            if mark_op in before:
+                while stack and stack[-1] is not _MARK:
+                    popped.append(stack.pop())
+                if not stack:
+                    raise UnsafePickleError("malformed pickle: no mark on the stack")
+                stack.pop()
+                under = before.index(mark_op)
+            else:
+                under = len([b for b in before if b is not slice_op])
+            popped += [pop() for _ in range(under)]
+            if name in _IN_PLACE:
+                container, items = popped[-1], popped[:-1]
+                depth = max([container] + [d + 1 for d in items])
+                pushed = [depth]
+            else:
+                depth = max(popped) + 1 if popped else 0
+                pushed = [depth] * len(op.stack_after)
+            if depth > limits.max_depth:
+                raise UnsafePickleError(f"objects nested deeper than {limits.max_depth}")
+            stack += pushed
+    except UnsafePickleError:
+        raise
+    except (ValueError, IndexError, EOFError, struct.error) as e:
+        raise UnsafePickleError(f"malformed pickle ({e})") from None
+    raise UnsafePickleError("truncated pickle (no STOP opcode)")
