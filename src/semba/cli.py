@@ -33,6 +33,11 @@ def cmd_data_info(a):
         ds = open_dataset(a.path, a.format, skip_bad=a.skip_bad)
         info = dataset_info(ds, read_images=not a.labels_only, progress=not a.json)
     print(json.dumps(info, indent=2) if a.json else format_info(info))
+    if info["unreadable"] and not a.skip_bad:
+        from .data.sample import DatasetError
+
+        raise DatasetError(f"{a.path}: {info['unreadable']} of {info['samples']} samples could not be read "
+                           "(listed above); --skip-bad reports them without failing")
 
 
 def cmd_data_show(a):

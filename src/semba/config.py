@@ -42,6 +42,27 @@ MAX_CHANNEL_SIZE = 1024
 
 
 @dataclass(frozen=True)
+class InputLimits:
+    """What the dataset readers accept (semba.data.label_checks, semba.data.imageio).
+
+    Real grasp datasets: Cornell 640x480, Jacquard 1024x1024, OCID 640x480; rectangles
+    drawn by hand deviate from a right angle by under 2 degrees (measured on Cornell).
+    """
+
+    max_image_pixels: int = 40_000_000  # refused from the file's header, before decoding
+    max_coord_px: float = 1e5  # a rectangle corner farther out is a broken label
+    max_extent_px: float = 1e4  # opening or jaw
+    min_side_px: float = 0.5  # a side shorter than this is a degenerate rectangle
+    rect_angle_tol_deg: float = 10.0  # corners this far from square: not a rectangle
+    rect_side_tol: float = 0.1  # opposite sides differing by more than this fraction
+    # Depth in metres above this is read as a unit mistake (integer millimetres).
+    max_depth_m: float = 20.0
+
+
+INPUT_LIMITS = InputLimits()
+
+
+@dataclass(frozen=True)
 class PickleLimits:
     """What semba's restricted unpickler (semba.models.safe_pickle) accepts from a file.
 

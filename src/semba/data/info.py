@@ -7,7 +7,7 @@ import warnings
 
 import numpy as np
 
-from .sample import DatasetError, GraspDataset, Problem
+from .sample import DatasetError, GraspDataset, Problem, problem_from_error
 
 
 def dataset_info(ds: GraspDataset, read_images: bool = True, progress: bool = False) -> dict:
@@ -16,7 +16,7 @@ def dataset_info(ds: GraspDataset, read_images: bool = True, progress: bool = Fa
     problems: list[Problem] = list(ds.problems)
     counts, widths, heights, angles, sizes = [], [], [], [], {}
     invalid_depth = 0
-    ok = 0
+    ok = failed = 0
     for i in tqdm(range(len(ds)), desc="reading", disable=not progress, unit="sample"):
         try:
             with warnings.catch_warnings():
@@ -30,7 +30,8 @@ def dataset_info(ds: GraspDataset, read_images: bool = True, progress: bool = Fa
                 else:
                     grasps = ds.grasps_of(i)
         except DatasetError as e:
-            problems.append(Problem(path=str(e).split(": ")[0], reason=str(e), skipped="sample"))
+            problems.append(problem_from_error(e))
+            failed += 1
             continue
         ok += 1
         counts.append(len(grasps))
@@ -53,6 +54,7 @@ def dataset_info(ds: GraspDataset, read_images: bool = True, progress: bool = Fa
         "format": ds.format,
         "samples": len(ds),
         "readable": ok,
+        "unreadable": failed,
         "image_sizes": sizes,
         "grasps": int(sum(counts)),
         "grasps_per_image": stats(counts),

@@ -17,13 +17,15 @@ import numpy as np
 
 from ..grasp import Grasp
 from .imageio import check_same_size, clean_depth, read_gray, read_rgb, read_tiff, write_png, write_tiff
+from .label_checks import grasp_problem, skip_label
+from .paths import inside, safe_name
 from .sample import DatasetError, GraspDataset, Problem, Sample, report
 
 _RGB_RE = re.compile(r"^(\d+)_(.+)_RGB\.png$")
 DEPTH_KINDS = ("perfect", "stereo")
 
 
-def parse_jacquard_grasps(path: str | Path) -> list[Grasp]:
+def parse_jacquard_grasps(path: str | Path, problems: list[Problem] | None = None) -> list[Grasp]:
     path = Path(path)
     if not path.is_file():
         raise DatasetError(f"{path}: grasp file not found")
@@ -41,9 +43,15 @@ def parse_jacquard_grasps(path: str | Path) -> list[Grasp]:
             raise DatasetError(f"{path}:{no}: expected five numbers, got {s!r}") from None
         if not all(map(math.isfinite, (x, y, theta, opening, jaw))):
             raise DatasetError(f"{path}:{no}: non-finite value in {s!r}")
+        if opening < 0 or jaw < 0:
+            raise DatasetError(f"{path}:{no}: negative opening or jaw in {s!r}")
+        reason = grasp_problem(x, y, opening, jaw)
+        if reason:
+            skip_label(problems, path, no, reason)
+            continue
         grasps.append(Grasp(x=x, y=y, angle=-math.radians(theta), width=opening, height=jaw))
     if not grasps:
-        raise DatasetError(f"{path}: empty grasp file")
+        raise DatasetError(f"{path}: no usable grasp (empty file, or every line skipped)")
     return grasps
 
 
@@ -86,7 +94,7 @@ class JacquardDataset(GraspDataset):
         super().__init__(root, [b.name for b in self._bases], problems)
 
     def grasps_of(self, i: int) -> list[Grasp]:
-        return parse_jacquard_grasps(f"{self._bases[i]}_grasps.txt")
+        return parse_jacquard_grasps(f"{self._bases[i]}_grasps.txt", self.problems)
 
     def object_of(self, i: int) -> str | None:
         return self._objects[i]
@@ -128,10 +136,10 @@ def write_jacquard(samples: Sequence[Sample] | GraspDataset, out: str | Path) ->
             raise DatasetError(f"sample {s.id}: Jacquard grasp files cannot be empty")
         m = re.fullmatch(r"(\d+)_(.+)", s.id)
         obj = s.object_id or (m.group(2) if m else s.id)
-        obj = re.sub(r"[^A-Za-z0-9_.-]", "_", obj)
+        obj = safe_name(obj)
         k = counts.get(obj, 0)
         counts[obj] = k + 1
-        base = out / obj / f"{k}_{obj}"
+        base = inside(out, out / obj / f"{k}_{obj}", "a written sample")
         write_png(Path(f"{base}_RGB.png"), s.rgb)
         for kind in DEPTH_KINDS:
             write_tiff(Path(f"{base}_{kind}_depth.tiff"), s.depth, compression="lzw")

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..grasp import Grasp
 from .imageio import check_same_size, clean_depth, read_gray, read_rgb
+from .paths import inside
 from .rectfile import parse_rect_file
 from .sample import DatasetError, GraspDataset, Problem, Sample, report
 
@@ -33,6 +34,10 @@ class OCIDDataset(GraspDataset):
         self._items: list[tuple[Path, str]] = []
         for seq, image, src in entries:
             seqdir = root / seq
+            try:
+                inside(root, seqdir / "rgb" / image, f"the sample listed in {src}")
+            except DatasetError as e:
+                raise DatasetError(f"{src}: {seq},{image} lies outside the dataset root {root}") from e
             need = [seqdir / "rgb" / image, seqdir / "depth" / image, seqdir / "Annotations" / (Path(image).stem + ".txt")]
             missing = [p for p in need if not p.is_file()]
             if missing:

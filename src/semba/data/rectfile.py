@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from ..grasp import Grasp
-from .sample import DatasetError, DatasetWarning, Problem
+from .label_checks import rect_problem, skip_label
+from .sample import DatasetError, Problem
 
 
 def parse_rect_file(path: str | Path, problems: list[Problem] | None = None) -> list[Grasp]:
@@ -52,17 +52,13 @@ def parse_rect_file(path: str | Path, problems: list[Problem] | None = None) -> 
     grasps: list[Grasp] = []
     arr = np.array(points, dtype=np.float64).reshape(-1, 4, 2)
     for k, rect in enumerate(arr):
-        if np.isnan(rect).any():
-            p = Problem(str(path), "rectangle with NaN corners", line=lines[4 * k], skipped="rectangle")
-            # Labels are re-read (statistics, loading); list and warn about each rectangle once.
-            if problems is None or p not in problems:
-                if problems is not None:
-                    problems.append(p)
-                warnings.warn(str(p), DatasetWarning, stacklevel=2)
+        reason = "rectangle with NaN corners" if np.isnan(rect).any() else rect_problem(rect)
+        if reason:
+            skip_label(problems, path, lines[4 * k], reason)
             continue
         grasps.append(Grasp.from_rect(rect))
     if not grasps:
-        raise DatasetError(f"{path}: no usable rectangle (all have NaN corners)")
+        raise DatasetError(f"{path}: no usable rectangle (every one is skipped: NaN corners or not a rectangle)")
     return grasps
 
 

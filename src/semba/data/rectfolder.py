@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..grasp import Grasp
-from .imageio import check_same_size, clean_depth, read_gray, read_rgb, read_tiff
+from .imageio import check_same_size, clean_depth, read_gray, read_npy_depth, read_rgb, read_tiff
 from .rectfile import parse_rect_file
 from .sample import DatasetError, GraspDataset, Problem, Sample, report
 
@@ -56,10 +56,7 @@ class RectFolderDataset(GraspDataset):
         meta = {"source": str(rgb_p)}
         rgb = read_rgb(rgb_p)
         if depth_p.suffix == ".npy":
-            try:
-                raw = np.load(depth_p, allow_pickle=False)
-            except (ValueError, OSError) as e:
-                raise DatasetError(f"{depth_p}: cannot read depth array ({e})") from None
+            raw = read_npy_depth(depth_p)
         elif depth_p.suffix == ".png":
             raw = read_gray(depth_p).astype(np.float32) * self.depth_scale
         else:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -38,6 +39,22 @@ class Problem:
 
     def to_dict(self) -> dict[str, Any]:
         return {"path": self.path, "line": self.line, "reason": self.reason, "skipped": self.skipped}
+
+
+_LOCATED = re.compile(r"^(?P<path>.+?):(?P<line>\d+): (?P<reason>.*)$", re.S)
+_FILED = re.compile(r"^(?P<path>[^:]+?): (?P<reason>.*)$", re.S)
+
+
+def problem_from_error(e: DatasetError, skipped: str = "sample") -> Problem:
+    """A DatasetError's message ("FILE:LINE: reason" or "FILE: reason") as a Problem."""
+    msg = str(e)
+    m = _LOCATED.match(msg)
+    if m:
+        return Problem(m["path"], m["reason"], line=int(m["line"]), skipped=skipped)
+    m = _FILED.match(msg)
+    if m:
+        return Problem(m["path"], m["reason"], skipped=skipped)
+    return Problem("", msg, skipped=skipped)
 
 
 @dataclass
