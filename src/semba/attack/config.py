@@ -81,7 +81,14 @@ class AttackConfig:
     panels: int = 3  # quality-map panels in the report
 
     def __post_init__(self) -> None:
+        from ..data.formats import FORMATS
+
         check_mode(self.positions)
+        if self.format is not None and self.format not in FORMATS:
+            raise ConfigError(f"format must be one of {sorted(FORMATS)} or null (detected), got {self.format!r}")
+        if self.format is not None and self.dataset == "synth":
+            raise ConfigError(f"format {self.format!r} applies to a dataset folder; the synthetic data is "
+                              "generated in semba's own layout (drop format, or set dataset: PATH)")
         if self.train.dataset is not None:
             raise ConfigError("train.dataset: an attack names its data at the top level (dataset: PATH)")
         for name in ("shortcut", "longcut"):
@@ -102,6 +109,19 @@ class AttackConfig:
     @property
     def trigger_side(self) -> int:
         return self.poison.side(self.train.input_size)
+
+    def preflight(self) -> None:
+        """What can be checked before any file is written or any model trained: the dataset
+        folder, the agent checkpoint, the views. A wrong value fails in seconds, not after
+        the clean training, and never leaves a run folder that a corrected rerun would refuse."""
+        from ..data import open_dataset
+        from ..models.checkpoint import read_config
+
+        if self.dataset != "synth":
+            open_dataset(self.dataset, self.format)
+        if self.agent != "clean":
+            read_config(self.agent)
+        _ = (self.train.view_cfg, self.train.input_cfg, self.trigger_side)
 
     def open_dataset(self, data_dir: Path):
         from ..data import open_dataset
@@ -136,6 +156,9 @@ def normalise(d: dict | None) -> dict:
     """An attack mapping in today's nested form: flat keys of earlier versions moved into the
     tree, the synth shorthand ({mode: clutter, scenes: 400}) and the `seed` shorthand expanded."""
     d = dict(d or {})
+    for name in ("train", "poison", "mssa", "synth"):
+        if d.get(name) is not None and not isinstance(d[name], dict):
+            raise ConfigError(f"{name} must be a mapping of options (e.g. {name}: {{...}}), got {d[name]!r}")
     train = dict(d.pop("train", None) or {})
     for old, new in _LEGACY_TRAIN.items():
         if old in d:

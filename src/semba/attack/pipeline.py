@@ -70,6 +70,7 @@ class AttackRun:
     def __init__(self, cfg: AttackConfig | Resolved, out: str | Path, progress: bool = True):
         resolved = cfg if isinstance(cfg, Resolved) else None
         self.cfg = resolved.config if resolved else cfg
+        self.cfg.preflight()
         self.dir, self.progress = AttackRunDir(out), progress
         self.out = self.dir.path
         self.dir.guard(to_mapping(self.cfg), normalise=_normalised)

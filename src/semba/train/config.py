@@ -83,6 +83,9 @@ class TrainConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"--{name.replace('_', '-')} must be a positive integer, got {v!r}")
+        cs = self.crop_size
+        if cs is not None and (isinstance(cs, bool) or not isinstance(cs, int) or cs < 1):
+            raise ConfigError(f"--crop-size (crop_size) must be a positive integer of pixels or null, got {cs!r}")
         c = self.channel_size
         if c is not None and (isinstance(c, bool) or not isinstance(c, int) or not 1 <= c <= MAX_CHANNEL_SIZE):
             raise ConfigError(f"--channel-size must be an integer from 1 to {MAX_CHANNEL_SIZE}, got {c!r}")
