@@ -40,6 +40,18 @@ def cmd_data_info(a):
                            "(listed above); --skip-bad reports them without failing")
 
 
+def cmd_data_split(a):
+    from .data import open_dataset
+    from .data.split_files import read_split_file, write_split_file
+
+    ds = open_dataset(a.path, a.format)
+    f = write_split_file(a.out, ds, a.kind, a.folds, a.seed, a.val_fraction, a.test_fraction)
+    for k in range(a.folds):
+        tr, va, te = read_split_file(f, ds, k)
+        print(f"fold {k}: {len(tr)} train / {len(va)} validation / {len(te)} test")
+    print(f"wrote {f}")
+
+
 def cmd_data_show(a):
     from .data import open_dataset
     from .report.draw import sample_figure
@@ -56,7 +68,7 @@ def cmd_data_show(a):
 # `semba train`'s options: the TrainConfig fields, with its defaults, choices and help.
 TRAIN_OPTIONS = ["dataset", "format", "model", "modality", "channel_size", "epochs", "batch_size", "input_size",
                  "crop_size", "lr", "lr_schedule", "seed", "split", "batches_per_epoch", "width_scale_px", "zoom_min",
-                 "workers", "device", "precision", "loss_mode", "train_labels", "tensorboard"]
+                 "workers", "device", "precision", "loss_mode", "train_labels", "tensorboard", "split_file", "fold"]
 
 
 def _train_config(a):
@@ -87,6 +99,10 @@ def cmd_eval(a):
     ds = open_dataset(a.dataset, a.format)
     if a.split == "all":
         idx = list(range(len(ds)))
+    elif a.split_file:
+        from .data.split_files import read_split_file
+
+        idx = dict(zip(("train", "val", "test"), read_split_file(a.split_file, ds, a.fold), strict=True))[a.split]
     elif a.run and (Path(a.run) / "split.json").is_file():
         split = json.loads((Path(a.run) / "split.json").read_text())
         if a.split not in split:
@@ -189,6 +205,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.add_argument("--format", default=None)
     p.set_defaults(fn=cmd_data_show)
+    p = data.add_parser("split", help="write train / validation / test ids as a split file (K folds)")
+    p.add_argument("path")
+    p.add_argument("--format", default=None)
+    p.add_argument("--kind", choices=["image", "object"], default="image")
+    p.add_argument("--folds", type=int, default=1, help="K > 1: K folds whose test sides partition the data")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--val-fraction", type=float, default=0.1)
+    p.add_argument("--test-fraction", type=float, default=0.1, help="with --folds 1")
+    p.add_argument("--out", required=True, help="the split file (JSON)")
+    p.set_defaults(fn=cmd_data_split)
 
     p = sub.add_parser("train", help="train a grasp detector")
     from .settings import add_options
@@ -205,7 +231,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint", default=None)
     _add_dataset(p)
     p.add_argument("--split", choices=["test", "val", "train", "all"], default="test",
-                   help="with --run: the run's own split (split.json); else a seeded 80/10/10 split")
+                   help="with --run: the run's own split (split.json); with --split-file: that file's; else a "
+                        "seeded 80/10/10 split")
+    p.add_argument("--split-file", default=None, help="a split file from `semba data split`")
+    p.add_argument("--fold", type=int, default=0, help="which fold of --split-file")
     p.add_argument("--labels", choices=["dense", "annotated"], default="dense",
                    help="dense: every geometric grasp where the dataset has them (synthetic scenes); "
                         "annotated: the sparse labels")

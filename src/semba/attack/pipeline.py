@@ -23,7 +23,6 @@ import numpy as np
 from ..config import ConfigError
 from ..data import open_dataset
 from ..data.sample import GraspDataset
-from ..data.splits import split_three
 from ..inference import Predictor, evaluate
 from ..jsonio import write_json
 from ..runs import AttackRunDir
@@ -96,8 +95,9 @@ class AttackRun:
                 raise ConfigError(f"{self.dir.path / 'split.json'} predates validation splits (its best/ was "
                                   "chosen on test images); start the run in a new --out")
             return d["train"], d["val"], d["test"]
-        t = self.cfg.train
-        tr, va, te = split_three(ds, t.val_fraction, t.test_fraction, t.seed, t.split)
+        from ..train.trainer import config_split
+
+        tr, va, te = config_split(self.cfg.train, ds)
         if not va:
             raise ConfigError("an attack run needs validation images: train.val_fraction must be > 0")
         self.dir.write_json("split.json", {"train": tr, "val": va, "test": te,

@@ -19,7 +19,8 @@ def cmd_dataset(a) -> None:
     cfg = SimDatasetConfig(scenes=a.scenes, mode=a.mode, seed=a.seed, preset=a.preset,
                            candidates_per_object=a.candidates)
     out = make_dataset(cfg, a.out, progress=not a.quiet)
-    print(f"wrote {a.scenes} scenes (Jacquard layout) to {out}")
+    n = sum(1 for _ in out.glob("scene*/0_scene*_grasps.txt"))
+    print(f"{out}: {n} of {a.scenes} scenes written (Jacquard layout)")
 
 
 def cmd_bench(a) -> None:

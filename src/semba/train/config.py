@@ -51,6 +51,10 @@ class TrainConfig:
     seed: int = _opt(0)
     test_fraction: float = 0.1
     split: str = _opt("image", "image-wise or object-wise split", choices=("image", "object"))
+    # A split file (`semba data split`) names the exact images instead; split and the fractions
+    # are then ignored.
+    split_file: str | None = _opt(None, "train / validation / test ids from `semba data split` (overrides --split)")
+    fold: int = _opt(0, "which fold of --split-file")
     width_scale_px: float = _opt(MapConfig.width_scale_px, "width target normaliser in pixels", flag="--width-scale")
     # Smallest training zoom (crop side fraction); 1.0 trains at the test scale only.
     zoom_min: float = _opt(0.5, "smallest training zoom (crop side fraction); 1.0 trains at the test scale")

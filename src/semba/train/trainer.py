@@ -161,6 +161,15 @@ def train(cfg: TrainConfig, out: str | Path, dataset: GraspDataset | None = None
             dist.destroy_process_group()
 
 
+def config_split(cfg: TrainConfig, dataset) -> tuple[list[int], list[int], list[int]]:
+    """The split a training config asks for: its split file's fold, else a seeded split."""
+    if cfg.split_file:
+        from ..data.split_files import read_split_file
+
+        return read_split_file(cfg.split_file, dataset, cfg.fold)
+    return split_three(dataset, cfg.val_fraction, cfg.test_fraction, cfg.seed, cfg.split)
+
+
 def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, test_idx, eval_sets, resume, progress,
            on_epoch_end) -> TrainResult:
     if dataset is None:
@@ -170,7 +179,7 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, tes
     if train_idx is None or val_idx is None:
         if train_idx is not None or val_idx is not None or test_idx is not None:
             raise ConfigError("pass training and validation indices together (or none: the config's split)")
-        train_idx, val_idx, test_idx = split_three(dataset, cfg.val_fraction, cfg.test_fraction, cfg.seed, cfg.split)
+        train_idx, val_idx, test_idx = config_split(cfg, dataset)
     test_idx = list(test_idx or [])
     run_cfg = {"train": cfg.semantic(), "n_train": len(train_idx), "n_val": len(val_idx), "n_test": len(test_idx),
                "dataset": dataset.describe()}

@@ -1,0 +1,113 @@
+"""Splits as files: the exact train / validation / test images of a result, by id.
+
+`semba data split DATASET --kind image|object --folds K --seed S --out F` writes one file
+holding K folds; `train`, `eval` and `attack` take it as `--split-file F` (and `--fold k`),
+so a number names the images it was measured on, and K = 5 is the five-fold
+cross-validation the published grasp papers report. With K = 1 the split is
+`split_three`'s (the paper's image-wise 90/10 with --val-fraction 0 --test-fraction 0.1).
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from ..config import ConfigError
+from .sample import GraspDataset
+from .splits import SPLITS, split_three
+
+FORMAT = "semba-split/1"
+
+
+def make_folds(ds: GraspDataset, kind: str = "image", folds: int = 1, seed: int = 0, val_fraction: float = 0.1,
+               test_fraction: float = 0.1) -> list[tuple[list[int], list[int], list[int]]]:
+    """(train, val, test) index lists per fold. With folds > 1 the test sides partition the
+    dataset (every image tested exactly once); validation is val_fraction of all images,
+    drawn from the rest of each fold."""
+    if kind not in SPLITS:
+        raise ConfigError(f"--kind must be one of {SPLITS}, got {kind!r}")
+    if isinstance(folds, bool) or not isinstance(folds, int) or folds < 1:
+        raise ConfigError(f"--folds must be a positive integer, got {folds!r}")
+    if folds == 1:
+        return [split_three(ds, val_fraction, test_fraction, seed, kind)]
+    n = len(ds)
+    units = [ds.object_of(i) for i in range(n)] if kind == "object" else list(range(n))
+    if kind == "object" and any(u is None for u in units):
+        raise ConfigError(f"an object-wise split needs object ids; the {ds.format} layout has none")
+    uniq = sorted(set(units), key=str)
+    if len(uniq) < folds:
+        raise ConfigError(f"--folds {folds}: the dataset has only {len(uniq)} {'objects' if kind == 'object' else 'images'}")
+    rng = np.random.default_rng(seed)
+    parts = np.array_split(rng.permutation(len(uniq)), folds)
+    out = []
+    for k, part in enumerate(parts):
+        test_units = {uniq[j] for j in part}
+        test = [i for i in range(n) if units[i] in test_units]
+        rest = [i for i in range(n) if units[i] not in test_units]
+        vrng = np.random.default_rng([seed, k, 1])
+        rest_units = sorted({units[i] for i in rest}, key=str)
+        n_val = int(round(n * val_fraction))
+        chosen: set = set()
+        count = 0
+        for j in vrng.permutation(len(rest_units)):
+            if count >= n_val:
+                break
+            chosen.add(rest_units[j])
+            count += sum(1 for i in rest if units[i] == rest_units[j])
+        val = [i for i in rest if units[i] in chosen]
+        train = [i for i in rest if units[i] not in chosen]
+        if not train:
+            raise ConfigError(f"fold {k} left no training images")
+        out.append((train, val, test))
+    return out
+
+
+def write_split_file(path: str | Path, ds: GraspDataset, kind: str = "image", folds: int = 1, seed: int = 0,
+                     val_fraction: float = 0.1, test_fraction: float = 0.1) -> Path:
+    path = Path(path)
+    fl = make_folds(ds, kind, folds, seed, val_fraction, test_fraction)
+    doc = {"format": FORMAT, "dataset": str(ds.root), "dataset_format": ds.format, "samples": len(ds),
+           "kind": kind, "seed": seed, "val_fraction": val_fraction,
+           "test_fraction": None if folds > 1 else test_fraction,
+           "folds": [{name: [ds.ids[i] for i in idx] for name, idx in zip(("train", "val", "test"), f)} for f in fl]}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc, indent=1))
+    return path
+
+
+def read_split_file(path: str | Path, ds: GraspDataset, fold: int = 0) -> tuple[list[int], list[int], list[int]]:
+    """The (train, val, test) indices of `fold` in `ds`; every id must be in the dataset once."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: split file not found")
+    try:
+        doc = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: not a split file ({e})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT or not isinstance(doc.get("folds"), list):
+        raise ConfigError(f"{path}: not a semba split file (format {FORMAT})")
+    n_folds = len(doc["folds"])
+    if isinstance(fold, bool) or not isinstance(fold, int) or not 0 <= fold < n_folds:
+        raise ConfigError(f"--fold must be in [0, {n_folds - 1}] for {path}, got {fold!r}")
+    f = doc["folds"][fold]
+    where = {k: i for i, k in enumerate(ds.ids)}
+    out, seen = [], set()
+    for name in ("train", "val", "test"):
+        ids = f.get(name, [])
+        if not isinstance(ids, list) or not all(isinstance(x, str) for x in ids):
+            raise ConfigError(f"{path}: fold {fold} {name} is not a list of ids")
+        missing = [x for x in ids if x not in where]
+        if missing:
+            raise ConfigError(f"{path}: fold {fold} {name} lists {len(missing)} ids not in {ds.root} "
+                              f"(first: {missing[0]}); is it this dataset's split?")
+        twice = sorted((seen & set(ids)) | {x for x, c in Counter(ids).items() if c > 1})
+        if twice:
+            raise ConfigError(f"{path}: fold {fold}: {len(twice)} images listed twice (first: {twice[0]})")
+        seen |= set(ids)
+        out.append([where[x] for x in ids])
+    if not out[0]:
+        raise ConfigError(f"{path}: fold {fold} has no training images")
+    return out[0], out[1], out[2]
