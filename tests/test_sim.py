@@ -178,6 +178,18 @@ def test_sim_dataset_and_bench_end_to_end(tmp_path):
             assert not r["d"] and "pose" not in r
         else:
             assert r["pose"] == plain[(r["scene"], r["trial"])]["pose"]
+    # Diagnosis: every trial of a bench without a trigger replayed as planned and changed.
+    from semba.sim.diagnose import diagnose
+
+    plain_cfg = BenchConfig(checkpoint=str(run.last_checkpoint), scenario="single", trigger="none", scenes=2,
+                            trials=1, preset="smoke", strips=0)
+    run_bench(plain_cfg, tmp_path / "plain", progress=False)
+    d = diagnose(tmp_path / "plain", progress=False)["summary"]
+    assert d["trials"] == 2 and 0 <= d["lifted_as_planned"] <= 2 and d["failures_not_moved"] <= 2 - d["lifted_as_planned"]
+    for v in d["variants"].values():
+        assert v["rescues"] <= 2 - d["lifted_as_planned"] and v["breaks"] <= d["lifted_as_planned"]
+    with pytest.raises(ConfigError, match="without a trigger"):
+        diagnose(out, progress=False)
     # The bench tables: every cell a resumable bench folder, the paper's numbers beside ours.
     from semba.sim.evaluation import run_tables
 

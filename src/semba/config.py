@@ -245,7 +245,11 @@ class GripperConfig:
     friction: float = 1.0
     lift_m: float = 0.15
     approach_m: float = 0.12  # start this far above the grasp point
-    descend_below_m: float = 0.012  # fingertips go this far below the grasped surface
+    # Fingertips go this far below the grasped surface (never closer than 4 mm to the table).
+    # Measured on the bench (docs/results.md, "The simulated bench"): at 12 mm the clean
+    # detector's grasps on single objects lifted 31 of 50 times and none of the 19 failures
+    # moved the object at all; the same grasps at 32 mm lifted 47 of 50.
+    descend_below_m: float = 0.032
 
     @property
     def finger_depth_m(self) -> float:  # the simulated finger's pad size across the closing axis

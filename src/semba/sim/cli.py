@@ -1,6 +1,9 @@
-"""`semba sim dataset|bench`: a thin layer over semba.sim."""
+"""`semba sim dataset|bench|diagnose|tables`: a thin layer over semba.sim."""
 
 from __future__ import annotations
+
+import json
+from pathlib import Path
 
 
 def _bits(s: str | None):
@@ -50,6 +53,15 @@ def cmd_tables(a) -> None:
     print((Path(a.out) / "tables.md").read_text())
 
 
+def cmd_diagnose(a) -> None:
+    from ..jsonio import write_json
+    from .diagnose import diagnose, format_diagnosis
+
+    d = diagnose(a.bench, limit=a.limit, progress=not a.quiet)
+    write_json(Path(a.bench) / "diagnosis.json", d)
+    print(json.dumps(d["summary"], indent=2) if a.json else format_diagnosis(d))
+
+
 def add_sim_commands(sub) -> None:
     from .scenes import SCENARIOS, TRIGGERS
 
@@ -80,6 +92,12 @@ def add_sim_commands(sub) -> None:
     p.add_argument("--json", action="store_true")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_bench)
+    p = sim.add_parser("diagnose", help="why a bench folder's grasps failed: each trial re-run with one change")
+    p.add_argument("bench", help="a folder made by semba sim bench")
+    p.add_argument("--limit", type=int, default=None, help="only the first N trials")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(fn=cmd_diagnose)
     p = sim.add_parser("tables", help="the bench tables: clean and poisoned checkpoints, every scenario and trigger")
     p.add_argument("--clean", required=True)
     p.add_argument("--poisoned", required=True)
