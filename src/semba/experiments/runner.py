@@ -198,9 +198,11 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     if cfg0 is not None:
         from ..report.attack import preset_note
 
+        clean_only = exp.figure == "clean"  # no poisoning: neither a default model nor a rate to state
         head += [f"Dataset: {base['dataset']} ({ctx.dataset_kind}; the paper's numbers are for "
-                 f"{exp.paper_dataset(ctx)}). Model {cfg0.train.model} {cfg0.train.modality} unless the row says otherwise; "
-                 f"poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise.", "",
+                 f"{exp.paper_dataset(ctx)})."
+                 + ("" if clean_only else f" Model {cfg0.train.model} {cfg0.train.modality} unless the row says "
+                    f"otherwise; poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise."), "",
                  f"Preset: {preset_note(sized or cfg0)}"
                  + (f"; {', '.join(fixed)} keep their fixed filter sizes" if fixed and sized else "") + ".", ""]
     m = machine()
@@ -259,12 +261,17 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
     plt.close(fig)
     if exp.figure == "clean":
         # Budget against accuracy: validation accuracy over each model's cumulative training time.
+        # One colour per detector, one line style per input, so fifteen curves stay apart.
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
+        models = sorted({r.get("model") or "" for r in rows})
+        styles = {"rgbd": "-", "rgb": "--", "d": ":"}
         for r, name in zip(rows, names, strict=True):
             hist = TrainRunDir(r["clean_dir"]).history()
             if hist:
                 t = np.cumsum([h.get("epoch_time_s", h["train_time_s"]) for h in hist]) / 60
-                ax.plot(t, [100 * h["val_acc"] for h in hist], label=name, lw=1)
+                ax.plot(t, [100 * h["val_acc"] for h in hist], label=name, lw=1.2,
+                        color=plt.cm.tab10(models.index(r.get("model") or "") % 10),
+                        ls=styles.get(r.get("modality"), "-"))
         ax.set_xlabel("training wall time (min)")
         ax.set_ylabel("validation O-Acc (%)")
         ax.set_ylim(0, 100)
