@@ -136,7 +136,9 @@ class PostProcessConfig:
 
     quality_sigma: float = 2.0
     width_sigma: float = 1.0
-    angle_sigma: float = 0.0  # the published code does not smooth the angle
+    # GR-ConvNet's published post-processing smooths the angle map too (sigma 2, after the
+    # atan2, so values near +-90 degrees blur across the wrap); semba leaves it unsmoothed.
+    angle_sigma: float = 0.0
     min_distance: int = 20  # px between returned peaks (local-maximum search)
     threshold: float = 0.2  # minimum filtered quality of a peak
     num_grasps: int = 1
