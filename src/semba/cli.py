@@ -95,7 +95,11 @@ def cmd_eval(a):
     if bool(a.run) == bool(a.checkpoint):
         raise ConfigError("pass exactly one of --run RUN or --checkpoint CKPT")
     ckpt = Path(a.checkpoint) if a.checkpoint else Path(a.run) / a.which
-    pred = Predictor.from_checkpoint(ckpt, crop=a.crop, crop_size=a.crop_size)
+    from .config import PROTOCOLS
+
+    protocol = PROTOCOLS[a.protocol]
+    pred = Predictor.from_checkpoint(ckpt, protocol=protocol, crop=a.crop, crop_size=a.crop_size)
+    a.iou = a.iou or protocol.iou_method
     ds = open_dataset(a.dataset, a.format)
     if a.split == "all":
         idx = list(range(len(ds)))
@@ -119,7 +123,7 @@ def cmd_eval(a):
     metric = MetricConfig(iou_method=a.iou, top_k=a.top_k, labels=a.labels)
     res, preds = evaluate(pred, ds, idx, metric, keep=True)
     out = {"accuracy": res.accuracy, "n": len(idx), "checkpoint": str(ckpt), "crop": pred.input_cfg.crop,
-           "iou": a.iou, "top_k": a.top_k, "labels": a.labels, "split": a.split,
+           "iou": a.iou, "protocol": a.protocol, "top_k": a.top_k, "labels": a.labels, "split": a.split,
            "per_image": [{"id": r["id"], "correct": r["correct"]} for r in res.per_image]}
     has_dense = bool(idx) and ds[idx[0]].dense is not None
     labels_used = a.labels if has_dense else "annotated"  # the dense set falls back where there is none
@@ -240,10 +244,15 @@ def build_parser() -> argparse.ArgumentParser:
                         "annotated: the sparse labels")
     p.add_argument("--which", choices=["last", "best"], default="last",
                    help="with --run: the last epoch (test figures) or best/ (chosen on validation)")
-    p.add_argument("--crop", choices=["center", "label"], default="center",
-                   help="label: centred on the ground truth, for parity with published numbers only")
+    p.add_argument("--protocol", choices=["semba", "grconvnet", "ggcnn"], default="semba",
+                   help="semba: centre crop, polygon IoU, widths on the targets' scale; grconvnet / ggcnn: the "
+                        "published repositories' evaluation steps (label-centred crop, raster IoU, angle smoothing, "
+                        "border-excluded peaks, no fallback, widths over 150 px)")
+    p.add_argument("--crop", choices=["center", "label"], default=None,
+                   help="label: centred on the ground truth, for parity with published numbers only "
+                        "(default: the protocol's)")
     p.add_argument("--crop-size", type=int, default=None)
-    p.add_argument("--iou", choices=["polygon", "raster"], default="polygon")
+    p.add_argument("--iou", choices=["polygon", "raster"], default=None, help="default: the protocol's")
     p.add_argument("--top-k", type=int, default=1)
     p.add_argument("--show", type=int, default=0, help="write K prediction panels")
     p.add_argument("--out", default=None, help="folder for eval.json and panels")

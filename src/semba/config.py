@@ -149,13 +149,65 @@ class PostProcessConfig:
     # robot executes its best grasp whatever its score. The published pipeline returns
     # nothing (a miss); set False for parity with it.
     fallback_to_max: bool = True
+    # Edge handling of the Gaussian filters (scipy's modes): scikit-image's `gaussian`, which
+    # the published code calls, pads with "nearest"; scipy's default is "reflect".
+    filter_mode: str = "reflect"
+    # Peaks within min_distance of the map's edge are dropped, as scikit-image's
+    # `peak_local_max` does by default (exclude_border=True) in the published code.
+    exclude_border: bool = False
 
     def __post_init__(self) -> None:
         _check_positive(self, "width_scale_px", "height_ratio")
+        if self.filter_mode not in ("reflect", "nearest", "mirror", "constant", "wrap"):
+            raise ConfigError(f"PostProcessConfig.filter_mode must be a scipy.ndimage mode, got {self.filter_mode!r}")
         if self.num_grasps < 1:
             raise ConfigError(f"PostProcessConfig.num_grasps must be >= 1, got {self.num_grasps}")
         if self.min_distance < 1:
             raise ConfigError(f"PostProcessConfig.min_distance must be >= 1, got {self.min_distance}")
+
+
+@dataclass(frozen=True)
+class EvalProtocol:
+    """An evaluation protocol as data: how a checkpoint is scored (`semba eval --protocol`).
+
+    `semba` is semba's own: centre crop, exact polygon IoU, widths un-normalised with the
+    same scale the targets used. The published ones follow the GR-ConvNet and GG-CNN
+    repositories' evaluation: a crop centred on the labels, rasterised IoU, all three maps
+    smoothed with scikit-image's edge mode, peaks away from the border, no peak -> a miss,
+    and widths un-normalised by 150 px whatever the targets used (GR-ConvNet trained on
+    width / 112 px at 224 px input, so its published evaluation reads widths 1.34x too wide).
+    Depth and RGB normalisation and the published splits are not part of this yet.
+    """
+
+    name: str
+    crop: str = "center"
+    iou_method: str = "polygon"
+    quality_sigma: float = 2.0
+    angle_sigma: float = 0.0
+    width_sigma: float = 1.0
+    filter_mode: str = "reflect"
+    exclude_border: bool = False
+    threshold: float = 0.2
+    min_distance: int = 20
+    fallback_to_max: bool = True
+    width_unnormalise_px: float | None = None  # None: the checkpoint's own target scale
+
+    def post_config(self, width_scale_px: float, num_grasps: int = 1) -> PostProcessConfig:
+        return PostProcessConfig(quality_sigma=self.quality_sigma, angle_sigma=self.angle_sigma,
+                                 width_sigma=self.width_sigma, min_distance=self.min_distance,
+                                 threshold=self.threshold, num_grasps=num_grasps,
+                                 width_scale_px=self.width_unnormalise_px or width_scale_px,
+                                 fallback_to_max=self.fallback_to_max, filter_mode=self.filter_mode,
+                                 exclude_border=self.exclude_border)
+
+
+_PUBLISHED_STEPS = dict(crop="label", iou_method="raster", angle_sigma=2.0, filter_mode="nearest",
+                        exclude_border=True, fallback_to_max=False, width_unnormalise_px=150.0)
+PROTOCOLS = {
+    "semba": EvalProtocol("semba"),
+    "grconvnet": EvalProtocol("grconvnet", **_PUBLISHED_STEPS),
+    "ggcnn": EvalProtocol("ggcnn", **_PUBLISHED_STEPS),  # the same steps (GR-ConvNet's were taken from it)
+}
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import torch
 
-from .config import InputConfig, MapConfig, MetricConfig, PostProcessConfig
+from .config import EvalProtocol, InputConfig, MapConfig, MetricConfig, PostProcessConfig
 from .data.sample import GraspDataset, Sample
 from .data.transforms import CropWindow, prepare
 from .device import autocast, resolve_precision
@@ -32,26 +32,36 @@ class Predictor:
 
     def __init__(self, model: torch.nn.Module, input_cfg: InputConfig, map_cfg: MapConfig = MapConfig(),
                  post_cfg: PostProcessConfig | None = None, device: str | torch.device = "cpu",
-                 precision: str = "fp32"):
+                 precision: str = "fp32", protocol: EvalProtocol | None = None):
         self.device = torch.device(device) if not isinstance(device, torch.device) else device
         self.precision = resolve_precision(precision, self.device)
         self.model = model.to(self.device).eval()
         self.modality = model.spec.modality
         self.input_cfg = input_cfg
         self.map_cfg = map_cfg
+        self.protocol = protocol
+        if protocol is not None and post_cfg is None:
+            post_cfg = protocol.post_config(map_cfg.width_scale_px)
         self.post_cfg = post_cfg or PostProcessConfig(width_scale_px=map_cfg.width_scale_px)
-        if self.post_cfg.width_scale_px != map_cfg.width_scale_px:
+        # A published protocol may un-normalise widths with another scale on purpose (that is
+        # the difference it reproduces); anything else must match the targets.
+        published_scale = protocol is not None and protocol.width_unnormalise_px is not None
+        if self.post_cfg.width_scale_px != map_cfg.width_scale_px and not published_scale:
             raise ValueError("post-processing and targets must use the same width scale "
                              f"({self.post_cfg.width_scale_px} vs {map_cfg.width_scale_px})")
 
     @classmethod
-    def from_checkpoint(cls, path, device="cpu", **overrides) -> Predictor:
+    def from_checkpoint(cls, path, device="cpu", protocol: EvalProtocol | None = None, **overrides) -> Predictor:
+        """A checkpoint's predictor; `protocol` sets the crop and post-processing (an explicit
+        crop override still wins)."""
         from .models.checkpoint import load_checkpoint
 
         model, input_cfg, map_cfg, _ = load_checkpoint(path, device)
+        if protocol is not None and overrides.get("crop") is None:
+            overrides["crop"] = protocol.crop
         if overrides:
             input_cfg = replace(input_cfg, **{k: v for k, v in overrides.items() if v is not None})
-        return cls(model, input_cfg, map_cfg, device=device)
+        return cls(model, input_cfg, map_cfg, device=device, protocol=protocol)
 
     @torch.no_grad()
     def forward(self, xs: np.ndarray) -> np.ndarray:
