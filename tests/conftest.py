@@ -19,6 +19,11 @@ def cornell_dir():
 
 
 @pytest.fixture(scope="session")
+def cornell50_dir():
+    return shared("cornell50")
+
+
+@pytest.fixture(scope="session")
 def jacquard_dir():
     return shared("jacquard")
 

@@ -94,3 +94,32 @@ def test_eval_cli_takes_a_protocol(tmp_path, weights_dir, cornell_dir, run_semba
     assert (outs["semba"]["crop"], outs["semba"]["iou"]) == ("center", "polygon")
     assert (outs["grconvnet"]["crop"], outs["grconvnet"]["iou"]) == ("label", "raster")
     assert outs["grconvnet"]["protocol"] == "grconvnet" and outs["grconvnet"]["n"] == 5
+
+
+def test_protocol_steps_are_the_fields_that_differ():
+    from semba.protocol_compare import protocol_steps
+
+    assert protocol_steps(PROTOCOLS["semba"], PROTOCOLS["semba"]) == []
+    assert set(protocol_steps(PROTOCOLS["semba"], PROTOCOLS["grconvnet"])) == {
+        "crop", "iou_method", "angle_sigma", "filter_mode", "exclude_border", "fallback_to_max",
+        "width_unnormalise_px"}
+
+
+def test_compare_protocols_attributes_each_disagreement(tmp_path, weights_dir, cornell50_dir):
+    from semba.data import open_dataset
+    from semba.models.checkpoint import import_checkpoint
+    from semba.protocol_compare import compare_protocols
+
+    ds = open_dataset(cornell50_dir)
+    ck = import_checkpoint(weights_dir / "grconvnet3_cornell_rgbd_ch16_epoch30.pickle", "grconvnet", "rgbd",
+                           tmp_path / "ck")
+    idx = list(range(len(ds)))
+    c = compare_protocols(ck, ds, idx, PROTOCOLS["semba"], PROTOCOLS["grconvnet"])
+    assert c["n"] == len(ds) and c["disagree"] == len(c["images"]) > 0
+    hits = {"semba": round(c["accuracy"]["semba"] * c["n"]), "grconvnet": round(c["accuracy"]["grconvnet"] * c["n"])}
+    # The accuracies differ by exactly the disagreements' balance.
+    assert hits["grconvnet"] - hits["semba"] == sum(r["grconvnet"] for r in c["images"]) - sum(
+        r["semba"] for r in c["images"])
+    for r in c["images"]:
+        assert r["semba"] != r["grconvnet"] and set(r["steps"]) <= set(c["steps"])
+    assert sum(c["by_step"].values()) + c["unexplained"] >= c["disagree"]

@@ -121,6 +121,19 @@ def cmd_eval(a):
         tr, va, te = split_three(ds, 0.1, 0.1, 0)
         idx = {"train": tr, "val": va, "test": te}[a.split]
     metric = MetricConfig(iou_method=a.iou, top_k=a.top_k, labels=a.labels)
+    if a.compare_protocols:
+        from .protocol_compare import compare_protocols, format_comparison
+
+        names = [x.strip() for x in a.compare_protocols.split(",")]
+        if len(names) != 2 or any(x not in PROTOCOLS for x in names):
+            raise ConfigError(f"--compare-protocols takes two of {sorted(PROTOCOLS)} (e.g. semba,grconvnet), "
+                              f"got {a.compare_protocols!r}")
+        c = compare_protocols(ckpt, ds, idx, PROTOCOLS[names[0]], PROTOCOLS[names[1]], metric)
+        if a.out:
+            Path(a.out).mkdir(parents=True, exist_ok=True)
+            (Path(a.out) / "compare.json").write_text(json.dumps(c, indent=2))
+        print(json.dumps(c, indent=2) if a.json else format_comparison(c))
+        return
     res, preds = evaluate(pred, ds, idx, metric, keep=True)
     out = {"accuracy": res.accuracy, "n": len(idx), "checkpoint": str(ckpt), "crop": pred.input_cfg.crop,
            "iou": a.iou, "protocol": a.protocol, "top_k": a.top_k, "labels": a.labels, "split": a.split,
@@ -248,6 +261,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="semba: centre crop, polygon IoU, widths on the targets' scale; grconvnet / ggcnn: the "
                         "published repositories' evaluation steps (label-centred crop, raster IoU, angle smoothing, "
                         "border-excluded peaks, no fallback, widths over 150 px)")
+    p.add_argument("--compare-protocols", default=None, metavar="A,B",
+                   help="score with both protocols and name, per image where they disagree, the step that does it")
     p.add_argument("--crop", choices=["center", "label"], default=None,
                    help="label: centred on the ground truth, for parity with published numbers only "
                         "(default: the protocol's)")
