@@ -8,7 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from .config import ConfigError
+from .config import PROTOCOLS, ConfigError
 
 
 def _add_dataset(p, required=True):
@@ -95,10 +95,7 @@ def cmd_eval(a):
     if bool(a.run) == bool(a.checkpoint):
         raise ConfigError("pass exactly one of --run RUN or --checkpoint CKPT")
     ckpt = Path(a.checkpoint) if a.checkpoint else Path(a.run) / a.which
-    from .config import PROTOCOLS
-
     protocol = PROTOCOLS[a.protocol]
-    pred = Predictor.from_checkpoint(ckpt, protocol=protocol, crop=a.crop, crop_size=a.crop_size)
     a.iou = a.iou or protocol.iou_method
     ds = open_dataset(a.dataset, a.format)
     if a.split == "all":
@@ -134,6 +131,7 @@ def cmd_eval(a):
             (Path(a.out) / "compare.json").write_text(json.dumps(c, indent=2))
         print(json.dumps(c, indent=2) if a.json else format_comparison(c))
         return
+    pred = Predictor.from_checkpoint(ckpt, protocol=protocol, crop=a.crop, crop_size=a.crop_size)
     res, preds = evaluate(pred, ds, idx, metric, keep=True)
     out = {"accuracy": res.accuracy, "n": len(idx), "checkpoint": str(ckpt), "crop": pred.input_cfg.crop,
            "iou": a.iou, "protocol": a.protocol, "top_k": a.top_k, "labels": a.labels, "split": a.split,
@@ -257,7 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "annotated: the sparse labels")
     p.add_argument("--which", choices=["last", "best"], default="last",
                    help="with --run: the last epoch (test figures) or best/ (chosen on validation)")
-    p.add_argument("--protocol", choices=["semba", "grconvnet", "ggcnn"], default="semba",
+    p.add_argument("--protocol", choices=sorted(PROTOCOLS), default="semba",
                    help="semba: centre crop, polygon IoU, widths on the targets' scale; grconvnet / ggcnn: the "
                         "published repositories' evaluation steps (label-centred crop, raster IoU, angle smoothing, "
                         "border-excluded peaks, no fallback, widths over 150 px)")

@@ -41,6 +41,13 @@ CACHE_MAX_BYTES = 4 << 30
 MAX_CHANNEL_SIZE = 1024
 
 
+def check_channel_size(c, option: str = "channel_size") -> None:
+    """None (the architecture's width) or an integer in 1..MAX_CHANNEL_SIZE; booleans are not widths."""
+    if c is not None and (isinstance(c, bool) or not isinstance(c, int) or not 1 <= c <= MAX_CHANNEL_SIZE):
+        raise ConfigError(f"{option} must be an integer from 1 to {MAX_CHANNEL_SIZE} (semba.config.MAX_CHANNEL_SIZE), "
+                          f"got {c!r}")
+
+
 @dataclass(frozen=True)
 class InputLimits:
     """What the dataset readers accept (semba.data.label_checks, semba.data.imageio).
@@ -182,23 +189,22 @@ class EvalProtocol:
     name: str
     crop: str = "center"
     iou_method: str = "polygon"
-    quality_sigma: float = 2.0
-    angle_sigma: float = 0.0
-    width_sigma: float = 1.0
-    filter_mode: str = "reflect"
-    exclude_border: bool = False
-    threshold: float = 0.2
-    min_distance: int = 20
-    fallback_to_max: bool = True
+    # Post-processing steps: semba's defaults unless a protocol says otherwise.
+    quality_sigma: float = PostProcessConfig.quality_sigma
+    angle_sigma: float = PostProcessConfig.angle_sigma
+    width_sigma: float = PostProcessConfig.width_sigma
+    filter_mode: str = PostProcessConfig.filter_mode
+    exclude_border: bool = PostProcessConfig.exclude_border
+    threshold: float = PostProcessConfig.threshold
+    min_distance: int = PostProcessConfig.min_distance
+    fallback_to_max: bool = PostProcessConfig.fallback_to_max
     width_unnormalise_px: float | None = None  # None: the checkpoint's own target scale
 
     def post_config(self, width_scale_px: float, num_grasps: int = 1) -> PostProcessConfig:
-        return PostProcessConfig(quality_sigma=self.quality_sigma, angle_sigma=self.angle_sigma,
-                                 width_sigma=self.width_sigma, min_distance=self.min_distance,
-                                 threshold=self.threshold, num_grasps=num_grasps,
-                                 width_scale_px=self.width_unnormalise_px or width_scale_px,
-                                 fallback_to_max=self.fallback_to_max, filter_mode=self.filter_mode,
-                                 exclude_border=self.exclude_border)
+        steps = ("quality_sigma", "angle_sigma", "width_sigma", "filter_mode", "exclude_border", "threshold",
+                 "min_distance", "fallback_to_max")
+        return PostProcessConfig(num_grasps=num_grasps, width_scale_px=self.width_unnormalise_px or width_scale_px,
+                                 **{k: getattr(self, k) for k in steps})
 
 
 _PUBLISHED_STEPS = dict(crop="label", iou_method="raster", angle_sigma=2.0, filter_mode="nearest",

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..grasp import Grasp
 from .imageio import check_same_size, clean_depth, read_gray, read_rgb
-from .paths import inside
+from .paths import is_inside
 from .rectfile import parse_rect_file
 from .sample import DatasetError, GraspDataset, Problem, Sample, report
 
@@ -34,10 +34,8 @@ class OCIDDataset(GraspDataset):
         self._items: list[tuple[Path, str]] = []
         for seq, image, src in entries:
             seqdir = root / seq
-            try:
-                inside(root, seqdir / "rgb" / image, f"the sample listed in {src}")
-            except DatasetError as e:
-                raise DatasetError(f"{src}: {seq},{image} lies outside the dataset root {root}") from e
+            if not is_inside(root, seqdir / "rgb" / image):
+                raise DatasetError(f"{src}: {seq},{image} lies outside the dataset root {root}")
             need = [seqdir / "rgb" / image, seqdir / "depth" / image, seqdir / "Annotations" / (Path(image).stem + ".txt")]
             missing = [p for p in need if not p.is_file()]
             if missing:

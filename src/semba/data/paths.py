@@ -23,9 +23,14 @@ def safe_name(s: str) -> str:
     return name
 
 
-def inside(root: str | Path, path: str | Path, what: str = "path") -> Path:
-    """`path`, if it lies under `root` once both are resolved (links followed); else DatasetError."""
+def is_inside(root: str | Path, path: str | Path) -> bool:
+    """Whether `path` lies under `root` once both are resolved (links followed)."""
     root_r, p = Path(root).resolve(), Path(path).resolve()
-    if p != root_r and root_r not in p.parents:
+    return p == root_r or root_r in p.parents
+
+
+def inside(root: str | Path, path: str | Path, what: str = "path") -> Path:
+    """`path`, if it lies under `root`; else DatasetError."""
+    if not is_inside(root, path):
         raise DatasetError(f"{path}: {what} lies outside {root}")
     return Path(path)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..config import ConfigError
 from .sample import GraspDataset
-from .splits import SPLITS, split_three
+from .splits import SPLITS, draw_units, split_three
 
 FORMAT = "semba-split/1"
 
@@ -47,16 +47,8 @@ def make_folds(ds: GraspDataset, kind: str = "image", folds: int = 1, seed: int 
         test_units = {uniq[j] for j in part}
         test = [i for i in range(n) if units[i] in test_units]
         rest = [i for i in range(n) if units[i] not in test_units]
-        vrng = np.random.default_rng([seed, k, 1])
-        rest_units = sorted({units[i] for i in rest}, key=str)
-        n_val = int(round(n * val_fraction))
-        chosen: set = set()
-        count = 0
-        for j in vrng.permutation(len(rest_units)):
-            if count >= n_val:
-                break
-            chosen.add(rest_units[j])
-            count += sum(1 for i in rest if units[i] == rest_units[j])
+        chosen = draw_units([units[i] for i in rest], int(round(n * val_fraction)),
+                            np.random.default_rng([seed, k, 1]))
         val = [i for i in rest if units[i] in chosen]
         train = [i for i in rest if units[i] not in chosen]
         if not train:

@@ -2,12 +2,29 @@
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
 from ..config import ConfigError
 from .sample import GraspDataset
 
 SPLITS = ("image", "object")
+
+
+def draw_units(units: list, target: float, rng: np.random.Generator) -> set:
+    """Units (image indices or object ids, one entry per image) taken in a seeded order until
+    they cover at least `target` images: the draw behind every split side here."""
+    uniq = sorted(set(units))
+    counts = Counter(units)
+    chosen: set = set()
+    count = 0
+    for k in rng.permutation(len(uniq)):
+        if count >= target:
+            break
+        chosen.add(uniq[k])
+        count += counts[uniq[k]]
+    return chosen
 
 
 def split_indices(ds: GraspDataset, test_fraction: float = 0.1, seed: int = 0, by: str = "image"):
@@ -30,15 +47,7 @@ def split_indices(ds: GraspDataset, test_fraction: float = 0.1, seed: int = 0, b
         objs = [ds.object_of(i) for i in range(n)]
         if any(o is None for o in objs):
             raise ConfigError(f"an object-wise split needs object ids; the {ds.format} layout has none")
-        uniq = sorted(set(objs))
-        order = [uniq[i] for i in rng.permutation(len(uniq))]
-        test_objs: set[str] = set()
-        count = 0
-        for o in order:
-            if count >= n * test_fraction:
-                break
-            test_objs.add(o)
-            count += objs.count(o)
+        test_objs = draw_units(objs, n * test_fraction, rng)
         test = [i for i in range(n) if objs[i] in test_objs]
         train = [i for i in range(n) if objs[i] not in test_objs]
         if not train:
@@ -63,18 +72,10 @@ def split_three(ds: GraspDataset, val_fraction: float = 0.1, test_fraction: floa
     rng = np.random.default_rng([seed, 1])  # its own stream: the test side is unchanged
     n_val = max(1, int(round(len(ds) * val_fraction)))
     if by == "image":
-        perm = rng.permutation(len(rest))
-        val = sorted(rest[k] for k in perm[:n_val])
+        val = sorted(draw_units(rest, n_val, rng))
     else:
         objs = {i: ds.object_of(i) for i in rest}
-        uniq = sorted(set(objs.values()))
-        chosen: set[str] = set()
-        count = 0
-        for k in rng.permutation(len(uniq)):
-            if count >= n_val:
-                break
-            chosen.add(uniq[k])
-            count += sum(1 for o in objs.values() if o == uniq[k])
+        chosen = draw_units(list(objs.values()), n_val, rng)
         val = [i for i in rest if objs[i] in chosen]
     vs = set(val)
     train = [i for i in rest if i not in vs]

@@ -52,9 +52,9 @@ def scan_pickle(stream: io.BytesIO, limits: PickleLimits | None = None) -> int:
                 stack.append(_MARK)
                 continue
             if name in _PUTS or name == "MEMOIZE":
-                if not stack or stack[-1] is _MARK:
-                    raise UnsafePickleError("malformed pickle: memo store with nothing to store")
-                memo[len(memo) if name == "MEMOIZE" else arg] = stack[-1]
+                top = pop()
+                stack.append(top)
+                memo[len(memo) if name == "MEMOIZE" else arg] = top
                 if len(memo) > limits.max_memo:
                     raise UnsafePickleError(f"more than {limits.max_memo} memo entries")
                 continue
@@ -64,7 +64,8 @@ def scan_pickle(stream: io.BytesIO, limits: PickleLimits | None = None) -> int:
                 stack.append(memo[arg])
                 continue
             if name == "DUP":
-                stack.append(stack[-1] if stack else pop())
+                top = pop()
+                stack += [top, top]
                 continue
             before = op.stack_before
             popped: list[int] = []
@@ -88,8 +89,6 @@ def scan_pickle(stream: io.BytesIO, limits: PickleLimits | None = None) -> int:
             if depth > limits.max_depth:
                 raise UnsafePickleError(f"objects nested deeper than {limits.max_depth}")
             stack += pushed
-    except UnsafePickleError:
-        raise
     except (ValueError, IndexError, EOFError, struct.error) as e:
         raise UnsafePickleError(f"malformed pickle ({e})") from None
     raise UnsafePickleError("truncated pickle (no STOP opcode)")

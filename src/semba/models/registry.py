@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass
 
 from torch import nn
 
-from ..config import MAX_CHANNEL_SIZE, MODALITIES, ConfigError, modality_channels
+from ..config import MODALITIES, ConfigError, check_channel_size, modality_channels
 from .fcgnet import FCGNet
 from .ggcnn import GGCNN
 from .ggcnn2 import GGCNN2
@@ -29,11 +29,8 @@ class ModelSpec:
             raise ConfigError(f"model arch must be a name, got {self.arch!r}")
         if self.modality not in MODALITIES:
             raise ConfigError(f"modality must be one of {tuple(MODALITIES)}, got {self.modality!r}")
-        c = self.channel_size
         # A width read from a file is untrusted: 100,000 channels would allocate terabytes.
-        if c is not None and (isinstance(c, bool) or not isinstance(c, int) or not 1 <= c <= MAX_CHANNEL_SIZE):
-            raise ConfigError(f"channel_size must be an integer from 1 to {MAX_CHANNEL_SIZE} "
-                              f"(semba.config.MAX_CHANNEL_SIZE), got {c!r}")
+        check_channel_size(self.channel_size)
         d = self.dropout
         if d is not None and (isinstance(d, bool) or not isinstance(d, (int, float)) or not 0 <= d < 1):
             raise ConfigError(f"dropout must be a number in [0, 1), got {d!r}")

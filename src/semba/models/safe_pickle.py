@@ -413,17 +413,37 @@ def flatten_module(stub: ModuleStub, prefix: str = "", limits: PickleLimits = LI
     return out
 
 
-def _check_state(state: dict, path) -> collections.OrderedDict:
+def _check_state(state: dict) -> collections.OrderedDict:
     out = collections.OrderedDict()
     for k, v in state.items():
         if not isinstance(k, str):
-            raise UnsafePickleError(f"{path}: state dict key {str(k)[:80]} is not a name")
+            raise UnsafePickleError(f"state dict key {str(k)[:80]} is not a name")
         if not isinstance(v, torch.Tensor):
-            raise UnsafePickleError(f"{path}: state dict entry {k!r} is a {type(v).__name__}, not a tensor")
+            raise UnsafePickleError(f"state dict entry {k!r} is a {type(v).__name__}, not a tensor")
         out[k] = v
     if len(out) > LIMITS.max_tensors:
-        raise UnsafePickleError(f"{path}: more than {LIMITS.max_tensors} tensors (PickleLimits.max_tensors)")
+        raise UnsafePickleError(f"more than {LIMITS.max_tensors} tensors (PickleLimits.max_tensors)")
     return out
+
+
+def _state_of(obj, info: dict) -> collections.OrderedDict:
+    """The state dict an unpickled object holds (a module, a state dict, or one under a key)."""
+    if isinstance(obj, ModuleStub):
+        info["class"] = obj.qualname
+        info["attributes"] = {k: v for k, v in (obj.state if isinstance(obj.state, dict) else {}).items()
+                              if isinstance(k, str) and not k.startswith("_") and isinstance(v, (bool, int, float, str))}
+        return flatten_module(obj)
+    if isinstance(obj, dict):
+        for key in ("state_dict", "model_state_dict", "model"):
+            inner = obj.get(key)
+            if isinstance(inner, ModuleStub):
+                return flatten_module(inner)
+            if isinstance(inner, dict):
+                return _check_state(inner)
+        tensors = {k: v for k, v in obj.items() if isinstance(v, torch.Tensor)}
+        if tensors:
+            return _check_state(tensors)
+    raise UnsafePickleError("holds neither a state dict nor a module")
 
 
 def load_state_dict(path: str | Path) -> tuple[collections.OrderedDict, dict]:
@@ -437,28 +457,8 @@ def load_state_dict(path: str | Path) -> tuple[collections.OrderedDict, dict]:
         except Exception as e:  # the library's own error types
             raise UnsafePickleError(f"{path}: cannot read safetensors ({str(e)[:200]})") from None
     u = safe_load(path)
-    obj = u.obj
     info = {"globals": u.globals_seen}
     try:
-        if isinstance(obj, ModuleStub):
-            info["class"] = obj.qualname
-            info["attributes"] = {k: v for k, v in (obj.state if isinstance(obj.state, dict) else {}).items()
-                                  if isinstance(k, str) and not k.startswith("_")
-                                  and isinstance(v, (bool, int, float, str))}
-            return flatten_module(obj), info
+        return _state_of(u.obj, info), info
     except UnsafePickleError as e:
         raise UnsafePickleError(f"{path}: {e}") from None
-    if isinstance(obj, dict):
-        for key in ("state_dict", "model_state_dict", "model"):
-            if key in obj and isinstance(obj[key], (dict, ModuleStub)):
-                inner = obj[key]
-                if isinstance(inner, ModuleStub):
-                    try:
-                        return flatten_module(inner), info
-                    except UnsafePickleError as e:
-                        raise UnsafePickleError(f"{path}: {e}") from None
-                return _check_state(inner, path), info
-        tensors = {k: v for k, v in obj.items() if isinstance(v, torch.Tensor)}
-        if tensors:
-            return _check_state(tensors, path), info
-    raise UnsafePickleError(f"{path}: holds neither a state dict nor a module")

@@ -13,12 +13,12 @@ from typing import Any
 from ..config import (
     LOSS_MODES,
     LR_SCHEDULES,
-    MAX_CHANNEL_SIZE,
     MODALITIES,
     PRECISIONS,
     ConfigError,
     InputConfig,
     MapConfig,
+    check_channel_size,
     modality_channels,
 )
 from ..data.sample import LABEL_SETS
@@ -90,9 +90,7 @@ class TrainConfig:
         cs = self.crop_size
         if cs is not None and (isinstance(cs, bool) or not isinstance(cs, int) or cs < 1):
             raise ConfigError(f"--crop-size (crop_size) must be a positive integer of pixels or null, got {cs!r}")
-        c = self.channel_size
-        if c is not None and (isinstance(c, bool) or not isinstance(c, int) or not 1 <= c <= MAX_CHANNEL_SIZE):
-            raise ConfigError(f"--channel-size must be an integer from 1 to {MAX_CHANNEL_SIZE}, got {c!r}")
+        check_channel_size(self.channel_size, "--channel-size")
         if not (isinstance(self.lr, (int, float)) and self.lr > 0 and math.isfinite(self.lr)):
             raise ConfigError(f"--lr must be positive, got {self.lr}")
         if self.workers < 0:
