@@ -166,3 +166,43 @@ def test_victims_trains_clean_models_only(tmp_path):
         done = json.loads((clean / "done.json").read_text())
         assert r["o_acc"] == done["test_acc"] and r["time_s"] > 0  # the last epoch's test accuracy
     assert "O-Acc ours" in res.table_path.read_text()
+
+
+def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
+    out = tmp_path / "seeded"
+    res = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1], progress=False)
+    assert sorted(r["run"] for r in res.rows) == ["max-s0", "max-s1"]
+    assert {r["seed"] for r in res.rows} == {0, 1}
+    # Each seed trains its own clean model and its own poisoned one.
+    cfgs = [json.loads((out / "runs" / r / "attack.json").read_text()) for r in ("max-s0", "max-s1")]
+    assert cfgs[0]["clean_dir"] != cfgs[1]["clean_dir"] and cfgs[0]["clean_dir"].endswith("-s0")
+    assert (cfgs[0]["train"]["seed"], cfgs[1]["train"]["seed"]) == (0, 1)
+    table = res.table_path.read_text()
+    assert "| max | 0,1 |" in table and "one test image is" in table
+    cell = json.loads((out / "results.json").read_text())["cells"][0]
+    vals = [r["a_acc"] for r in sorted(res.rows, key=lambda r: r["seed"])]
+    assert cell["a_acc"]["values"] == vals and cell["a_acc"]["n"] == 2
+    assert abs(cell["a_acc"]["mean"] - sum(vals) / 2) < 1e-12
+    # A seed added later runs only the new runs.
+    more = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1, 2], progress=False)
+    assert len(more.rows) == 3 and not more.failed
+    with pytest.raises(ConfigError, match="--seeds"):
+        run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[1, 1])
+
+
+def test_fold_and_the_difference_rule():
+    from semba.experiments.aggregate import Stat, differs, fold
+
+    rows = [{"run": f"a-s{s}", "cell": "a", "seed": s, "x": "a", "m": v, "paper_m": 50.0, "time_s": 1.0,
+             "n_test": 60} for s, v in enumerate((0.5, 0.6, 0.7))]
+    (c,) = fold(rows, ("m",), ["x"])
+    assert c.seeds == [0, 1, 2] and abs(c.stats["m"].mean - 0.6) < 1e-12
+    assert abs(c.stats["m"].sd - 0.1) < 1e-12 and c.time_s == 3.0
+    assert c.stats["m"].text(True) == "60.0 +- 10.0"
+    # Twice the larger sd (0.2) decides here; two test images (2/60) would not.
+    assert differs(Stat([0.5, 0.6, 0.7]), Stat([0.85, 0.85, 0.85]), 60) is True
+    assert differs(Stat([0.5, 0.6, 0.7]), Stat([0.75, 0.75, 0.75]), 60) is False
+    # With no spread, two test images decide: 1/60 apart is one image flipping.
+    assert differs(Stat([0.5]), Stat([0.5 + 1 / 60]), 60) is False
+    assert differs(Stat([0.5]), Stat([0.5 + 3 / 60]), 60) is True
+    assert differs(Stat([]), Stat([0.5]), 60) is None

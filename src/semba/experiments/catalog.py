@@ -36,6 +36,12 @@ class RunSpec:
     overrides: dict  # on top of the base attack config
     row: dict  # table row labels, e.g. {"model": "grconvnet", "modality": "rgbd"}
     paper: dict = field(default_factory=dict)  # metric -> the paper's value (percent)
+    seed: int | None = None  # set by a seeded grid; the name then ends in -s<seed>
+
+    @property
+    def cell(self) -> str:
+        """The table cell this run belongs to: its name without the seed."""
+        return self.name if self.seed is None else self.name.rsplit("-s", 1)[0]
 
 
 @dataclass(frozen=True)

@@ -29,11 +29,23 @@ def cmd_run(a) -> None:
         base.pop("preset", None)  # --preset decides
     r = run_experiment(a.name, a.preset, a.dataset, a.out, a.executor, a.jobs, a.synth, a.format, base,
                        progress=not a.quiet, ray_address=a.ray_address,
-                       only=a.only.split(",") if a.only else None, clean_root=a.clean_root)
+                       only=a.only.split(",") if a.only else None, clean_root=a.clean_root,
+                     seeds=_seeds(a.seeds))
     print(r.table_path.read_text())
     print(f"table: {r.table_path}  csv: {r.out / 'table.csv'}")
     if r.failed:
         raise ConfigError(f"{len(r.failed)} run(s) failed: {', '.join(r.failed)}; rerun the same command to retry")
+
+
+def _seeds(text: str | None) -> list[int] | None:
+    from ..config import ConfigError
+
+    if text is None:
+        return None
+    try:
+        return [int(x) for x in text.split(",")]
+    except ValueError:
+        raise ConfigError(f"--seeds takes comma-separated integers, e.g. 0,1,2; got {text!r}") from None
 
 
 def add_experiment_commands(sub) -> None:
@@ -57,5 +69,7 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--ray-address", default=None, help="an existing Ray cluster (default: start a local one)")
     p.add_argument("--only", default=None, help="comma-separated words: run only the cells whose name has one")
     p.add_argument("--clean-root", default=None, help="a folder of clean models shared between experiments")
+    p.add_argument("--seeds", default=None,
+                   help="comma-separated seeds: every cell once per seed, the table gives mean +- sd")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_run)

@@ -23,6 +23,7 @@ from ..data import detect_format, open_dataset
 from ..jsonio import write_json
 from ..runs import AttackRunDir, ExperimentDir, TrainRunDir
 from ..settings import deep_merge, to_mapping
+from .aggregate import fold
 from .catalog import EXPERIMENTS, METRIC_NAMES, Context, Experiment, RunSpec, get_experiment
 from .executors import Outcome, Task, execute
 
@@ -57,20 +58,31 @@ def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, 
     return {"dataset": str(Path(dataset).resolve()), "format": fmt}, fmt
 
 
+def seeded(specs: list[RunSpec], seeds: list[int] | None) -> list[RunSpec]:
+    """Each cell once per seed (`<cell>-s<seed>`), the seed driving training, poisoning and
+    the search; the data stay the experiment's one dataset. No seeds: the cells as they are."""
+    if not seeds:
+        return specs
+    return [replace(s, name=f"{s.name}-s{seed}", seed=seed,
+                    overrides=deep_merge(s.overrides, {k: {"seed": seed} for k in ("train", "poison", "mssa")}))
+            for s in specs for seed in seeds]
+
+
 def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
-         only: list[str] | None = None) -> list[tuple[RunSpec, dict]]:
+         only: list[str] | None = None, seeds: list[int] | None = None) -> list[tuple[RunSpec, dict]]:
     """Each run's full attack config (checked now, before anything trains); `only` keeps the
-    runs named by one of its words, or containing a word that names no run."""
+    cells named by one of its words, or containing a word that names no cell."""
     planned = []
     specs = exp.expand(ctx)
     names = {s.name for s in specs}
-    for spec in specs:
-        # A word naming a run exactly picks that run; any other word picks the runs containing it.
-        if only and not any(w == spec.name or (w not in names and w in spec.name) for w in only):
-            continue
+    # A word naming a cell exactly picks that cell; any other word picks the cells containing it.
+    specs = [s for s in specs if not only or any(w == s.name or (w not in names and w in s.name) for w in only)]
+    for spec in seeded(specs, seeds):
         cfg = deep_merge(base, spec.overrides)
         checked = AttackConfig.from_dict(cfg).train
-        cfg["clean_dir"] = str((clean_root / f"{checked.model}-{checked.modality}").resolve())
+        # Clean models differ by seed too; unseeded grids keep their earlier folder names.
+        tag = "" if spec.seed is None else f"-s{spec.seed}"
+        cfg["clean_dir"] = str((clean_root / f"{checked.model}-{checked.modality}{tag}").resolve())
         AttackConfig.from_dict(cfg)
         planned.append((spec, cfg))
     return planned
@@ -79,12 +91,14 @@ def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
 def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, out: str | Path | None = None,
                    executor: str = "local", jobs: int = 1, synth_mode: str = "clutter", fmt: str | None = None,
                    base: dict | None = None, progress: bool = True, ray_address: str | None = None,
-                   only: list[str] | None = None, clean_root: str | Path | None = None) -> ExperimentResult:
+                   only: list[str] | None = None, clean_root: str | Path | None = None,
+                   seeds: list[int] | None = None) -> ExperimentResult:
     """Run (or finish) experiment `name`; finished runs are read back, not rerun.
 
     only: run just the grid cells whose run name contains one of these words (the table
     lists those). clean_root: where clean models live (default EXP/clean);
-    experiments on the same data and options can share it.
+    experiments on the same data and options can share it. seeds: run every cell once per
+    seed; the table gives mean +- standard deviation. Seeds may be added to a finished grid.
     """
     from tqdm import tqdm
 
@@ -107,6 +121,9 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     if exp.figure == "mssa":
         return _shortcut_map(exp, base, ctx, out, t0, progress)
 
+    if seeds is not None and (not seeds or len(set(seeds)) != len(seeds) or any(
+            not isinstance(x, int) or x < 0 for x in seeds)):
+        raise ConfigError(f"--seeds must be distinct non-negative integers, got {seeds}")
     if only and not plan(exp, base, ctx, out / "clean", only):
         raise ConfigError(f"--only {only} matches no run of {name}: {[s.name for s in exp.expand(ctx)]}")
     # Clean models are keyed by the data's labels as well, so a shared root never hands a
@@ -114,7 +131,7 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     from ..attack.poison import dataset_hash
 
     data_key = dataset_hash(open_dataset(base["dataset"], base["format"]))[:12]
-    planned = plan(exp, base, ctx, (Path(clean_root) if clean_root else out / "clean") / data_key, only)
+    planned = plan(exp, base, ctx, (Path(clean_root) if clean_root else out / "clean") / data_key, only, seeds)
     edir = ExperimentDir(out)
     # Clean models first (one per model and modality), then the attacks that share them.
     clean_tasks, seen = [], set()
@@ -146,10 +163,11 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
         if exp.figure == "clean":
             r = _clean_result(TrainRunDir(cfg["clean_dir"]))
             spec = replace(spec, row={**spec.row, "clean_dir": cfg["clean_dir"]})
-        rows.append({"run": spec.name, **spec.row,
+        rows.append({"run": spec.name, "cell": spec.cell, "seed": spec.seed, **spec.row,
                      **{m: (None if r is None else r.get(m)) for m in exp.metrics},
                      **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
                      "time_s": None if r is None else r.get("time_s"),
+                     "n_test": None if r is None else r.get("n_test"),
                      "clean_o_acc": None if r is None else r.get("o_acc")})
     failed_names = sorted({Path(o.task.out).name for o in failed} |
                           {s.name for s, c in planned if c["clean_dir"] in bad_clean})
@@ -173,7 +191,8 @@ def _fmt(v) -> str:
 
 
 def _row_labels(rows: list[dict], exp: Experiment) -> list[str]:
-    skip = {"run", "time_s", "clean_o_acc", "clean_dir", *exp.metrics, *(f"paper_{m}" for m in exp.metrics)}
+    skip = {"run", "cell", "seed", "n_test", "time_s", "clean_o_acc", "clean_dir", *exp.metrics,
+            *(f"paper_{m}" for m in exp.metrics)}
     return [k for k in rows[0] if k not in skip] if rows else []
 
 
@@ -183,9 +202,9 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     cols = [c for m in exp.metrics for c in (m, f"paper_{m}")]
     with open(out / "table.csv", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["run", *labels, *cols, "time_s"])
+        w.writerow(["run", "seed", *labels, *cols, "time_s"])
         for r in rows:
-            w.writerow([r["run"], *(r[k] for k in labels),
+            w.writerow([r["run"], "" if r["seed"] is None else r["seed"], *(r[k] for k in labels),
                         *("" if r[c] is None else (r[c] if c.startswith("paper_") else round(100 * r[c], 2))
                           for c in cols), "" if r["time_s"] is None else round(r["time_s"], 1)])
     cfgs = [AttackConfig.from_dict(c) for _, c in planned]
@@ -212,13 +231,20 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     o = sorted({round(100 * r["clean_o_acc"], 1) for r in rows if r.get("clean_o_acc") is not None})
     if o and "o_acc" not in exp.metrics:
         head += [f"O-Acc of the clean model(s) on the same clean test images: {', '.join(f'{v} %' for v in o)}.", ""]
-    hdr = [*labels, *(f"{METRIC_NAMES[mm]} {who}" for mm in exp.metrics for who in ("ours", "paper"))]
+    cells = fold(rows, exp.metrics, labels)
+    seeded = any(r["seed"] is not None for r in rows)
+    if seeded:
+        n = sorted({c.n_test for c in cells if c.n_test})
+        head += [f"Mean +- standard deviation over the seeds each row names (sample sd); one test image is "
+                 f"{', '.join(f'{100 / k:.1f}' for k in n) or '—'} points.", ""]
+    hdr = [*labels, *(["seeds"] if seeded else []),
+           *(f"{METRIC_NAMES[mm]} {who}" for mm in exp.metrics for who in ("ours", "paper"))]
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
-    for r in rows:
-        vals = [str(r[k]) for k in labels]
+    for c in cells:
+        vals = [str(c.row[k]) for k in labels] + ([",".join(map(str, sorted(c.seeds))) or "—"] if seeded else [])
         for mm in exp.metrics:
-            p = r[f"paper_{mm}"]
-            vals += [_fmt(r[mm]), "—" if p is None else f"{p:.1f}"]
+            p = c.paper.get(mm)
+            vals += [c.stats[mm].text(seeded), "—" if p is None else f"{p:.1f}"]
         lines.append("| " + " | ".join(vals) + " |")
     if res.failed:
         lines += ["", f"Failed runs (see each run folder; rerun to retry): {', '.join(res.failed)}"]
@@ -226,6 +252,7 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     lines += ["", *(f"![{p.stem}](figures/{p.name})" for p in figs)]
     (out / "table.md").write_text("\n".join(head + lines) + "\n")
     write_json(out / "results.json", {"experiment": exp.name, "paper_ref": exp.paper_ref, "rows": rows,
+                                      "cells": [c.to_dict() for c in cells], "metrics": list(exp.metrics),
                                       "failed": res.failed, "time_s": res.time_s, "machine": m,
                                       "dataset_kind": ctx.dataset_kind, "poison_rate": ctx.poison_rate})
 
@@ -242,15 +269,17 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
     fig_dir.mkdir(exist_ok=True)
     rows = res.rows
     labels = _row_labels(rows, exp)
-    names = [" ".join(str(r[k]) for k in labels) for r in rows]
     metric = next((m for m in ("a_acc", "average_a_acc") if m in exp.metrics), exp.metrics[-1])
-    ours = [np.nan if r[metric] is None else 100 * r[metric] for r in rows]
-    theirs = [np.nan if r[f"paper_{metric}"] is None else r[f"paper_{metric}"] for r in rows]
-    fig, ax = plt.subplots(figsize=(max(5, 0.6 * len(rows) + 2), 3.6))
-    x = np.arange(len(rows))
-    ax.bar(x - 0.2, ours, 0.4, label="semba", color="tab:red")
+    cells = fold(rows, exp.metrics, labels)
+    cnames = [" ".join(str(c.row[k]) for k in labels) for c in cells]
+    ours = [np.nan if c.stats[metric].mean is None else 100 * c.stats[metric].mean for c in cells]
+    spread = [0.0 if c.stats[metric].sd is None else 100 * c.stats[metric].sd for c in cells]
+    theirs = [np.nan if c.paper.get(metric) is None else c.paper[metric] for c in cells]
+    fig, ax = plt.subplots(figsize=(max(5, 0.6 * len(cells) + 2), 3.6))
+    x = np.arange(len(cells))
+    ax.bar(x - 0.2, ours, 0.4, yerr=spread, capsize=3, label="semba", color="tab:red")
     ax.bar(x + 0.2, theirs, 0.4, label="paper", color="tab:gray")
-    ax.set_xticks(x, names, rotation=45, ha="right", fontsize=8)
+    ax.set_xticks(x, cnames, rotation=45, ha="right", fontsize=8)
     ax.set_ylabel(f"{METRIC_NAMES[metric]} (%)")
     ax.set_ylim(0, 100)
     ax.set_title(f"{exp.title} ({exp.paper_ref})", fontsize=9)
@@ -265,6 +294,7 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
         models = sorted({r.get("model") or "" for r in rows})
         styles = {"rgbd": "-", "rgb": "--", "d": ":"}
+        names = [" ".join(str(r[k]) for k in labels) for r in rows]
         for r, name in zip(rows, names, strict=True):
             hist = TrainRunDir(r["clean_dir"]).history()
             if hist:
