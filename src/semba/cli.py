@@ -45,7 +45,14 @@ def cmd_data_split(a):
     from .data.split_files import read_split_file, write_split_file
 
     ds = open_dataset(a.path, a.format)
-    f = write_split_file(a.out, ds, a.kind, a.folds, a.seed, a.val_fraction, a.test_fraction)
+    published = None
+    if a.published:
+        if a.folds != 1:
+            raise ConfigError("--published writes the published scripts' one split; leave out --folds")
+        p = PROTOCOLS[a.published]
+        published = {"train_fraction": p.split_train_fraction if a.train_fraction is None else a.train_fraction,
+                     "shuffle_seed": a.shuffle_seed, "rotate": a.rotate}
+    f = write_split_file(a.out, ds, a.kind, a.folds, a.seed, a.val_fraction, a.test_fraction, published)
     for k in range(a.folds):
         tr, va, te = read_split_file(f, ds, k)
         print(f"fold {k}: {len(tr)} train / {len(va)} validation / {len(te)} test")
@@ -114,6 +121,15 @@ def cmd_eval(a):
             raise ConfigError(f"--dataset {a.dataset} lacks {len(missing)} of the run's {a.split} images "
                               f"(first: {missing[0]}); is it the run's dataset?")
         idx = [where[k] for k in split[a.split]]
+    elif protocol.split_train_fraction is not None:
+        # A published protocol's own split: its scripts' file order and cut (no validation side).
+        from .data.split_files import published_split
+
+        tr, _, te = published_split(ds, protocol.split_train_fraction, protocol.split_shuffle_seed,
+                                    protocol.split_rotate)
+        if a.split == "val":
+            raise ConfigError(f"--protocol {a.protocol} splits into train and test only; pass --split test|train|all")
+        idx = {"train": tr, "test": te}[a.split]
     else:
         tr, va, te = split_three(ds, 0.1, 0.1, 0)
         idx = {"train": tr, "val": va, "test": te}[a.split]
@@ -228,6 +244,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--val-fraction", type=float, default=0.1)
     p.add_argument("--test-fraction", type=float, default=0.1, help="with --folds 1")
+    p.add_argument("--published", choices=["grconvnet", "ggcnn"], default=None,
+                   help="the published scripts' split: label files in path order, train on the first "
+                        "--train-fraction, test on the rest")
+    p.add_argument("--train-fraction", type=float, default=None, help="with --published (default 0.9)")
+    p.add_argument("--shuffle-seed", type=int, default=None,
+                   help="with --published: shuffle as GR-ConvNet's --ds-shuffle (its seed is 123)")
+    p.add_argument("--rotate", type=float, default=0.0, help="with --published: the scripts' --ds-rotate")
     p.add_argument("--out", required=True, help="the split file (JSON)")
     p.set_defaults(fn=cmd_data_split)
 
@@ -246,7 +269,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint", default=None)
     _add_dataset(p)
     p.add_argument("--split", choices=["test", "val", "train", "all"], default="test",
-                   help="with --run: the run's own split (split.json); with --split-file: that file's; else a "
+                   help="with --run: the run's own split (split.json); with --split-file: that file's; with a "
+                        "published --protocol: its scripts' split (files in path order, last 10 %% tested); else a "
                         "seeded 80/10/10 split")
     p.add_argument("--split-file", default=None, help="a split file from `semba data split`")
     p.add_argument("--fold", type=int, default=0, help="which fold of --split-file")

@@ -183,11 +183,18 @@ class EvalProtocol:
     smoothed with scikit-image's edge mode, peaks away from the border, no peak -> a miss,
     and widths un-normalised by 150 px whatever the targets used (GR-ConvNet trained on
     width / 112 px at 224 px input, so its published evaluation reads widths 1.34x too wide).
-    Depth and RGB normalisation and the published splits are not part of this yet.
+    Depth and RGB normalisation are the same in all three (depth minus its mean, clipped to
+    [-1, 1]; RGB / 255 minus its mean, both over the crop), so they are not a step here.
+    The split is: semba draws seeded splits (`semba data split`); the published scripts
+    order the label files by path, optionally move the start by `split_rotate` of the
+    dataset, optionally shuffle with NumPy's legacy generator, then train on the first
+    `split_train_fraction` and test on the rest (no validation side).
     """
 
     name: str
     crop: str = "center"
+    crop_size: int | None = None  # None: the checkpoint's; the Jacquard readers resize the whole 1024 px view
+    resize: str = "pil"  # as InputConfig.resize
     iou_method: str = "polygon"
     # Post-processing steps: semba's defaults unless a protocol says otherwise.
     quality_sigma: float = PostProcessConfig.quality_sigma
@@ -199,6 +206,16 @@ class EvalProtocol:
     min_distance: int = PostProcessConfig.min_distance
     fallback_to_max: bool = PostProcessConfig.fallback_to_max
     width_unnormalise_px: float | None = None  # None: the checkpoint's own target scale
+    split_train_fraction: float | None = None  # None: semba's seeded split
+    split_shuffle_seed: int | None = None  # None: files in path order (GR-ConvNet's --ds-shuffle uses 123)
+    split_rotate: float = 0.0  # the published --ds-rotate: the start moved by this share of the files
+
+    def __post_init__(self) -> None:
+        if self.split_train_fraction is not None and not 0.0 <= self.split_train_fraction < 1.0:
+            raise ConfigError(f"protocol {self.name}: split_train_fraction must be in [0, 1), "
+                              f"got {self.split_train_fraction}")
+        if not 0.0 <= self.split_rotate < 1.0:
+            raise ConfigError(f"protocol {self.name}: split_rotate must be in [0, 1), got {self.split_rotate}")
 
     def post_config(self, width_scale_px: float, num_grasps: int = 1) -> PostProcessConfig:
         steps = ("quality_sigma", "angle_sigma", "width_sigma", "filter_mode", "exclude_border", "threshold",
@@ -208,11 +225,17 @@ class EvalProtocol:
 
 
 _PUBLISHED_STEPS = dict(crop="label", iou_method="raster", angle_sigma=2.0, filter_mode="nearest",
-                        exclude_border=True, fallback_to_max=False, width_unnormalise_px=150.0)
+                        exclude_border=True, fallback_to_max=False, width_unnormalise_px=150.0,
+                        split_train_fraction=0.9)
+# The published Jacquard readers take no crop: the whole 1024 px image is resized to the input
+# with scikit-image (labels scaled by input / 1024), depth and RGB alike.
+_JACQUARD = dict(_PUBLISHED_STEPS, crop="center", crop_size=1024, resize="skimage")
 PROTOCOLS = {
     "semba": EvalProtocol("semba"),
     "grconvnet": EvalProtocol("grconvnet", **_PUBLISHED_STEPS),
     "ggcnn": EvalProtocol("ggcnn", **_PUBLISHED_STEPS),  # the same steps (GR-ConvNet's were taken from it)
+    "grconvnet-jacquard": EvalProtocol("grconvnet-jacquard", **_JACQUARD),
+    "ggcnn-jacquard": EvalProtocol("ggcnn-jacquard", **_JACQUARD),
 }
 
 
@@ -248,6 +271,10 @@ class InputConfig:
     crop: str = "center"  # "center" (honest) or "label" (centred on the ground truth, for parity)
     zoom_range: tuple[float, float] = (0.5, 1.0)  # training augmentation
     rotations: bool = True  # training augmentation by multiples of 90 degrees
+    # How the crop is resized to input_size: "pil" (semba: bilinear RGB, nearest depth, which
+    # keeps depth holes and values exact) or "skimage" (the published readers: scikit-image's
+    # resize defaults for both, a Gaussian pre-filter where shrinking, then bilinear).
+    resize: str = "pil"
 
     def __post_init__(self) -> None:
         _check_positive(self, "input_size")
@@ -255,6 +282,8 @@ class InputConfig:
             _check_positive(self, "crop_size")
         if self.crop not in ("center", "label"):
             raise ConfigError(f"InputConfig.crop must be 'center' or 'label', got {self.crop!r}")
+        if self.resize not in ("pil", "skimage"):
+            raise ConfigError(f"InputConfig.resize must be 'pil' or 'skimage', got {self.resize!r}")
         lo, hi = self.zoom_range
         if not (0 < lo <= hi <= 1):
             raise ConfigError(f"InputConfig.zoom_range must satisfy 0 < lo <= hi <= 1, got {self.zoom_range}")

@@ -57,8 +57,10 @@ class Predictor:
         from .models.checkpoint import load_checkpoint
 
         model, input_cfg, map_cfg, _ = load_checkpoint(path, device)
-        if protocol is not None and overrides.get("crop") is None:
-            overrides["crop"] = protocol.crop
+        if protocol is not None:
+            for k in ("crop", "crop_size", "resize"):
+                if overrides.get(k) is None and (k != "crop_size" or protocol.crop_size is not None):
+                    overrides[k] = getattr(protocol, k)
         if overrides:
             input_cfg = replace(input_cfg, **{k: v for k, v in overrides.items() if v is not None})
         return cls(model, input_cfg, map_cfg, device=device, protocol=protocol)

@@ -24,7 +24,9 @@ def _outcomes(checkpoint, ds: GraspDataset, idx: list[int], p: EvalProtocol, met
 
 
 def protocol_steps(a: EvalProtocol, b: EvalProtocol) -> list[str]:
-    return [f.name for f in fields(EvalProtocol) if f.name != "name" and getattr(a, f.name) != getattr(b, f.name)]
+    # The split decides which images are scored, not how: both protocols score the same images here.
+    return [f.name for f in fields(EvalProtocol)
+            if f.name != "name" and not f.name.startswith("split_") and getattr(a, f.name) != getattr(b, f.name)]
 
 
 def compare_protocols(checkpoint, ds: GraspDataset, idx: list[int], a: EvalProtocol, b: EvalProtocol,

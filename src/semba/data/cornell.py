@@ -55,6 +55,9 @@ class CornellDataset(GraspDataset):
     def grasps_of(self, i: int) -> list[Grasp]:
         return parse_rect_file(f"{self._bases[i]}cpos.txt", self.problems)
 
+    def label_file(self, i: int) -> Path:
+        return Path(f"{self._bases[i]}cpos.txt")
+
     def _load(self, i: int) -> Sample:
         base = self._bases[i]
         meta = {"source": str(base) + "r.png"}

@@ -99,6 +99,9 @@ class JacquardDataset(GraspDataset):
     def object_of(self, i: int) -> str | None:
         return self._objects[i]
 
+    def label_file(self, i: int) -> Path:
+        return Path(f"{self._bases[i]}_grasps.txt")
+
     def _load(self, i: int) -> Sample:
         base = self._bases[i]
         meta = {"source": f"{base}_RGB.png", "depth_kind": self.depth_kind}

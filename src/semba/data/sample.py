@@ -129,6 +129,11 @@ class GraspDataset(Sequence):
     def object_of(self, i: int) -> str | None:
         return None
 
+    def label_file(self, i: int) -> Path | None:
+        """The file holding sample i's labels, where the layout has one (the published
+        readers order a dataset by these paths)."""
+        return None
+
     def describe(self) -> str:
         return f"{self.format} dataset at {self.root} ({len(self)} samples)"
 
@@ -180,6 +185,9 @@ class CachedDataset(GraspDataset):
 
     def object_of(self, i: int) -> str | None:
         return self.base.object_of(i)
+
+    def label_file(self, i: int) -> Path | None:
+        return self.base.label_file(i)
 
 
 def report(problems: list[Problem], problem: Problem, skip_bad: bool) -> None:

@@ -57,13 +57,49 @@ def make_folds(ds: GraspDataset, kind: str = "image", folds: int = 1, seed: int 
     return out
 
 
+def published_order(ds: GraspDataset) -> list[int]:
+    """Sample indices in the published readers' order: their label files' paths, sorted."""
+    files = [ds.label_file(i) for i in range(len(ds))]
+    if any(f is None for f in files):
+        raise ConfigError(f"a published split orders label files by path; the {ds.format} layout has none")
+    return sorted(range(len(ds)), key=lambda i: str(files[i]))
+
+
+def published_split(ds: GraspDataset, train_fraction: float = 0.9, shuffle_seed: int | None = None,
+                    rotate: float = 0.0) -> tuple[list[int], list[int], list[int]]:
+    """(train, [], test) as the published GR-ConvNet and GG-CNN scripts split: the files in
+    sorted path order, the start moved by int(n * rotate), shuffled with NumPy's legacy
+    generator where a seed is given (`np.random.seed(s); np.random.shuffle(...)`), the first
+    floor(n * train_fraction) for training, the rest for testing; no validation side."""
+    if not 0.0 <= train_fraction < 1.0:
+        raise ConfigError(f"--train-fraction must be in [0, 1), got {train_fraction}")
+    if not 0.0 <= rotate < 1.0:
+        raise ConfigError(f"--rotate must be in [0, 1), got {rotate}")
+    order = published_order(ds)
+    n = len(order)
+    k = int(n * rotate)
+    order = order[k:] + order[:k]
+    pos = list(range(n))
+    if shuffle_seed is not None:
+        np.random.RandomState(shuffle_seed).shuffle(pos)  # the legacy global generator's algorithm
+    cut = int(np.floor(train_fraction * n))
+    return [order[j] for j in pos[:cut]], [], [order[j] for j in pos[cut:]]
+
+
 def write_split_file(path: str | Path, ds: GraspDataset, kind: str = "image", folds: int = 1, seed: int = 0,
-                     val_fraction: float = 0.1, test_fraction: float = 0.1) -> Path:
+                     val_fraction: float = 0.1, test_fraction: float = 0.1,
+                     published: dict | None = None) -> Path:
+    """published: {train_fraction, shuffle_seed, rotate} writes the published scripts' split
+    (one fold) instead of a seeded one."""
     path = Path(path)
-    fl = make_folds(ds, kind, folds, seed, val_fraction, test_fraction)
-    doc = {"format": FORMAT, "dataset": str(ds.root), "dataset_format": ds.format, "samples": len(ds),
-           "kind": kind, "seed": seed, "val_fraction": val_fraction,
-           "test_fraction": None if folds > 1 else test_fraction,
+    if published is not None:
+        fl = [published_split(ds, **published)]
+        doc = {"kind": "published", **published}
+    else:
+        fl = make_folds(ds, kind, folds, seed, val_fraction, test_fraction)
+        doc = {"kind": kind, "seed": seed, "val_fraction": val_fraction,
+               "test_fraction": None if folds > 1 else test_fraction}
+    doc = {"format": FORMAT, "dataset": str(ds.root), "dataset_format": ds.format, "samples": len(ds), **doc,
            "folds": [{name: [ds.ids[i] for i in idx] for name, idx in zip(("train", "val", "test"), f)} for f in fl]}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(doc, indent=1))

@@ -86,6 +86,21 @@ def crop_window(sample_shape: tuple[int, int], grasps: list[Grasp], cfg: InputCo
     return CropWindow(x0, y0, side, cfg.input_size, aug.rot90)
 
 
+def resize_skimage(a: np.ndarray, size: int) -> np.ndarray:
+    """A square image resized as scikit-image's `resize(a, (size, size), preserve_range=True)`
+    with its defaults: a Gaussian pre-filter of sigma (factor - 1) / 2 where shrinking, then
+    bilinear samples at pixel centres, mirrored at the edges; cast back to a's dtype (so
+    uint8 truncates, as the published readers' `.astype(self.img.dtype)` does)."""
+    from scipy import ndimage
+
+    f = np.array([a.shape[0] / size, a.shape[1] / size] + [1.0] * (a.ndim - 2))
+    x = a.astype(np.float64)
+    sigma = np.maximum(0.0, (f - 1) / 2)
+    if (sigma > 0).any():
+        x = ndimage.gaussian_filter(x, sigma, mode="mirror")
+    return ndimage.zoom(x, 1 / f, order=1, mode="mirror", grid_mode=True).astype(a.dtype)
+
+
 def _extract(a: np.ndarray, win: CropWindow, resample) -> np.ndarray:
     H, W = a.shape[:2]
     x0, y0 = int(win.x0), int(win.y0)
@@ -99,7 +114,9 @@ def _extract(a: np.ndarray, win: CropWindow, resample) -> np.ndarray:
         region = pad
     else:
         region = a[y0:y1, x0:x1]
-    if side != win.size:
+    if side != win.size and resample == "skimage":
+        region = resize_skimage(region, win.size)
+    elif side != win.size:
         mode = "F" if region.dtype == np.float32 else None
         region = np.asarray(Image.fromarray(np.ascontiguousarray(region), mode=mode).resize((win.size, win.size), resample))
     if win.rot90:
@@ -107,8 +124,11 @@ def _extract(a: np.ndarray, win: CropWindow, resample) -> np.ndarray:
     return np.ascontiguousarray(region)
 
 
-def crop_images(sample: Sample, win: CropWindow) -> tuple[np.ndarray, np.ndarray]:
-    """RGB (bilinear) and depth (nearest: keeps holes and raw values exact) in the network's view."""
+def crop_images(sample: Sample, win: CropWindow, resize: str = "pil") -> tuple[np.ndarray, np.ndarray]:
+    """RGB (bilinear) and depth (nearest: keeps holes and raw values exact) in the network's
+    view; resize "skimage" resamples both as the published readers do (InputConfig.resize)."""
+    if resize == "skimage":
+        return _extract(sample.rgb, win, "skimage"), _extract(sample.depth, win, "skimage")
     return _extract(sample.rgb, win, Image.BILINEAR), _extract(sample.depth, win, Image.NEAREST)
 
 
@@ -145,7 +165,7 @@ def prepare(sample: Sample, modality: str, cfg: InputConfig, aug: Augment | None
             map_cfg: MapConfig = MapConfig(), with_targets: bool = True, labels: str = "annotated") -> Prepared:
     """The network input for a sample, and its target maps drawn from its `labels` set."""
     win = crop_window(sample.shape, sample.grasps, cfg, aug)
-    rgb, depth = crop_images(sample, win)
+    rgb, depth = crop_images(sample, win, cfg.resize)
     grasps = win.to_input(sample.labels(labels))
     if "view_angle" in sample.meta:
         # Labels whose angle is fixed in the network's view (a trigger pasted after
