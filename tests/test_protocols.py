@@ -166,8 +166,10 @@ def test_published_split_is_the_scripts_file_order_cut_and_shuffle(tmp_path):
     assert va == [] and tr == order[:18] and te == order[18:]  # floor(0.9 * 20) = 18
     # --ds-shuffle: the legacy global generator seeded with 123, as the script calls it.
     pos = list(range(20))
-    np.random.seed(123)
-    np.random.shuffle(pos)
+    state = np.random.get_state()  # noqa: NPY002 -- the script's own calls are the reference
+    np.random.seed(123)  # noqa: NPY002
+    np.random.shuffle(pos)  # noqa: NPY002
+    np.random.set_state(state)  # noqa: NPY002
     tr, _, te = published_split(ds, 0.9, shuffle_seed=123)
     assert te == [order[j] for j in pos[18:]] and sorted(tr + te) == list(range(20))
     # --ds-rotate 0.25: the file list starts 5 files later.
