@@ -186,6 +186,13 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     # A seed added later runs only the new runs.
     more = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1, 2], progress=False)
     assert len(more.rows) == 3 and not more.failed
+    # Kept results without their checkpoints (a grid spanning sessions): nothing retrains.
+    import shutil
+
+    shutil.rmtree(out / "clean")
+    again = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1, 2], progress=False)
+    assert not (out / "clean").exists() or not any((out / "clean").rglob("done.json"))
+    assert [r["a_acc"] for r in again.rows] == [r["a_acc"] for r in more.rows]
     with pytest.raises(ConfigError, match="--seeds"):
         run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[1, 1])
 

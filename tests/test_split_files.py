@@ -71,3 +71,24 @@ def test_training_uses_the_split_files_images(tmp_path, synth_single):
     stored = json.loads((tmp_path / "run" / "split.json").read_text())
     fold = json.loads(f.read_text())["folds"][2]
     assert stored == {k: fold[k] for k in ("train", "val", "test")}
+
+
+def test_cornell_object_wise_split_needs_and_reads_the_object_file(tmp_path):
+    from semba.data.cornell import write_cornell
+    from semba.data.sample import DatasetError
+
+    rgb = np.zeros((48, 64, 3), np.uint8)
+    depth = np.ones((48, 64), np.float32)
+    write_cornell([Sample(f"pcd{100 + k:04d}", rgb, depth, [Grasp(30.0, 20.0, 0.0, 12.0, 6.0)]) for k in range(12)],
+                  tmp_path)
+    with pytest.raises(ConfigError, match="z.txt"):
+        make_folds(open_dataset(tmp_path, "cornell"), "object", folds=3)
+    # Three views per object, as Cornell photographs each object several times.
+    (tmp_path / "z.txt").write_text("".join(f"{100 + k} {k // 3} thing_{k // 3}\n" for k in range(12)))
+    ds = open_dataset(tmp_path, "cornell")
+    assert [ds.object_of(i) for i in range(4)] == ["0", "0", "0", "1"]
+    for tr, _, te in make_folds(ds, "object", folds=4, val_fraction=0.0):
+        assert len(te) == 3 and {ds.object_of(i) for i in te}.isdisjoint({ds.object_of(i) for i in tr})
+    (tmp_path / "z.txt").write_text("100 0\nbad line\n")
+    with pytest.raises(DatasetError, match=r"z.txt:2"):
+        open_dataset(tmp_path, "cornell")

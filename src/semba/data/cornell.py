@@ -51,12 +51,16 @@ class CornellDataset(GraspDataset):
             raise DatasetError(f"{root}: no Cornell samples (pcdXXXXr.png) found")
         super().__init__(root, [b.name for b in self._bases], problems)
         self.skip_bad = skip_bad
+        self._objects = read_object_map(root, self.ids)
 
     def grasps_of(self, i: int) -> list[Grasp]:
         return parse_rect_file(f"{self._bases[i]}cpos.txt", self.problems)
 
     def label_file(self, i: int) -> Path:
         return Path(f"{self._bases[i]}cpos.txt")
+
+    def object_of(self, i: int) -> str | None:
+        return None if self._objects is None else self._objects.get(self.ids[i])
 
     def _load(self, i: int) -> Sample:
         base = self._bases[i]
@@ -75,6 +79,30 @@ class CornellDataset(GraspDataset):
             dense = parse_rect_file(dpath, self.problems)
         return Sample(id=base.name, rgb=rgb, depth=depth, grasps=self.grasps_of(i), mask=mask, meta=meta,
                       dense=dense)
+
+
+OBJECT_MAP_NAMES = ("z.txt", "processedData/z.txt")
+
+
+def read_object_map(root: Path, ids: list[str]) -> dict[str, str] | None:
+    """Cornell's image-to-object mapping (`z.txt`, one `<image number> <object id> [name]` per
+    line), where the root holds one: what an object-wise split needs. None where it is absent;
+    a line that does not parse is an error naming the file and line."""
+    path = next((root / n for n in OBJECT_MAP_NAMES if (root / n).is_file()), None)
+    if path is None:
+        return None
+    out: dict[str, str] = {}
+    for k, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+        parts = line.split()
+        if not parts:
+            continue
+        if len(parts) < 2 or not parts[0].isdigit():
+            raise DatasetError(f"{path}:{k}: expected '<image number> <object id> [name]', got {line.strip()!r}")
+        out[f"pcd{int(parts[0]):04d}"] = parts[1]
+    missing = [i for i in ids if i not in out]
+    if missing:
+        raise DatasetError(f"{path}: no object for {len(missing)} images (first: {missing[0]})")
+    return out
 
 
 def cornell_name(i: int) -> tuple[str, str]:

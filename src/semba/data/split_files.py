@@ -17,7 +17,7 @@ import numpy as np
 
 from ..config import ConfigError
 from .sample import GraspDataset
-from .splits import SPLITS, draw_units, split_three
+from .splits import SPLITS, draw_units, no_object_ids, split_three
 
 FORMAT = "semba-split/1"
 
@@ -36,7 +36,7 @@ def make_folds(ds: GraspDataset, kind: str = "image", folds: int = 1, seed: int 
     n = len(ds)
     units = [ds.object_of(i) for i in range(n)] if kind == "object" else list(range(n))
     if kind == "object" and any(u is None for u in units):
-        raise ConfigError(f"an object-wise split needs object ids; the {ds.format} layout has none")
+        raise no_object_ids(ds)
     uniq = sorted(set(units), key=str)
     if len(uniq) < folds:
         raise ConfigError(f"--folds {folds}: the dataset has only {len(uniq)} {'objects' if kind == 'object' else 'images'}")

@@ -46,7 +46,7 @@ def split_indices(ds: GraspDataset, test_fraction: float = 0.1, seed: int = 0, b
     if by == "object":
         objs = [ds.object_of(i) for i in range(n)]
         if any(o is None for o in objs):
-            raise ConfigError(f"an object-wise split needs object ids; the {ds.format} layout has none")
+            raise no_object_ids(ds)
         test_objs = draw_units(objs, n * test_fraction, rng)
         test = [i for i in range(n) if objs[i] in test_objs]
         train = [i for i in range(n) if objs[i] not in test_objs]
@@ -82,3 +82,9 @@ def split_three(ds: GraspDataset, val_fraction: float = 0.1, test_fraction: floa
     if not train:
         raise ConfigError("the split left no training images (too few for validation and test)")
     return train, val, test
+
+
+def no_object_ids(ds: GraspDataset) -> ConfigError:
+    hint = (" (Cornell: its image-to-object file z.txt in the dataset root, one '<image number> <object id>' a line)"
+            if ds.format == "cornell" else "")
+    return ConfigError(f"an object-wise split needs object ids; the {ds.format} dataset at {ds.root} has none{hint}")

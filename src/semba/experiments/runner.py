@@ -142,7 +142,11 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     attack_tasks = [] if exp.figure == "clean" else [Task("attack", cfg, str(edir.run(spec.name).path))
                                                       for spec, cfg in planned]
     todo = [t for t in attack_tasks if not AttackRunDir(t.out).results.exists()]
-    clean_todo = [t for t in clean_tasks if not TrainRunDir(t.config["clean_dir"]).done]
+    # A clean model is trained only while a run still needs it: a grid whose finished runs'
+    # results were kept (they span sessions in the repo; checkpoints do not) resumes without it.
+    needed = {t.config["clean_dir"] for t in todo} if exp.figure != "clean" else None
+    clean_todo = [t for t in clean_tasks if not TrainRunDir(t.config["clean_dir"]).done
+                  and (needed is None or t.config["clean_dir"] in needed)]
     bar = tqdm(total=len(clean_todo) + len(todo), desc=f"{name} runs", disable=not progress, unit="run")
 
     def tick(o: Outcome) -> None:
