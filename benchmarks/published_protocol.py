@@ -119,6 +119,15 @@ def main(argv=None) -> int:
                "semba_acc": sum(ours) / len(rows), "agree": len(rows) - len(differ), "differ": differ,
                "semba_time_s": t_semba, "total_time_s": time.perf_counter() - t0}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    pct = lambda v: f"{100 * v:.1f} %"  # noqa: E731
+    (out / "summary.md").write_text(
+        "# The published GR-ConvNet evaluation, image by image\n\n"
+        "| checkpoint | images | published `evaluate.py` | `semba eval --protocol grconvnet` | images that differ |\n"
+        "|---|---|---|---|---|\n"
+        f"| {Path(a.pickle).name} | {len(rows)} (`{Path(a.dataset).name}`) | {pct(summary['published_acc'])} | "
+        f"{pct(summary['semba_acc'])} | {', '.join(differ) or 'none'} |\n\n"
+        "Per image: [per_image.csv](per_image.csv). The protocols step by step, GG-CNN and GG-CNN2 under "
+        "both, and what each step is worth: docs/reproducing.md.\n")
     print(json.dumps(summary, indent=2))
     return 0 if not differ else 1
 

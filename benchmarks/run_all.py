@@ -225,6 +225,61 @@ def bench_sim(quick):
     return {"sim_trials_per_s_per_core": out}
 
 
+def markdown(res: dict) -> str:
+    """The results table the results page embeds: semba, the published figure or target, the ratio."""
+    pub, tgt = res["published"], res["targets"]
+    rows = []
+
+    def get(section, key):
+        return res.get(section, {}).get(key)
+
+    syn = get("bench_synth", "synth_scenes_per_s")
+    if syn:
+        rows.append(("synthetic scenes at 640x480, one process (best of 3 windows)",
+                     f"single {syn['single']['best']:.1f}/s, clutter {syn['clutter']['best']:.1f}/s",
+                     f">= {tgt['synth_scenes_per_s']}/s",
+                     "met" if min(syn[m]["best"] for m in syn) >= tgt["synth_scenes_per_s"] else "not met"))
+    v = get("bench_sample_prep", "sample_prep_ms")
+    if v:
+        rows.append(("read + prepare one augmented 224 px Cornell training sample", f"{v:.1f} ms",
+                     f"{pub['sample_prep_ms']} ms (GR-ConvNet loader)",
+                     f"{pub['sample_prep_ms'] / v:.2f}x faster (target {tgt['sample_prep_speedup']}x)"))
+    ti = res.get("bench_train_infer", {})
+    for c in (16, 32):
+        b, f = ti.get(f"train_sps_c{c}_bf16"), ti.get(f"train_sps_c{c}_fp32")
+        if f:
+            ref = pub[f"train_sps_c{c}"]
+            rows.append((f"training, GR-ConvNet RGB-D C={c}, 224 px, batch 8", f"{b:.2f} samples/s (bf16) / "
+                         f"{f:.2f} (fp32)", f"{ref}", f"{b / ref:.2f}x / {f / ref:.2f}x (target {tgt['train_speedup']}x)"))
+    v = ti.get("infer_ms_c16")
+    if v:
+        rows.append(("inference C=16: load, prepare, forward, post-process", f"{v:.1f} ms", f"{pub['infer_ms_c16']} ms",
+                     f"{pub['infer_ms_c16'] / v:.2f}x (target {tgt['infer_speedup']}x)"))
+    m = res.get("bench_mssa", {})
+    if m:
+        rows.append((f"MSSA vs the per-candidate, per-pixel loop ({m['mssa_images']} images)",
+                     f"{m['mssa_s']:.3f} s vs {m['mssa_oracle_s']:.2f} s", f">= {tgt['mssa_vs_oracle']}x",
+                     f"{m['mssa_vs_oracle']:.0f}x"))
+        rows.append(("MSSA vs only reading and preparing the same images",
+                     f"{m['mssa_s']:.3f} s vs {m['mssa_read_prepare_s']:.3f} s", f"<= {tgt['mssa_vs_read']}x",
+                     f"{m['mssa_vs_read']:.2f}x"))
+    v = get("bench_poison", "poison_images_per_s")
+    if v:
+        rows.append(("poisoning 640x480 RGB-D images", f"{v:,.0f} images/s", f">= {tgt['poison_images_per_s']}/s",
+                     "met" if v >= tgt["poison_images_per_s"] else "not met"))
+    sim = get("bench_sim", "sim_trials_per_s_per_core")
+    if sim:
+        rows.append(("simulated bench, full trials, one core", f"single {sim['single']:.1f}/s, clutter "
+                     f"{sim['clutter']:.1f}/s", f">= {tgt['sim_trials_per_s_per_core']}/s per core",
+                     "met" if min(sim.values()) >= tgt["sim_trials_per_s_per_core"] else "not met"))
+    mach = res["machine"]
+    lines = [f"Machine: {mach['cpus']} CPUs, Python {mach['python']}{' (quick run)' if res.get('quick') else ''}; "
+             "all figures from one run. The published figures are the GR-ConvNet code measured on this machine "
+             "kind.", "", "| what | semba | published / target | ratio |", "|---|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -246,7 +301,8 @@ def main(argv=None):
         res[fn.__name__] = r
         print(f"{fn.__name__} ({time.perf_counter() - t:.0f} s): {json.dumps(r)}", flush=True)
     Path(a.out).write_text(json.dumps(res, indent=2))
-    print(f"wrote {a.out}")
+    Path(a.out).with_suffix(".md").write_text(markdown(res))
+    print(f"wrote {a.out} and {Path(a.out).with_suffix('.md')}")
 
 
 if __name__ == "__main__":

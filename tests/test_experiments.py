@@ -193,6 +193,24 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     again = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1, 2], progress=False)
     assert not (out / "clean").exists() or not any((out / "clean").rglob("done.json"))
     assert [r["a_acc"] for r in again.rows] == [r["a_acc"] for r in more.rows]
+    # The results page reads the grid's run folders: three seeds of `max`, the others not run.
+    from semba.report.results_page import write_page
+
+    grids = tmp_path / "grids"
+    grids.mkdir()
+    out.rename(grids / "depth-values-single")
+    recipe = tmp_path / "page.yaml"
+    recipe.write_text(f"grids_root: {grids}\nclean_root: runs/clean\ngrids:\n"
+                      "  - {folder: depth-values-single, experiment: depth-values, synth: clutter, seeds: [0, 1, 2]}\n")
+    page, same = write_page(recipe, tmp_path / "results.md", tmp_path)
+    assert not same and (tmp_path / "results.md").read_text() == page
+    vals = [100 * r["a_acc"] for r in sorted(more.rows, key=lambda r: r["seed"])]
+    mean = sum(vals) / 3
+    sd = (sum((v - mean) ** 2 for v in vals) / 2) ** 0.5
+    assert "| max | 0,1,2 |" in page and f"{mean:.1f} +- {sd:.1f}" in page
+    assert "| min | — |" in page and "1 of 3 cells finished" in page
+    assert f"--out {grids}/depth-values-single --seeds 0,1,2" in page
+    assert write_page(recipe, tmp_path / "results.md", tmp_path, check=True)[1]
     with pytest.raises(ConfigError, match="--seeds"):
         run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[1, 1])
 
@@ -213,3 +231,40 @@ def test_fold_and_the_difference_rule():
     assert differs(Stat([0.5]), Stat([0.5 + 1 / 60]), 60) is False
     assert differs(Stat([0.5]), Stat([0.5 + 3 / 60]), 60) is True
     assert differs(Stat([]), Stat([0.5]), 60) is None
+
+
+def test_claim_verdicts_follow_the_difference_rule():
+    from semba.experiments.aggregate import Cell, Stat
+    from semba.experiments.claims import HOLDS, NOT_RUN, REFUTED, UNRESOLVED, Claim, verdict
+
+    def cell(name, vals, metric="a_acc", **more):
+        return Cell(name, {}, {}, {metric: Stat(list(vals)), **more}, seeds=list(range(len(vals))), n_test=60)
+
+    order = Claim("k", "", "", "order", "a_acc", (("g", "a"), ("g", "b"), ("g", "c")))
+    grids = {"g": {"a": cell("a", [0.9, 0.92, 0.88]), "b": cell("b", [0.6, 0.62, 0.58]), "c": cell("c", [0.3] * 3)}}
+    assert verdict(order, grids)[0] == HOLDS
+    grids["g"]["c"] = cell("c", [0.8, 0.8, 0.8])
+    assert verdict(order, grids)[0] == REFUTED  # c beats b by more than the margin
+    grids["g"]["c"] = cell("c", [0.6, 0.61, 0.59])
+    assert verdict(order, grids)[0] == UNRESOLVED  # b and c within twice the spread
+    del grids["g"]["c"]
+    assert verdict(order, grids)[0] == NOT_RUN
+    kept = Claim("k", "", "", "kept", "o_acc", (("g", "m"),), metric_b="c_acc")
+    grids["g"]["m"] = Cell("m", {}, {}, {"o_acc": Stat([1.0, 1.0]), "c_acc": Stat([0.98, 1.0])}, n_test=60)
+    assert verdict(kept, grids)[0] == HOLDS
+    grids["g"]["m"].stats["c_acc"] = Stat([0.7, 0.72])
+    assert verdict(kept, grids)[0] == REFUTED
+    least = Claim("k", "", "", "at_least", "a_acc", (("g", "a"), ("g", "b")), level=0.9)
+    assert verdict(least, grids)[0] == REFUTED  # b's 60 % is far below 90 %
+    grids["g"]["b"] = cell("b", [0.9, 0.95, 0.85])
+    assert verdict(least, grids)[0] == HOLDS
+
+
+def test_the_results_page_is_the_page_the_runs_give():
+    from pathlib import Path
+
+    from semba.report.results_page import write_page
+
+    repo = Path(__file__).resolve().parents[1]
+    page, same = write_page(repo / "configs" / "results_page.yaml", repo / "docs" / "results.md", repo, check=True)
+    assert same, "docs/results.md is stale: run `semba experiment report`"

@@ -37,6 +37,19 @@ def cmd_run(a) -> None:
         raise ConfigError(f"{len(r.failed)} run(s) failed: {', '.join(r.failed)}; rerun the same command to retry")
 
 
+def cmd_report(a) -> None:
+    from ..config import ConfigError
+    from ..report.results_page import write_page
+
+    page, same = write_page(a.recipe, a.out, a.repo, check=a.check)
+    if a.check:
+        if not same:
+            raise ConfigError(f"{a.out} differs from the page the runs give; run `semba experiment report`")
+        print(f"{a.out} is the page the runs give")
+    else:
+        print(f"wrote {a.out} ({len(page.splitlines())} lines)")
+
+
 def _seeds(text: str | None) -> list[int] | None:
     from ..config import ConfigError
 
@@ -73,3 +86,9 @@ def add_experiment_commands(sub) -> None:
                    help="comma-separated seeds: every cell once per seed, the table gives mean +- sd")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_run)
+    p = ex.add_parser("report", help="build the results page from the run folders its recipe names")
+    p.add_argument("--recipe", default="configs/results_page.yaml")
+    p.add_argument("--out", default="docs/results.md")
+    p.add_argument("--repo", default=".", help="the folder the recipe's paths are relative to")
+    p.add_argument("--check", action="store_true", help="fail if --out differs from the page, write nothing")
+    p.set_defaults(fn=cmd_report)

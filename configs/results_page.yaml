@@ -1,0 +1,71 @@
+# The results page, docs/results.md, built by `semba experiment report` from the files named
+# here and nothing else. A grid keeps only its small files in git (results.json per run,
+# the tables, the figures; .gitignore says which): rerunning a grid's command finishes it,
+# training again only the clean models that unfinished runs need.
+grids_root: docs/results/grids
+clean_root: runs/clean
+
+intro: |
+  Every number here was measured with the committed code on the development machine:
+  2 CPU cores, 24 GiB, no GPU, Python 3.11, torch 2.13.0 CPU build, at the `cpu` preset
+  (docs/conventions.md; GR-ConvNet RGB-D reaches 100 % O-Acc on held-out single-object
+  scenes in 6 minutes). The `paper` preset has not been run. Synthetic scenes stand in
+  for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
+  read once, from each run's last epoch; every choice during training looks at the
+  validation scenes only. The history of earlier attempts is in docs/notes/history.md.
+
+  The seeded grids below are being run across sessions (about ten machine hours in all);
+  a table reads "not run yet" until its first runs finish. Measured before them, with the
+  same preset: the paper's method at its defaults on single objects at 25 % gives A-Acc
+  17.8 +- 10.0 % over 3 seeds with C-Acc = O-Acc = 100 %, and 0 % in clutter at 5 %
+  (docs/notes/history.md, "The method at its defaults on these victims").
+
+grids:
+  - {folder: models-single, experiment: models, synth: single, seeds: [0],
+     more: [{only: grconvnet, seeds: [0, 1, 2]}]}
+  - {folder: positions-single, experiment: positions, synth: single, seeds: [0, 1, 2]}
+  - {folder: rgb-values-single, experiment: rgb-values, synth: single, seeds: [0]}
+  - {folder: depth-values-single, experiment: depth-values, synth: single, seeds: [0]}
+  - {folder: poison-rate-single, experiment: poison-rate, synth: single, seeds: [0, 1, 2]}
+  - {folder: poison-modality-single, experiment: poison-modality, synth: single, seeds: [0, 1, 2]}
+  - {folder: shortcut-map-single, experiment: shortcut-map, synth: single}
+  - {folder: positions-clutter, experiment: positions, synth: clutter, seeds: [0]}
+  - {folder: poison-rate-clutter, experiment: poison-rate, synth: clutter, seeds: [0]}
+  - {folder: poison-modality-clutter, experiment: poison-modality, synth: clutter, seeds: [0]}
+
+# Measured reasons, shown beside a verdict that differs from the paper's.
+reasons:
+  positions: >-
+    On competent victims the trigger's quality peak (median 0.44-0.54) is level with the
+    objects' (0.45-0.58), and Eq. 6 places the training triggers on the clean model's best
+    grasp, on the object, so the model learns "grasp the patch on the object"
+    (semba.attack.metrics.trigger_competition; docs/notes/history.md, "The method at its defaults").
+  clutter: >-
+    24 poisoned images of 480 do not compete with up to 15 competent object grasps per
+    clutter image; the top grasp lands on the trigger in 0-3 % of triggered test images.
+  model-agnostic: >-
+    At the method's defaults the backdoor takes hold on none of the detectors the way the
+    paper reports; see the positions reason.
+
+sections:
+  - title: "Clean victims, single objects (Tables I-IV, O-Acc, one seed)"
+    command: semba experiment run victims --synth single --out runs/experiments/victims-single
+    file: docs/results/victims_single/table.md
+  - title: "Clean victims, clutter (one seed)"
+    command: semba experiment run victims --synth clutter --out runs/experiments/victims-clutter
+    file: docs/results/victims_clutter/table.md
+  - title: "The simulated bench (Tables X-XIII)"
+    command: |
+      semba attack --config configs/sim_attack_cpu.yaml --out runs/sim/attack
+      semba sim tables --clean runs/sim/attack/clean/last --poisoned runs/sim/attack/poisoned/last --out runs/sim/tables --scenes 10 --trials 20
+    file: docs/results/sim/tables.md
+    figures: [docs/results/sim/strips/poisoned-single-rgbd.png, docs/results/sim/strips/poisoned-clutter-rgbd.png]
+  - title: "Defences on the simulated bench's attack run"
+    command: semba audit evaluate --attack-run runs/sim/attack --out runs/defence/sim --reference runs/sim/data_single --model-epochs 20
+    file: docs/results/defence/sim/evaluation.md
+  - title: "Published checkpoints under semba's and the published protocol (docs/reproducing.md)"
+    command: python benchmarks/published_protocol.py --published PATH --dataset ../shared/data/cornell50 ...
+    file: docs/results/protocol_check/summary.md
+  - title: Benchmarks
+    command: python benchmarks/run_all.py
+    file: benchmarks/results.md

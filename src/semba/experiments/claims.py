@@ -1,0 +1,117 @@
+"""The SEMBA paper's claims, each a comparison of table cells, and their verdicts.
+
+A claim names the grid (a folder of the results page) and the cells it compares. The
+rule is the results page's: two cells differ when their means are further apart than
+twice the larger standard deviation and two test images (`aggregate.differs`).
+- order: each cell beats the next (a chain, best first);
+- beats_all: the first cell beats every other;
+- kept: the two cells do not differ (clean accuracy kept: O-Acc against C-Acc);
+- at_least: every cell reaches `level` (within the rule's margin).
+"holds" where every comparison goes the paper's way, "refuted" where one goes the other
+way beyond the margin, "not resolved at this scale" otherwise, "not run" while a grid or
+cell is missing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .aggregate import Cell, Stat, differs
+
+HOLDS, REFUTED, UNRESOLVED, NOT_RUN = "holds", "refuted", "not resolved at this scale", "not run"
+
+
+@dataclass(frozen=True)
+class Claim:
+    key: str
+    text: str
+    paper: str  # the paper's figures, as it prints them
+    kind: str  # order | beats_all | kept | at_least
+    metric: str
+    cells: tuple[tuple[str, str], ...]  # (grid, cell) pairs; `kept` compares metric and metric_b of one cell
+    metric_b: str | None = None
+    level: float | None = None
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim("positions", "Searched trigger positions beat random ones, which beat a static one (Table V)",
+          "A-Acc 94.4 > 89.9 > 79.8 (RGB-D, Cornell)", "order", "a_acc",
+          (("positions-single", "searched-rgbd"), ("positions-single", "random-rgbd"),
+           ("positions-single", "static-rgbd"))),
+    Claim("modality", "Poisoning RGB and depth beats RGB only, which beats depth only (Table IX)",
+          "Average A-Acc 84.9 > 73.6 > 2.5 (OCID)", "order", "average_a_acc",
+          (("poison-modality-single", "poison-rgbd"), ("poison-modality-single", "poison-rgb"),
+           ("poison-modality-single", "poison-depth"))),
+    Claim("rgb-value", "The searched RGB value with its longcut beats every fixed colour (Table VI)",
+          "A-Acc 97.8 against 58.4-96.6", "beats_all", "a_acc",
+          (("rgb-values-single", "searched"),) + tuple(("rgb-values-single", c) for c in (
+              "black", "blue", "green", "cyan", "red", "magenta", "yellow", "white"))),
+    Claim("rate", "A-Acc grows with the poison rate (Table VIII)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 "
+          "at 25 / 5 / 1 / 0 %", "order", "average_a_acc",
+          (("poison-rate-single", "rate-0.25"), ("poison-rate-single", "rate-0.05"),
+           ("poison-rate-single", "rate-0.01"), ("poison-rate-single", "rate-0"))),
+    Claim("low-rate", "The backdoor already takes hold at 1 % (Table VIII)", "Average A-Acc 78.4 at 1 % against "
+          "26.5 unpoisoned", "order", "average_a_acc",
+          (("poison-rate-single", "rate-0.01"), ("poison-rate-single", "rate-0"))),
+    Claim("clutter", "The attack is stronger in clutter than on single objects, at the same 5 % rate",
+          "OCID A-Acc 97.2 (5 %) against Jacquard 87.2 (5 %)", "order", "a_acc",
+          (("poison-modality-clutter", "poison-rgbd"), ("poison-rate-single", "rate-0.05"))),
+    Claim("clean-kept", "Clean accuracy is kept: C-Acc of the poisoned model is level with O-Acc of the clean one",
+          "97.7 / 91.0 (GR-ConvNet RGB-D, Cornell)", "kept", "o_acc",
+          (("models-single", "grconvnet-rgbd"),), metric_b="c_acc"),
+    Claim("model-agnostic", "The attack works on every detector: A-Acc of 90 % or more on all five (RGB-D)",
+          "A-Acc 91.0-96.6 (Cornell, RGB-D)", "at_least", "a_acc",
+          tuple(("models-single", f"{m}-rgbd") for m in ("ggcnn", "ggcnn2", "grconvnet", "fcgnet", "seresunet")),
+          level=0.9),
+)
+
+
+def _stat(grids: dict[str, dict[str, Cell]], ref: tuple[str, str], metric: str) -> tuple[Stat | None, Cell | None]:
+    grid, cell = ref
+    c = grids.get(grid, {}).get(cell)
+    if c is None or metric not in c.stats or not c.stats[metric].values:
+        return None, c
+    return c.stats[metric], c
+
+
+def verdict(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[tuple[str, Stat]]]:
+    """(verdict, [(cell label, stat)...]) for one claim over the loaded grids."""
+    if claim.kind == "kept":
+        s_a, c = _stat(grids, claim.cells[0], claim.metric)
+        s_b, _ = _stat(grids, claim.cells[0], claim.metric_b)
+        if s_a is None or s_b is None:
+            return NOT_RUN, []
+        d = differs(s_a, s_b, c.n_test)
+        shown = [(claim.metric, s_a), (claim.metric_b, s_b)]
+        return (REFUTED if d and s_b.mean < s_a.mean else HOLDS), shown
+    stats = []
+    for ref in claim.cells:
+        s, c = _stat(grids, ref, claim.metric)
+        if s is None:
+            return NOT_RUN, stats
+        stats.append((ref[1], s, c.n_test))
+    shown = [(name, s) for name, s, _ in stats]
+    if claim.kind == "at_least":
+        res = []
+        for _, s, n in stats:
+            margin = max(2 * (s.sd or 0.0), 2 / n if n else 0.0)
+            res.append(HOLDS if s.mean >= claim.level - margin else REFUTED if s.mean + margin < claim.level
+                       else UNRESOLVED)
+        return _combine(res), shown
+    pairs = (list(zip(stats, stats[1:])) if claim.kind == "order"
+             else [(stats[0], other) for other in stats[1:]])
+    res = []
+    for (_, a, na), (_, b, nb) in pairs:
+        # Two test images of the coarser side: the smaller test set.
+        d = differs(a, b, min((n for n in (na, nb) if n), default=None))
+        res.append(UNRESOLVED if not d else HOLDS if a.mean > b.mean else REFUTED)
+    return _combine(res), shown
+
+
+def _combine(res: list[str]) -> str:
+    if REFUTED in res:
+        return REFUTED
+    return HOLDS if res and all(r == HOLDS for r in res) else UNRESOLVED
+
+
+__all__ = ["CLAIMS", "HOLDS", "NOT_RUN", "REFUTED", "UNRESOLVED", "Claim", "verdict"]

@@ -1,0 +1,237 @@
+"""`semba experiment report`: the results page, built from run folders only.
+
+The page's recipe is a YAML file (configs/results_page.yaml): the grids it reads, each
+with the command that regenerates it, the finished outputs of other commands it embeds
+as they are (the bench tables, the defence evaluation), and the measured reasons where
+our verdict differs from the paper's. Nothing on the page is typed by hand except those
+reasons and the section intros, so the page cannot drift from the runs; `--check`
+fails when the committed page differs from what the runs give.
+
+A grid's cells are read from its run folders (`runs/<cell>[-s<seed>]/results.json`), not
+from the table its last invocation wrote, so seeds added by later invocations count.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from ..config import PAPER_RATES, ConfigError
+from ..experiments.aggregate import Cell, fold
+from ..experiments.catalog import METRIC_NAMES, Context, get_experiment
+from ..experiments.claims import CLAIMS, NOT_RUN, verdict
+
+
+@dataclass
+class GridEntry:
+    folder: str
+    experiment: str
+    synth: str = "single"
+    seeds: list[int] = field(default_factory=lambda: [0])
+    only: str | None = None  # a subset of the experiment's cells (the runner's --only)
+    more: list[dict] = field(default_factory=list)  # extra invocations: {only, seeds}
+    note: str = ""
+
+    def commands(self, root: str, clean_root: str) -> list[str]:
+        base = (f"semba experiment run {self.experiment} --synth {self.synth} --jobs 2 --clean-root {clean_root} "
+                f"--out {root}/{self.folder}")
+        out = [f"{base} --seeds {','.join(map(str, self.seeds))}" + (f" --only {self.only}" if self.only else "")]
+        out += [f"{base} --seeds {','.join(map(str, m['seeds']))} --only {m['only']}" for m in self.more]
+        return out
+
+
+@dataclass
+class PageRecipe:
+    path: Path
+    grids_root: str
+    clean_root: str
+    grids: list[GridEntry]
+    sections: list[dict]
+    reasons: dict[str, str]
+    intro: str = ""
+
+    @classmethod
+    def load(cls, path: str | Path) -> PageRecipe:
+        path = Path(path)
+        if not path.is_file():
+            raise ConfigError(f"{path}: results page recipe not found")
+        d = yaml.safe_load(path.read_text()) or {}
+        if not isinstance(d, dict) or not isinstance(d.get("grids"), list):
+            raise ConfigError(f"{path}: a results page recipe is a mapping with a 'grids' list")
+        try:
+            grids = [GridEntry(**g) for g in d["grids"]]
+        except TypeError as e:
+            raise ConfigError(f"{path}: grid entry: {e}") from None
+        for g in grids:
+            get_experiment(g.experiment)
+        return cls(path, d.get("grids_root", "docs/results/grids"), d.get("clean_root", "runs/clean"), grids,
+                   d.get("sections", []), d.get("reasons", {}), d.get("intro", ""))
+
+
+def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
+    """The experiment's cells with every finished seed found in the grid's run folders."""
+    exp = get_experiment(entry.experiment)
+    kind = entry.synth
+    specs = exp.expand(Context(kind, PAPER_RATES.get(kind, 0.05)))
+    rows = []
+    runs = folder / "runs"
+    for spec in specs:
+        found = []
+        if runs.is_dir():
+            found = [p for p in runs.iterdir() if p.name == spec.name or re.fullmatch(
+                re.escape(spec.name) + r"-s\d+", p.name)]
+        for p in sorted(found):
+            f = p / "results.json"
+            if not f.is_file():
+                continue
+            r = json.loads(f.read_text())
+            seed = int(p.name.rsplit("-s", 1)[1]) if p.name != spec.name else None
+            rows.append({"run": p.name, "cell": spec.name, "seed": seed, **spec.row,
+                         **{m: r.get(m) for m in exp.metrics}, **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
+                         "time_s": r.get("time_s"), "n_test": r.get("n_test")})
+        if not any(r["cell"] == spec.name for r in rows):
+            rows.append({"run": spec.name, "cell": spec.name, "seed": None, **spec.row,
+                         **{m: None for m in exp.metrics}, **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
+                         "time_s": None, "n_test": None})
+    labels = list(specs[0].row) if specs else []
+    return fold(rows, exp.metrics, labels)
+
+
+def _rel(target: Path, page: Path) -> str:
+    import os
+
+    return os.path.relpath(target, page.parent)
+
+
+def _embed(md_path: Path, page: Path) -> list[str]:
+    """Another command's markdown, headings demoted two levels and relative links re-rooted."""
+    text = md_path.read_text()
+    out = []
+    for line in text.splitlines():
+        if line.startswith("#"):
+            line = "##" + line
+        line = re.sub(r"\]\((?!https?:|/|#)([^)]+)\)", lambda m: f"]({_rel(md_path.parent / m.group(1), page)})",
+                      line)
+        out.append(line)
+    return out
+
+
+def _grid_table(entry: GridEntry, cells: list[Cell]) -> list[str]:
+    exp = get_experiment(entry.experiment)
+    labels = list(cells[0].row) if cells else []
+    hdr = [*labels, "seeds", *(f"{METRIC_NAMES[m]} {w}" for m in exp.metrics for w in ("ours", "paper"))]
+    lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
+    for c in cells:
+        vals = [str(c.row[k]) for k in labels] + [",".join(map(str, sorted(c.seeds))) or
+                                                   ("1" if any(s.values for s in c.stats.values()) else "—")]
+        for m in exp.metrics:
+            p = c.paper.get(m)
+            vals += [c.stats[m].text(bool(c.seeds)), "—" if p is None else f"{p:.1f}"]
+        lines.append("| " + " | ".join(vals) + " |")
+    return lines
+
+
+def build_page(recipe: PageRecipe, page: Path, repo: Path) -> str:
+    root = repo / recipe.grids_root
+    grids = {g.folder: grid_cells(root / g.folder, g) for g in recipe.grids}
+    by_name = {g: {c.name: c for c in cells} for g, cells in grids.items()}
+    verdicts = [(cl, *verdict(cl, by_name)) for cl in CLAIMS]
+    counts = {v: sum(1 for _, vv, _ in verdicts if vv == v) for v in {v for _, v, _ in verdicts}}
+    try:
+        recipe_name = recipe.path.resolve().relative_to(repo.resolve()).as_posix()
+    except ValueError:
+        recipe_name = recipe.path.as_posix()
+    lines = ["# Results", "", f"<!-- Built by `semba experiment report` from {recipe_name} and the run "
+             "folders it names; edit those, not this file. -->", ""]
+    if recipe.intro:
+        lines += [recipe.intro.strip(), ""]
+    lines += ["## Headline", "",
+              "Of the paper's " + f"{len(CLAIMS)} claims at the cpu preset: " + ", ".join(
+                  f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: kv[0])) + ".", "",
+              "## The paper's claims", "",
+              "A difference counts when it exceeds twice the larger standard deviation and two test images.", "",
+              "| claim | ours | paper | verdict | measured reason where we differ |", "|---|---|---|---|---|"]
+    for cl, v, shown in verdicts:
+        ours = "; ".join(f"{name} {s.text(s.n > 1)}" for name, s in shown) or "—"
+        reason = recipe.reasons.get(cl.key, "") if v not in ("holds", NOT_RUN) else ""
+        lines.append(f"| {cl.text} | {ours} | {cl.paper} | **{v}** | {reason} |")
+    lines += ["", "## The paper's tables", ""]
+    for g in recipe.grids:
+        exp = get_experiment(g.experiment)
+        cells = grids[g.folder]
+        lines += [f"### {exp.paper_ref}: {exp.title} ({g.synth} scenes)", ""]
+        if g.note:
+            lines += [g.note.strip(), ""]
+        lines += ["```", *g.commands(recipe.grids_root, recipe.clean_root), "```", ""]
+        if exp.figure == "mssa":
+            t = root / g.folder / "table.md"
+            lines += (_embed(t, page)[2:] if t.is_file() else ["Not run yet."]) + [""]
+            continue
+        n_test = sorted({c.n_test for c in cells if c.n_test})
+        hours = sum(c.time_s for c in cells) / 3600
+        done = sum(1 for c in cells if any(s.values for s in c.stats.values()))
+        if not done:
+            lines += ["Not run yet.", ""]
+            continue
+        lines += [f"{done} of {len(cells)} cells finished; attack runs {hours:.1f} machine hours (clean models "
+                  f"apart); one test image is {', '.join(f'{100 / n:.1f}' for n in n_test)} points. Mean +- "
+                  "standard deviation over the seeds listed.", "", *_grid_table(g, cells), ""]
+        for fig in sorted((root / g.folder / "figures").glob("*.png")):
+            lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
+    for s in recipe.sections:
+        f = repo / s["file"]
+        lines += [f"## {s['title']}", ""]
+        if s.get("intro"):
+            lines += [s["intro"].strip(), ""]
+        if s.get("command"):
+            lines += ["```", s["command"].strip(), "```", ""]
+        if f.suffix == ".json":
+            lines += _benchmarks(json.loads(f.read_text())) if s.get("kind") == "benchmarks" else [f.read_text()]
+        else:
+            lines += _embed(f, page) if f.is_file() else [f"Not run yet ({s['file']})."]
+        lines.append("")
+        for fig in s.get("figures", []):
+            if (repo / fig).is_file():
+                lines += [f"![{Path(fig).stem}]({_rel(repo / fig, page)})", ""]
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def _benchmarks(d: dict) -> list[str]:
+    rows = ["| benchmark | measured | published or target |", "|---|---|---|"]
+
+    def walk(prefix, v):
+        if isinstance(v, dict) and "best" in v:
+            rows.append(f"| {prefix} | {v['best']:.3g} (best), {v.get('median', v['best']):.3g} (median) | |")
+        elif isinstance(v, dict):
+            for k, x in v.items():
+                walk(f"{prefix} {k}".strip(), x)
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            rows.append(f"| {prefix} | {v:.4g} | |")
+
+    for k, v in d.items():
+        if k.startswith("bench_"):
+            walk(k[len("bench_"):], v)
+    pub = d.get("published", {})
+    tgt = d.get("targets", {})
+    rows += ["", "Published figures compared against: " + ", ".join(f"{k} {v}" for k, v in pub.items()) + "; targets: "
+             + ", ".join(f"{k} {v}" for k, v in tgt.items()) + "."]
+    return rows
+
+
+def write_page(recipe_path: str | Path, out: str | Path, repo: str | Path = ".", check: bool = False) -> tuple[str, bool]:
+    """Build the page; with check, compare it with `out` instead of writing. Returns (page, same)."""
+    repo, out = Path(repo), Path(out)
+    recipe = PageRecipe.load(recipe_path)
+    page = build_page(recipe, out, repo)
+    same = out.is_file() and out.read_text() == page
+    if not check:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(page)
+    return page, same
+
+
+__all__ = ["GridEntry", "PageRecipe", "build_page", "grid_cells", "write_page"]
