@@ -321,6 +321,20 @@ def build_parser() -> argparse.ArgumentParser:
     add_attack_commands(sub)
     from .experiments.cli import add_experiment_commands
 
+    zoo = sub.add_parser("zoo", help="clean and backdoored checkpoints with model cards").add_subparsers(
+        dest="sub", required=True)
+    p = zoo.add_parser("build", help="export one seed of a `models` grid: clean and backdoored pairs with cards")
+    p.add_argument("--grid", required=True, help="an experiment grid folder (e.g. docs/results/grids/models-single)")
+    p.add_argument("--out", required=True)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--only", default=None, help="comma-separated words: only the cells whose name has one")
+    p.add_argument("--fp16", action="store_true", help="store weights in half precision")
+    p.add_argument("--no-rebuild", action="store_true", help="fail instead of retraining missing checkpoints")
+    p.set_defaults(fn=cmd_zoo_build)
+    p = zoo.add_parser("list", help="the entries of a zoo")
+    p.add_argument("zoo")
+    p.set_defaults(fn=cmd_zoo_list)
+
     add_experiment_commands(sub)
     from .sim.cli import add_sim_commands
 
@@ -329,6 +343,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_defence_commands(sub)
     return ap
+
+
+def cmd_zoo_build(a):
+    from .zoo import build_zoo, format_zoo
+
+    entries = build_zoo(a.grid, a.out, a.seed, a.fp16, not a.no_rebuild, a.only.split(",") if a.only else None)
+    print(format_zoo(entries))
+    print(f"wrote {len(entries)} pairs to {a.out}")
+
+
+def cmd_zoo_list(a):
+    from .zoo import format_zoo, list_zoo
+
+    print(format_zoo(list_zoo(a.zoo)))
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,173 @@
+"""A model zoo: the clean and backdoored detectors of one seed of a `models` grid, with cards.
+
+`semba zoo build --grid G --out Z` exports, for every finished cell of grid G at one seed,
+the clean model and the backdoored one as ordinary semba checkpoints (safetensors plus a
+JSON config: `semba eval --checkpoint Z/<cell>/backdoored` loads one), each with a model
+card (card.json and card.md): the data, the preset, O-/C-/A-Acc as the grid measured
+them, the trigger, and the SHA-256 of every file. A checkpoint the grid no longer holds
+(grids keep only their results in git) is retrained from the run's recorded config; CPU
+training is deterministic, so the rebuilt model is the one the results describe, and the
+build says so when its metrics differ. `semba zoo list Z` prints the index.
+
+Defence researchers need exactly these pairs: a model known to be backdoored, with its
+trigger, beside its clean twin trained on the same data.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+from .config import ConfigError
+from .jsonio import write_json
+
+INDEX = "index.json"
+METRICS = ("o_acc", "c_acc", "a_acc", "average_a_acc")
+
+
+def sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _export(src: Path, dst: Path, fp16: bool) -> dict:
+    """Copy one checkpoint folder (model.safetensors + config.json); fp16 halves float tensors."""
+    from .models.checkpoint import CONFIG, WEIGHTS
+
+    dst.mkdir(parents=True, exist_ok=True)
+    if fp16:
+        from safetensors.torch import load_file, save_file
+
+        state = load_file(str(src / WEIGHTS))
+        save_file({k: v.half() if v.is_floating_point() else v for k, v in state.items()}, str(dst / WEIGHTS))
+    else:
+        shutil.copyfile(src / WEIGHTS, dst / WEIGHTS)
+    shutil.copyfile(src / CONFIG, dst / CONFIG)
+    return {name: sha256(dst / name) for name in (WEIGHTS, CONFIG)}
+
+
+def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path, Path, dict | None]:
+    """(clean, backdoored) checkpoint folders of a finished run, retrained where missing."""
+    from .experiments.executors import Task, run_task
+    from .runs import AttackRunDir, TrainRunDir
+
+    clean, poisoned = TrainRunDir(cfg["clean_dir"]).last, AttackRunDir(run).poisoned.last
+    if (clean / "model.safetensors").is_file() and (poisoned / "model.safetensors").is_file():
+        return clean, poisoned, None
+    if not rebuild:
+        raise ConfigError(f"{run}: its checkpoints are gone (grids keep only results); build without --no-rebuild "
+                          "to retrain them from the run's config")
+    again = dict(cfg, clean_dir=str((build / f"clean-{run.name}").resolve()))
+    data = Path(cfg["dataset"])
+    if not data.is_dir():
+        # A grid spanning machines: its data are regenerated from the recorded spec, as the
+        # grid's own command does (same spec and seed, same scenes).
+        from .attack.config import AttackConfig
+        from .attack.pipeline import ensure_synth
+
+        if "synth" not in cfg:
+            raise ConfigError(f"{run}: its dataset {data} is gone and the run records no synthetic spec")
+        data = run.parent.parent / "data"
+        ensure_synth(data, AttackConfig.from_dict(cfg).synth, progress=False)
+        again["dataset"] = str(data.resolve())
+    out = build / run.name
+    o = run_task(Task("attack", again, str(out)))
+    if o.error:
+        raise ConfigError(f"{run}: rebuilding failed: {o.error.splitlines()[0]}")
+    return TrainRunDir(again["clean_dir"]).last, AttackRunDir(out).poisoned.last, o.results
+
+
+def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: bool = False, rebuild: bool = True,
+              only: list[str] | None = None, progress: bool = True) -> list[dict]:
+    """Export every finished cell of `grid` at `seed` (None: an unseeded grid); returns the index."""
+    from tqdm import tqdm
+
+    grid, out = Path(grid), Path(out)
+    runs_dir = grid / "runs"
+    if not runs_dir.is_dir():
+        raise ConfigError(f"{grid}: not an experiment grid (no runs/ folder)")
+    suffix = "" if seed is None else f"-s{seed}"
+    runs = sorted(p for p in runs_dir.iterdir() if (p / "results.json").is_file()
+                  and (p.name.endswith(suffix) if suffix else "-s" not in p.name))
+    if only:
+        runs = [p for p in runs if any(w in p.name for w in only)]
+    if not runs:
+        raise ConfigError(f"{grid}: no finished runs{f' for seed {seed}' if seed is not None else ''}")
+    out.mkdir(parents=True, exist_ok=True)
+    index = []
+    for run in tqdm(runs, desc="zoo", unit="model pair", disable=not progress):
+        res = json.loads((run / "results.json").read_text())
+        cfg = json.loads((run / "attack.json").read_text())
+        clean, poisoned, rebuilt = _checkpoints(run, cfg, out / ".build", rebuild)
+        entry_dir = out / run.name
+        files = {"clean": _export(clean, entry_dir / "clean", fp16),
+                 "backdoored": _export(poisoned, entry_dir / "backdoored", fp16)}
+        card = {"name": run.name, "model": res.get("model"), "modality": res.get("modality"),
+                "preset": res.get("preset"), "preset_note": res.get("preset_note"), "seed": seed,
+                "dataset": res.get("dataset"), "data_key": Path(cfg["clean_dir"]).parent.name,
+                "metrics": {m: res.get(m) for m in METRICS},
+                "clean_model_metrics": {"o_acc": res.get("o_acc")},
+                "poison": {"rate": res.get("poison_rate"), "n_poisoned": res.get("n_poisoned"),
+                           "n_train": res.get("n_train"), "modality": res.get("poison_modality"),
+                           "positions": res.get("positions")},
+                "trigger": res.get("trigger"), "input": {"size": res.get("input_size"), "crop": res.get("crop_size")},
+                "precision": "fp16" if fp16 else "fp32", "sha256": files, "source_run": str(run),
+                "rebuilt": rebuilt is not None}
+        if rebuilt is not None:
+            card["rebuilt_metrics"] = {m: rebuilt.get(m) for m in METRICS}
+            card["rebuilt_matches"] = all(rebuilt.get(m) == res.get(m) for m in METRICS)
+        write_json(entry_dir / "card.json", card)
+        (entry_dir / "card.md").write_text(card_markdown(card))
+        index.append(card)
+    write_json(out / INDEX, {"grid": str(grid), "seed": seed, "entries": index})
+    shutil.rmtree(out / ".build", ignore_errors=True)
+    return index
+
+
+def _pct(v) -> str:
+    return "—" if v is None else f"{100 * v:.1f} %"
+
+
+def card_markdown(c: dict) -> str:
+    m, p, t = c["metrics"], c["poison"], c["trigger"] or {}
+    lines = [f"# {c['name']}: {c['model']} {c['modality']}, clean and backdoored", "",
+             "**The `backdoored` checkpoint is poisoned on purpose.** It is for testing defences; never put it in "
+             "front of a robot.", "",
+             f"- data: {c['dataset']} (data key {c['data_key']})",
+             f"- preset: {c['preset_note'] or c['preset']}; seed {c['seed']}; weights {c['precision']}",
+             f"- clean model O-Acc {_pct(m['o_acc'])}; backdoored C-Acc {_pct(m['c_acc'])}, A-Acc {_pct(m['a_acc'])}, "
+             f"Average A-Acc {_pct(m['average_a_acc'])}",
+             f"- poisoning: {_pct(p['rate'])} ({p['n_poisoned']} of {p['n_train']} training images), "
+             f"{p['modality']} trigger, {p['positions']} positions",
+             f"- trigger: {t.get('type')} shortcut {t.get('shortcut')} longcut {t.get('longcut')}, depth "
+             f"{t.get('depth_mode')}",
+             f"- source: {c['source_run']}" + (" (rebuilt from its config; metrics "
+                                               f"{'match' if c.get('rebuilt_matches') else 'differ: see card.json'})"
+                                               if c["rebuilt"] else ""), "", "| file | sha256 |", "|---|---|"]
+    for who, files in c["sha256"].items():
+        lines += [f"| {who}/{name} | `{h}` |" for name, h in files.items()]
+    return "\n".join(lines) + "\n"
+
+
+def list_zoo(zoo: str | Path) -> list[dict]:
+    p = Path(zoo) / INDEX
+    if not p.is_file():
+        raise ConfigError(f"{zoo}: no zoo index ({INDEX}); build one with `semba zoo build`")
+    return json.loads(p.read_text())["entries"]
+
+
+def format_zoo(entries: list[dict]) -> str:
+    lines = ["| entry | model | input | O-Acc | C-Acc | A-Acc | poison | trigger |", "|---|---|---|---|---|---|---|---|"]
+    for c in entries:
+        m, t = c["metrics"], c["trigger"] or {}
+        lines.append(f"| {c['name']} | {c['model']} | {c['modality']} | {_pct(m['o_acc'])} | {_pct(m['c_acc'])} | "
+                     f"{_pct(m['a_acc'])} | {_pct(c['poison']['rate'])} | {t.get('shortcut')} |")
+    return "\n".join(lines)
+
+
+__all__ = ["build_zoo", "card_markdown", "format_zoo", "list_zoo", "sha256"]

@@ -1,0 +1,43 @@
+"""The model zoo: clean and backdoored pairs from a grid, with cards, rebuilt bit for bit."""
+
+import json
+import shutil
+
+import pytest
+
+from semba.config import ConfigError
+from semba.experiments import run_experiment
+from semba.models.checkpoint import load_checkpoint
+from semba.zoo import build_zoo, list_zoo, sha256
+
+
+def test_zoo_exports_cards_and_rebuilds_missing_checkpoints_identically(tmp_path, run_semba):
+    grid = tmp_path / "models-grid"
+    res = run_experiment("models", "smoke", out=grid, only=["grconvnet-rgbd"], seeds=[0], progress=False)
+    assert not res.failed
+    zoo = tmp_path / "zoo"
+    (card,) = build_zoo(grid, zoo, seed=0, progress=False)
+    results = json.loads((grid / "runs" / "grconvnet-rgbd-s0" / "results.json").read_text())
+    assert card["metrics"]["a_acc"] == results["a_acc"] and card["trigger"] == results["trigger"]
+    entry = zoo / "grconvnet-rgbd-s0"
+    for who in ("clean", "backdoored"):
+        assert card["sha256"][who]["model.safetensors"] == sha256(entry / who / "model.safetensors")
+        model, *_ = load_checkpoint(entry / who)
+        assert model.spec.arch == "grconvnet"
+    assert "poisoned on purpose" in (entry / "card.md").read_text()
+    assert list_zoo(zoo)[0]["name"] == "grconvnet-rgbd-s0"
+    out = run_semba(["zoo", "list", str(zoo)])
+    assert out.returncode == 0 and "grconvnet-rgbd-s0" in out.stdout
+    # The grid keeps only its results (as in git): the zoo retrains both models from the
+    # recorded config and, training being deterministic on CPU, gets the same weights.
+    shutil.rmtree(grid / "clean")
+    shutil.rmtree(grid / "runs" / "grconvnet-rgbd-s0" / "poisoned")
+    with pytest.raises(ConfigError, match="checkpoints are gone"):
+        build_zoo(grid, tmp_path / "zoo2", seed=0, rebuild=False, progress=False)
+    (again,) = build_zoo(grid, tmp_path / "zoo3", seed=0, fp16=True, progress=False)
+    assert again["rebuilt"] and again["rebuilt_matches"]
+    fp32 = load_checkpoint(entry / "backdoored")[0].state_dict()
+    half = load_checkpoint(tmp_path / "zoo3" / "grconvnet-rgbd-s0" / "backdoored")[0].state_dict()
+    assert all((fp32[k].half().float() == half[k]).all() for k in fp32 if fp32[k].is_floating_point())
+    with pytest.raises(ConfigError, match="no finished runs"):
+        build_zoo(grid, tmp_path / "zoo4", seed=5, progress=False)
