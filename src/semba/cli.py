@@ -336,6 +336,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_zoo_list)
 
     add_experiment_commands(sub)
+    from .robot.cli import add_robot_commands
+
+    add_robot_commands(sub)
     from .sim.cli import add_sim_commands
 
     add_sim_commands(sub)
