@@ -268,3 +268,19 @@ def test_the_results_page_is_the_page_the_runs_give():
     repo = Path(__file__).resolve().parents[1]
     page, same = write_page(repo / "configs" / "results_page.yaml", repo / "docs" / "results.md", repo, check=True)
     assert same, "docs/results.md is stale: run `semba experiment report`"
+
+
+def test_identical_cells_of_two_tables_are_one_run(tmp_path):
+    grids, clean = tmp_path / "grids", tmp_path / "clean"
+    a = run_experiment("depth-values", "smoke", out=grids / "depth", only=["searched"], seeds=[0],
+                       clean_root=clean, share_root=grids, progress=False)
+    b = run_experiment("rgb-values", "smoke", out=grids / "rgb", only=["searched"], seeds=[0],
+                       clean_root=clean, share_root=grids, progress=False)
+    run = grids / "rgb" / "runs" / "searched-s0"
+    assert (run / "shared_from.txt").read_text().strip().endswith("depth/runs/searched-s0")
+    assert not (run / "poisoned" / "last").exists()  # nothing was trained for it
+    assert b.rows[0]["a_acc"] == a.rows[0]["a_acc"] and b.rows[0]["c_acc"] == a.rows[0]["c_acc"]
+    # A different cell is not taken for it.
+    c = run_experiment("rgb-values", "smoke", out=grids / "rgb", only=["black"], seeds=[0],
+                       clean_root=clean, share_root=grids, progress=False)
+    assert not (grids / "rgb" / "runs" / "black-s0" / "shared_from.txt").exists() and not c.failed

@@ -30,7 +30,7 @@ def cmd_run(a) -> None:
     r = run_experiment(a.name, a.preset, a.dataset, a.out, a.executor, a.jobs, a.synth, a.format, base,
                        progress=not a.quiet, ray_address=a.ray_address,
                        only=a.only.split(",") if a.only else None, clean_root=a.clean_root,
-                     seeds=_seeds(a.seeds))
+                     seeds=_seeds(a.seeds), share_root=a.share_root)
     print(r.table_path.read_text())
     print(f"table: {r.table_path}  csv: {r.out / 'table.csv'}")
     if r.failed:
@@ -82,6 +82,8 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--ray-address", default=None, help="an existing Ray cluster (default: start a local one)")
     p.add_argument("--only", default=None, help="comma-separated words: run only the cells whose name has one")
     p.add_argument("--clean-root", default=None, help="a folder of clean models shared between experiments")
+    p.add_argument("--share-root", default=None,
+                   help="a folder of other grids: a run identical to a finished one there takes its results")
     p.add_argument("--seeds", default=None,
                    help="comma-separated seeds: every cell once per seed, the table gives mean +- sd")
     p.add_argument("--quiet", action="store_true")

@@ -92,13 +92,16 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
                    executor: str = "local", jobs: int = 1, synth_mode: str = "clutter", fmt: str | None = None,
                    base: dict | None = None, progress: bool = True, ray_address: str | None = None,
                    only: list[str] | None = None, clean_root: str | Path | None = None,
-                   seeds: list[int] | None = None) -> ExperimentResult:
+                   seeds: list[int] | None = None, share_root: str | Path | None = None) -> ExperimentResult:
     """Run (or finish) experiment `name`; finished runs are read back, not rerun.
 
     only: run just the grid cells whose run name contains one of these words (the table
     lists those). clean_root: where clean models live (default EXP/clean);
     experiments on the same data and options can share it. seeds: run every cell once per
     seed; the table gives mean +- standard deviation. Seeds may be added to a finished grid.
+    share_root: a folder of other grids (with the same clean root); a run whose attack config
+    equals a finished run there (the searched rows of Tables V, VI and VII are one run) takes
+    that run's results instead of training again, and says so in shared_from.txt.
     """
     from tqdm import tqdm
 
@@ -142,6 +145,8 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     attack_tasks = [] if exp.figure == "clean" else [Task("attack", cfg, str(edir.run(spec.name).path))
                                                       for spec, cfg in planned]
     todo = [t for t in attack_tasks if not AttackRunDir(t.out).results.exists()]
+    if share_root is not None:
+        todo = [t for t in todo if not _take_shared(t, Path(share_root), out)]
     # A clean model is trained only while a run still needs it: a grid whose finished runs'
     # results were kept (they span sessions in the repo; checkpoints do not) resumes without it.
     needed = {t.config["clean_dir"] for t in todo} if exp.figure != "clean" else None
@@ -178,6 +183,35 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     res = ExperimentResult(name, out, rows, failed_names, time.perf_counter() - t0)
     _write_outputs(exp, res, ctx, base, planned)
     return res
+
+
+def _same_run(a: dict, b: dict) -> bool:
+    """Two attack configs that train the same model: equal but for where the data lie (the
+    clean model's folder, keyed by the data's hash, says they are the same data)."""
+    try:
+        x, y = AttackConfig.from_dict({**a, "dataset": "-"}), AttackConfig.from_dict({**b, "dataset": "-"})
+    except ConfigError:
+        return False
+    return x == y and a.get("clean_dir") == b.get("clean_dir")
+
+
+def _take_shared(task: Task, root: Path, own: Path) -> bool:
+    import shutil
+
+    for f in sorted(root.glob("*/runs/*/attack.json")):
+        run = f.parent
+        if own.resolve() in run.resolve().parents or not (run / "results.json").is_file():
+            continue
+        if _same_run(task.config, json.loads(f.read_text())):
+            dst = Path(task.out)
+            (dst / "poisoned").mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(f, dst / "attack.json")
+            for name in ("results.json", "poisoned/metrics.jsonl"):
+                if (run / name).is_file():
+                    shutil.copyfile(run / name, dst / name)
+            (dst / "shared_from.txt").write_text(f"{run}\n")
+            return True
+    return False
 
 
 def _clean_result(rd: TrainRunDir) -> dict | None:

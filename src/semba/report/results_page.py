@@ -38,7 +38,7 @@ class GridEntry:
 
     def commands(self, root: str, clean_root: str) -> list[str]:
         base = (f"semba experiment run {self.experiment} --synth {self.synth} --jobs 2 --clean-root {clean_root} "
-                f"--out {root}/{self.folder}")
+                f"--share-root {root} --out {root}/{self.folder}")
         out = [f"{base} --seeds {','.join(map(str, self.seeds))}" + (f" --only {self.only}" if self.only else "")]
         out += [f"{base} --seeds {','.join(map(str, m['seeds']))} --only {m['only']}" for m in self.more]
         return out
