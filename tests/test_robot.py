@@ -249,3 +249,104 @@ def test_a_sim_session_recorded_and_replayed_gives_the_same_grasps(tmp_path, tin
     r = run_semba(["robot", "bench", "--checkpoint", ck, "--camera", "folder", "--session", str(session),
                    "--out", str(tmp_path / "c")])
     assert r.returncode == 2 and "intrinsics.json" in r.stderr
+
+
+class StandInRealSense:
+    """A stand-in for pyrealsense2 at its method boundary: a pipeline that hands out one
+    colour frame and one z16 depth frame (with a hole), and records what was asked of it."""
+
+    class stream:
+        color, depth = "color", "depth"
+
+    class format:
+        rgb8, z16 = "rgb8", "z16"
+
+    def __init__(self):
+        self.calls = []
+        sr = self
+
+        class _Data:
+            def __init__(self, a):
+                self.a = a
+
+            def get_data(self):
+                return self.a
+
+        class _Frames:
+            def get_color_frame(self):
+                return _Data(np.full((480, 640, 3), 90, np.uint8))
+
+            def get_depth_frame(self):
+                d = np.full((480, 640), 650, np.uint16)
+                d[100:110, 200:210] = 0  # a hole stays a hole: no filter fills it
+                return _Data(d)
+
+        class _Intr:
+            fx, fy, ppx, ppy = 615.0, 616.0, 321.0, 238.0
+
+        class _Profile:
+            def get_device(self):
+                class D:
+                    def first_depth_sensor(self):
+                        class S:
+                            def get_depth_scale(self):
+                                return 0.001
+                        return S()
+                return D()
+
+            def get_stream(self, s):
+                class P:
+                    def as_video_stream_profile(self):
+                        class V:
+                            def get_intrinsics(self):
+                                return _Intr()
+                        return V()
+                return P()
+
+        class pipeline:
+            def start(self, conf):
+                sr.calls.append(("start", conf.streams))
+                return _Profile()
+
+            def wait_for_frames(self):
+                sr.calls.append(("wait",))
+                return _Frames()
+
+            def stop(self):
+                sr.calls.append(("stop",))
+
+        class config:
+            def __init__(self):
+                self.streams = []
+
+            def enable_stream(self, *a):
+                self.streams.append(a)
+
+            def enable_device(self, serial):
+                self.streams.append(("device", serial))
+
+        class align:
+            def __init__(self, to):
+                sr.calls.append(("align", to))
+
+            def process(self, frames):
+                return frames
+
+        self.pipeline, self.config, self.align = pipeline, config, align
+
+
+def test_realsense_backend_against_a_standin_at_the_sdk_method_boundary():
+    from semba.robot.camera import RealSenseCamera
+
+    rs = StandInRealSense()
+    cam = RealSenseCamera(RobotConfig(warmup_frames=4), rs=rs)
+    (_, streams), = [c for c in rs.calls if c[0] == "start"]
+    assert ("color", 640, 480, "rgb8", 30) in streams and ("depth", 640, 480, "z16", 30) in streams
+    assert ("align", "color") in rs.calls  # depth aligned to colour
+    assert sum(c == ("wait",) for c in rs.calls) == 4  # auto-exposure frames dropped
+    f = cam.frame(0)
+    assert np.allclose(f.K, [[615.0, 0, 321.0], [0, 616.0, 238.0], [0, 0, 1]])
+    assert f.depth.dtype == np.float32 and math.isclose(float(f.depth[0, 0]), 0.65, rel_tol=1e-6)
+    assert (f.depth[100:110, 200:210] == 0).all()
+    cam.close()
+    assert rs.calls[-1] == ("stop",)
