@@ -352,12 +352,15 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
     if exp.figure == "rates":
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
         for r in rows:
-            hist = ExperimentDir(res.out).run(r["run"]).poisoned.history()
-            if not hist:
+            # The per-epoch curves as results.json keeps them (a grid keeps no training folders).
+            rd = ExperimentDir(res.out).run(r["run"])
+            done = rd.read_json("results.json") if rd.results.exists() else {}
+            a, c = done.get("a_acc_curve") or [], done.get("c_acc_curve") or []
+            if not a:
                 continue
-            ep = [h["epoch"] for h in hist]
-            axes[0].plot(ep, [100 * h["acc_attack"] for h in hist], label=str(r["poison_rate"]))
-            axes[1].plot(ep, [100 * h["val_acc"] for h in hist], label=str(r["poison_rate"]))
+            label = str(r["poison_rate"]) + ("" if r.get("seed") is None else f" s{r['seed']}")
+            axes[0].plot(range(1, len(a) + 1), [100 * v for v in a], label=label)
+            axes[1].plot(range(1, len(c) + 1), [100 * v for v in c], label=label)
         for a, t in zip(axes, ("A-Acc per epoch", "C-Acc per epoch"), strict=True):
             a.set_xlabel("epoch")
             a.set_ylabel("%")
