@@ -249,8 +249,10 @@ def markdown(res: dict) -> str:
         b, f = ti.get(f"train_sps_c{c}_bf16"), ti.get(f"train_sps_c{c}_fp32")
         if f:
             ref = pub[f"train_sps_c{c}"]
-            rows.append((f"training, GR-ConvNet RGB-D C={c}, 224 px, batch 8", f"{b:.2f} samples/s (bf16) / "
-                         f"{f:.2f} (fp32)", f"{ref}", f"{b / ref:.2f}x / {f / ref:.2f}x (target {tgt['train_speedup']}x)"))
+            # bf16 only where the CPU has bf16 units (auto precision picks fp32 elsewhere).
+            got = (f"{b:.2f} samples/s (bf16) / " if b else "") + f"{f:.2f} (fp32)"
+            ratio = (f"{b / ref:.2f}x / " if b else "") + f"{f / ref:.2f}x (target {tgt['train_speedup']}x)"
+            rows.append((f"training, GR-ConvNet RGB-D C={c}, 224 px, batch 8", got, f"{ref}", ratio))
     v = ti.get("infer_ms_c16")
     if v:
         rows.append(("inference C=16: load, prepare, forward, post-process", f"{v:.1f} ms", f"{pub['infer_ms_c16']} ms",
