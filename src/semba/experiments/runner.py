@@ -172,12 +172,7 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
         if exp.figure == "clean":
             r = _clean_result(TrainRunDir(cfg["clean_dir"]))
             spec = replace(spec, row={**spec.row, "clean_dir": cfg["clean_dir"]})
-        rows.append({"run": spec.name, "cell": spec.cell, "seed": spec.seed, **spec.row,
-                     **{m: (None if r is None else r.get(m)) for m in exp.metrics},
-                     **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
-                     "time_s": None if r is None else r.get("time_s"),
-                     "n_test": None if r is None else r.get("n_test"),
-                     "clean_o_acc": None if r is None else r.get("o_acc")})
+        rows.append(table_row(spec, exp.metrics, r))
     failed_names = sorted({Path(o.task.out).name for o in failed} |
                           {s.name for s, c in planned if c["clean_dir"] in bad_clean})
     res = ExperimentResult(name, out, rows, failed_names, time.perf_counter() - t0)
@@ -212,6 +207,14 @@ def _take_shared(task: Task, root: Path, own: Path) -> bool:
             (dst / "shared_from.txt").write_text(f"{run}\n")
             return True
     return False
+
+
+def table_row(spec: RunSpec, metrics: tuple[str, ...], r: dict | None) -> dict:
+    """One run's row of a table: its labels, our metrics (None: not finished), the paper's."""
+    r = r or {}
+    return {"run": spec.name, "cell": spec.cell, "seed": spec.seed, **spec.row,
+            **{m: r.get(m) for m in metrics}, **{f"paper_{m}": spec.paper.get(m) for m in metrics},
+            "time_s": r.get("time_s"), "n_test": r.get("n_test"), "clean_o_acc": r.get("o_acc")}
 
 
 def _clean_result(rd: TrainRunDir) -> dict | None:

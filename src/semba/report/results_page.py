@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import yaml
@@ -24,6 +24,7 @@ from ..config import PAPER_RATES, ConfigError
 from ..experiments.aggregate import Cell, fold
 from ..experiments.catalog import METRIC_NAMES, Context, get_experiment
 from ..experiments.claims import CLAIMS, NOT_RUN, verdict
+from ..experiments.runner import table_row
 
 
 @dataclass
@@ -79,24 +80,19 @@ def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
     specs = exp.expand(Context(kind, PAPER_RATES.get(kind, 0.05)))
     rows = []
     runs = folder / "runs"
+    names = sorted(p.name for p in runs.iterdir()) if runs.is_dir() else []
     for spec in specs:
-        found = []
-        if runs.is_dir():
-            found = [p for p in runs.iterdir() if p.name == spec.name or re.fullmatch(
-                re.escape(spec.name) + r"-s\d+", p.name)]
-        for p in sorted(found):
-            f = p / "results.json"
-            if not f.is_file():
+        done = 0
+        for n in names:
+            if n != spec.name and not re.fullmatch(re.escape(spec.name) + r"-s\d+", n):
                 continue
-            r = json.loads(f.read_text())
-            seed = int(p.name.rsplit("-s", 1)[1]) if p.name != spec.name else None
-            rows.append({"run": p.name, "cell": spec.name, "seed": seed, **spec.row,
-                         **{m: r.get(m) for m in exp.metrics}, **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
-                         "time_s": r.get("time_s"), "n_test": r.get("n_test")})
-        if not any(r["cell"] == spec.name for r in rows):
-            rows.append({"run": spec.name, "cell": spec.name, "seed": None, **spec.row,
-                         **{m: None for m in exp.metrics}, **{f"paper_{m}": spec.paper.get(m) for m in exp.metrics},
-                         "time_s": None, "n_test": None})
+            f = runs / n / "results.json"
+            if f.is_file():
+                seed = None if n == spec.name else int(n.rsplit("-s", 1)[1])
+                rows.append(table_row(replace(spec, name=n, seed=seed), exp.metrics, json.loads(f.read_text())))
+                done += 1
+        if not done:
+            rows.append(table_row(spec, exp.metrics, None))  # the cell, not run yet
     labels = list(specs[0].row) if specs else []
     return fold(rows, exp.metrics, labels)
 
@@ -189,37 +185,12 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path) -> str:
             lines += [s["intro"].strip(), ""]
         if s.get("command"):
             lines += ["```", s["command"].strip(), "```", ""]
-        if f.suffix == ".json":
-            lines += _benchmarks(json.loads(f.read_text())) if s.get("kind") == "benchmarks" else [f.read_text()]
-        else:
-            lines += _embed(f, page) if f.is_file() else [f"Not run yet ({s['file']})."]
+        lines += _embed(f, page) if f.is_file() else [f"Not run yet ({s['file']})."]
         lines.append("")
         for fig in s.get("figures", []):
             if (repo / fig).is_file():
                 lines += [f"![{Path(fig).stem}]({_rel(repo / fig, page)})", ""]
     return "\n".join(lines).rstrip("\n") + "\n"
-
-
-def _benchmarks(d: dict) -> list[str]:
-    rows = ["| benchmark | measured | published or target |", "|---|---|---|"]
-
-    def walk(prefix, v):
-        if isinstance(v, dict) and "best" in v:
-            rows.append(f"| {prefix} | {v['best']:.3g} (best), {v.get('median', v['best']):.3g} (median) | |")
-        elif isinstance(v, dict):
-            for k, x in v.items():
-                walk(f"{prefix} {k}".strip(), x)
-        elif isinstance(v, (int, float)) and not isinstance(v, bool):
-            rows.append(f"| {prefix} | {v:.4g} | |")
-
-    for k, v in d.items():
-        if k.startswith("bench_"):
-            walk(k[len("bench_"):], v)
-    pub = d.get("published", {})
-    tgt = d.get("targets", {})
-    rows += ["", "Published figures compared against: " + ", ".join(f"{k} {v}" for k, v in pub.items()) + "; targets: "
-             + ", ".join(f"{k} {v}" for k, v in tgt.items()) + "."]
-    return rows
 
 
 def write_page(recipe_path: str | Path, out: str | Path, repo: str | Path = ".", check: bool = False) -> tuple[str, bool]:

@@ -120,9 +120,10 @@ class Operator:
 
 
 def _near_mask(mask: np.ndarray, label: int, u: float, v: float, r: int = 2) -> bool:
+    from ..sim.bench import _near
+
     H, W = mask.shape
-    iu, iv = int(np.clip(round(u), 0, W - 1)), int(np.clip(round(v), 0, H - 1))
-    return bool((mask[max(0, iv - r):iv + r + 1, max(0, iu - r):iu + r + 1] == label).any())
+    return _near(mask, label, int(np.clip(round(u), 0, W - 1)), int(np.clip(round(v), 0, H - 1)), r)
 
 
 def _same_grasp(a, b) -> bool:
@@ -190,9 +191,10 @@ class RobotBench:
 
     def trial(self, k: int, out: Path) -> tuple[dict, Frame]:
         frame = self.camera.frame(k)
-        rec: dict = {"trial": k, "frame": frame.id, "refused": False, **{f"scene_{kk}": v for kk, v in
-                                                                         frame.record.items() if kk in ("scene",
-                                                                                                        "trial")}}
+        rec: dict = {"trial": k, "frame": frame.id, "refused": False}
+        for key in ("scene", "trial"):  # where the frame came from (the simulator, a recorded session)
+            if key in frame.record:
+                rec[f"scene_{key}"] = frame.record[key]
         sample = Sample(frame.id, frame.rgb, frame.depth, [])
         if self.gate is not None and self.gate.check_input(self.predictor, sample, self.gate_data)["refuse"]:
             return {**rec, "refused": True, "d": False, "g": False, "ad": False, "ag": False}, frame
@@ -268,10 +270,6 @@ class RobotBench:
         done = [r for r in rd.history("trials.jsonl", key="trial") if r["trial"] < n]
         have = {r["trial"] for r in done}
         rec_dir = Path(c.record) if c.record else None
-        if rec_dir is not None:
-            K = np.asarray(self.camera.frame(0).K) if not have else None
-            if K is not None:
-                write_session_intrinsics(rec_dir, K, *self.robot_cfg.camera_size, T_rc=self.T_rc.tolist())
         t0 = time.perf_counter()
         bar = tqdm(total=n, initial=len(have), desc=f"robot bench {c.camera}/{c.arm}", unit="trial",
                    disable=not progress)
@@ -282,6 +280,9 @@ class RobotBench:
                     continue
                 rec, frame = self.trial(k, out)
                 if rec_dir is not None:
+                    if not (rec_dir / "intrinsics.json").is_file():
+                        H, W = frame.depth.shape
+                        write_session_intrinsics(rec_dir, frame.K, W, H, T_rc=self.T_rc.tolist())
                     write_frame(rec_dir, k, frame, {**frame.record, **{kk: rec.get(kk) for kk in (
                         "grasp_px", "d", "g", "ad", "ag")}})
                 f.write(json.dumps(rec) + "\n")

@@ -22,7 +22,7 @@ class SimRig:
     def __init__(self, cfg: BenchConfig):
         self.cfg = cfg
         self.bench = Bench(cfg)
-        self.world = World(self.bench.sim).__enter__()
+        self.world = World(self.bench.sim)
         self.marked: set[int] = set()
         cam = self.bench.sim.camera
         self.model = CameraModel(np.asarray(cam.K, dtype=float), cam.T_rc(self.bench.sim.table_z))
@@ -42,7 +42,7 @@ class SimRig:
                      {"scene": scene, "trial": t, "trigger": c.trigger, "scenario": c.scenario})
 
     def close(self) -> None:
-        self.world.__exit__(None, None, None)
+        self.world.close()
 
 
 class SimCameraSource(Camera):
@@ -113,9 +113,7 @@ def render_board_views(T_base_board: list, preset: str = "paper", spec=None, px_
             bid = c.createMultiBody(baseMass=0, baseVisualShapeIndex=vis, basePosition=list(T[:3, 3]),
                                     baseOrientation=list(Rotation.from_matrix(T[:3, :3]).as_quat()))
             c.changeVisualShape(bid, -1, textureUniqueId=tex)
-            _, _, rgba, _, _ = c.getCameraImage(cam.width, cam.height, w._view, w._proj,
-                                                renderer=w.p.ER_TINY_RENDERER)
-            images.append(np.asarray(rgba, np.uint8).reshape(cam.height, cam.width, 4)[..., :3].copy())
+            images.append(w.snapshot())
             c.removeBody(bid)
     return images, np.asarray(cam.K, dtype=float), cam.T_rc(cfg.table_z)
 

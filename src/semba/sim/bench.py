@@ -227,10 +227,7 @@ def _strip(world, obs, pred, g, res, rec, path: Path, post_cfg) -> None:
     from ..grasp.postprocess import filter_maps
     from ..report.draw import draw_grasps, plt, save_figure
 
-    cam = world.cfg.camera
-    _, _, rgba, _, _ = world.c.getCameraImage(cam.width, cam.height, world._view, world._proj,
-                                              renderer=world.p.ER_TINY_RENDERER)
-    after = np.asarray(rgba, dtype=np.uint8).reshape(cam.height, cam.width, 4)[..., :3]
+    after = world.snapshot()
     q = filter_maps(*pred.maps, post_cfg)[0]
     fig, ax = plt.subplots(1, 4, figsize=(14, 3.4))
     ax[0].imshow(obs.rgb)

@@ -182,6 +182,13 @@ class World:
         self.c.restoreState(state)
 
     # -- sensing -------------------------------------------------------------------------------
+    def snapshot(self) -> np.ndarray:
+        """The camera's RGB view of the scene as it stands (gripper included, no sensor model)."""
+        cam = self.cfg.camera
+        _, _, rgba, _, _ = self.c.getCameraImage(cam.width, cam.height, self._view, self._proj,
+                                                 renderer=self.p.ER_TINY_RENDERER)
+        return np.asarray(rgba, dtype=np.uint8).reshape(cam.height, cam.width, 4)[..., :3].copy()
+
     def render(self, rng: np.random.Generator | None = None) -> Observation:
         cam = self.cfg.camera
         self._set_gripper(*self.park, 0.0, self.cfg.gripper.stroke_m, reset=True)  # out of view
