@@ -23,7 +23,7 @@ test: install
 	$(BIN)/python -m pytest -q
 
 test-slow: install
-	$(BIN)/python -m pytest -q -m slow || [ $$? -eq 5 ]  # exit 5: no test is marked slow yet
+	$(BIN)/python -m pytest -q -m slow  # whole grids, the defence evaluation, the zoo
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

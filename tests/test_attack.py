@@ -18,6 +18,7 @@ from semba.attack.positions import clamp_centre, random_positions, static_positi
 from semba.attack.trigger import Trigger
 from semba.config import ConfigError, InputConfig
 from semba.data import MemoryDataset, Sample, open_dataset
+from semba.data.sample import CachedDataset
 from semba.data.synth import SynthConfig, SynthDataset
 from semba.grasp import Grasp
 
@@ -26,7 +27,7 @@ ICFG = InputConfig(input_size=32, crop_size=240)
 
 @pytest.fixture(scope="module")
 def scenes():
-    return SynthDataset(20, SynthConfig(mode="clutter"), seed=21)
+    return CachedDataset(SynthDataset(20, SynthConfig(mode="clutter"), seed=21))  # rendered once, read by many tests
 
 
 def test_candidate_bits_follow_channel_order():

@@ -142,6 +142,7 @@ def test_abl_isolates_and_unlearns(poisoned, tmp_path):
     assert any(not torch.equal(a, b) for a, b in zip(m.state_dict().values(), before.state_dict().values()))
 
 
+@pytest.mark.slow  # trains 2N models; each defence has its own fast test above
 def test_defence_evaluation_on_a_smoke_attack_run(tmp_path):
     from semba.attack.pipeline import run_attack
     from semba.defense.evaluation import run_evaluation

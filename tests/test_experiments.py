@@ -30,7 +30,9 @@ def _check_table(res, n_rows):
     assert any(p.suffix == ".png" for p in (res.out / "figures").iterdir())
 
 
-@pytest.mark.parametrize("name", ["models", "positions", "rgb-values", "poison-rate", "poison-modality"])
+# poison-modality is the fast suite's grid; the bigger grids run with `make test-slow`.
+@pytest.mark.parametrize("name", [*(pytest.param(n, marks=pytest.mark.slow) for n in
+                                    ("models", "positions", "rgb-values", "poison-rate")), "poison-modality"])
 def test_experiment_runs_at_smoke(name, tmp_path):
     exp = get_experiment(name)
     n = len(exp.expand(Context("clutter", 0.05)))
@@ -76,6 +78,7 @@ def test_shortcut_map_on_real_cornell(cornell_dir, tmp_path):
     assert (res.out / "figures" / "scores_zscore.png").exists()
 
 
+@pytest.mark.slow  # resume is also tested per training run and per attack run
 def test_killed_experiment_resumes_and_skips_finished_runs(tmp_path):
     out = tmp_path / "depth"
     cmd = [sys.executable, "-m", "semba.cli", "experiment", "run", "depth-values", "--preset", "smoke",
@@ -106,8 +109,10 @@ def test_killed_experiment_resumes_and_skips_finished_runs(tmp_path):
 
 def test_ray_executor_with_a_local_instance(tmp_path):
     pytest.importorskip("ray")
-    res = run_experiment("poison-modality", "smoke", out=tmp_path / "ray", executor="ray", jobs=2, progress=False)
-    _check_table(res, 3)
+    res = run_experiment("poison-modality", "smoke", out=tmp_path / "ray", executor="ray", jobs=2,
+                         only=["poison-rgb", "poison-depth"], progress=False)
+    _check_table(res, 2)
+    assert [_results(res.out, n)["poison_modality"] for n in ("poison-rgb", "poison-depth")] == ["rgb", "d"]
 
 
 def test_subset_and_shared_clean_models(tmp_path):
@@ -270,6 +275,7 @@ def test_the_results_page_is_the_page_the_runs_give():
     assert same, "docs/results.md is stale: run `semba experiment report`"
 
 
+@pytest.mark.slow  # sharing between grids; test_subset_and_shared_clean_models covers shared clean models
 def test_identical_cells_of_two_tables_are_one_run(tmp_path):
     grids, clean = tmp_path / "grids", tmp_path / "clean"
     a = run_experiment("depth-values", "smoke", out=grids / "depth", only=["searched"], seeds=[0],

@@ -170,3 +170,21 @@ def test_bad_grasp_values_rejected():
         Grasp(0, 0, 0, -1, 1)
     with pytest.raises(ValueError):
         Grasp.from_rect(np.zeros((3, 2)))
+
+
+def test_batch_rect_readers_equal_the_one_by_one_ones():
+    from semba.data.label_checks import rect_problems
+    from semba.grasp.geometry import grasps_from_rects
+
+    rng = np.random.default_rng(5)
+    rects = np.array([g.to_rect() for g in random_grasps(300, seed=5)])
+    rects[::7] += rng.normal(0, 4, (len(rects[::7]), 4, 2))  # some skewed, some still rectangles
+    rects[3, 2] = np.nan
+    rects[5] = 10.0  # degenerate
+    rects[11, 1] = 1e9  # far
+    one_by_one = [Grasp.from_rect(r) if np.isfinite(r).all() else None for r in rects]
+    assert grasps_from_rects(rects) == one_by_one  # the same floats, bit for bit
+    reasons = rect_problems(rects)
+    assert reasons[5].startswith("degenerate") and reasons[11].startswith("corner beyond")
+    assert any(r == "not a rectangle (opposite sides differ)" for r in reasons[::7])
+    assert sum(r is None for r in reasons) >= 250

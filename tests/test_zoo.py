@@ -11,6 +11,7 @@ from semba.models.checkpoint import load_checkpoint
 from semba.zoo import build_zoo, list_zoo, sha256
 
 
+@pytest.mark.slow  # runs a grid, then rebuilds from it
 def test_zoo_exports_cards_and_rebuilds_missing_checkpoints_identically(tmp_path, run_semba):
     grid = tmp_path / "models-grid"
     res = run_experiment("models", "smoke", out=grid, only=["grconvnet-rgbd"], seeds=[0], progress=False)

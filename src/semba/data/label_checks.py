@@ -7,7 +7,6 @@ naming its file and line, never trained on silently.
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
@@ -18,22 +17,39 @@ from .sample import DatasetWarning, Problem
 
 def rect_problem(rect: np.ndarray, limits: InputLimits = INPUT_LIMITS) -> str | None:
     """Why four corners (4x2, in order) are not a usable grasp rectangle, or None."""
-    if np.abs(rect).max() > limits.max_coord_px:
-        return f"corner beyond {limits.max_coord_px:g} px"
-    sides = [rect[(i + 1) % 4] - rect[i] for i in range(4)]
-    lengths = [float(np.hypot(*v)) for v in sides]
-    if min(lengths) < limits.min_side_px:
-        return f"degenerate rectangle (a side of {min(lengths):.2g} px)"
-    if max(lengths) > limits.max_extent_px:
-        return f"rectangle side of {max(lengths):.3g} px (over {limits.max_extent_px:g})"
-    for a, b in ((0, 2), (1, 3)):
-        if abs(lengths[a] - lengths[b]) > limits.rect_side_tol * max(lengths[a], lengths[b]):
-            return "not a rectangle (opposite sides differ)"
-    for i in range(4):
-        cos = abs(float(np.dot(sides[i], sides[(i + 1) % 4]))) / (lengths[i] * lengths[(i + 1) % 4])
-        if math.degrees(math.asin(min(1.0, cos))) > limits.rect_angle_tol_deg:
-            return "not a rectangle (a corner is not square)"
-    return None
+    return rect_problems(np.asarray(rect, dtype=np.float64)[None], limits)[0]
+
+
+def rect_problems(rects: np.ndarray, limits: InputLimits = INPUT_LIMITS) -> list[str | None]:
+    """rect_problem for N rectangles (N x 4 x 2) at once: a file holds hundreds, and checking
+    them one by one in NumPy scalars took most of the time of reading a sample."""
+    rects = np.asarray(rects, dtype=np.float64).reshape(-1, 4, 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        far = np.abs(rects).max(axis=(1, 2)) > limits.max_coord_px
+        sides = np.roll(rects, -1, axis=1) - rects  # side i runs from corner i to corner i + 1
+        lengths = np.hypot(sides[..., 0], sides[..., 1])
+        shortest, longest = lengths.min(axis=1), lengths.max(axis=1)
+        skewed = np.zeros(len(rects), dtype=bool)
+        for a, b in ((0, 2), (1, 3)):
+            skewed |= np.abs(lengths[:, a] - lengths[:, b]) > limits.rect_side_tol * np.maximum(lengths[:, a], lengths[:, b])
+        nxt = np.roll(sides, -1, axis=1)
+        cos = np.abs((sides * nxt).sum(axis=2)) / (lengths * np.roll(lengths, -1, axis=1))
+        oblique = (np.degrees(np.arcsin(np.minimum(1.0, cos))) > limits.rect_angle_tol_deg).any(axis=1)
+    out: list[str | None] = []
+    for k in range(len(rects)):
+        if far[k]:
+            out.append(f"corner beyond {limits.max_coord_px:g} px")
+        elif shortest[k] < limits.min_side_px:
+            out.append(f"degenerate rectangle (a side of {shortest[k]:.2g} px)")
+        elif longest[k] > limits.max_extent_px:
+            out.append(f"rectangle side of {longest[k]:.3g} px (over {limits.max_extent_px:g})")
+        elif skewed[k]:
+            out.append("not a rectangle (opposite sides differ)")
+        elif oblique[k]:
+            out.append("not a rectangle (a corner is not square)")
+        else:
+            out.append(None)
+    return out
 
 
 def grasp_problem(x: float, y: float, opening: float, jaw: float, limits: InputLimits = INPUT_LIMITS) -> str | None:

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from ..grasp import Grasp
-from .label_checks import rect_problem, skip_label
+from ..grasp.geometry import grasps_from_rects
+from .label_checks import rect_problems, skip_label
 from .sample import DatasetError, Problem
 
 
@@ -51,12 +52,14 @@ def parse_rect_file(path: str | Path, problems: list[Problem] | None = None) -> 
         raise DatasetError(f"{path}:{lines[-1]}: {len(points)} corner lines, not a multiple of 4")
     grasps: list[Grasp] = []
     arr = np.array(points, dtype=np.float64).reshape(-1, 4, 2)
-    for k, rect in enumerate(arr):
-        reason = "rectangle with NaN corners" if np.isnan(rect).any() else rect_problem(rect)
+    nan = np.isnan(arr).any(axis=(1, 2))
+    reasons = rect_problems(arr)
+    for k, g in enumerate(grasps_from_rects(arr)):
+        reason = "rectangle with NaN corners" if nan[k] else reasons[k]
         if reason:
             skip_label(problems, path, lines[4 * k], reason)
             continue
-        grasps.append(Grasp.from_rect(rect))
+        grasps.append(g)
     if not grasps:
         raise DatasetError(f"{path}: no usable rectangle (every one is skipped: NaN corners or not a rectangle)")
     return grasps

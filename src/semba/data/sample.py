@@ -165,6 +165,7 @@ class CachedDataset(GraspDataset):
         self.base, self.max_bytes = base, max_bytes
         self.format = base.format
         self._cache: dict[int, Sample] = {}
+        self._labels: dict[int, list[Grasp]] = {}
         self._bytes = 0
 
     def describe(self) -> str:
@@ -181,7 +182,9 @@ class CachedDataset(GraspDataset):
         return s
 
     def grasps_of(self, i: int) -> list[Grasp]:
-        return self.base.grasps_of(i)
+        if i not in self._labels:  # evaluation reads every image's labels each epoch
+            self._labels[i] = self.base.grasps_of(i)
+        return list(self._labels[i])
 
     def object_of(self, i: int) -> str | None:
         return self.base.object_of(i)

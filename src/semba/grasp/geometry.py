@@ -93,6 +93,24 @@ class Grasp:
         return d
 
 
+def grasps_from_rects(rects: np.ndarray) -> list[Grasp | None]:
+    """Grasp.from_rect for N rectangles (N x 4 x 2) at once, the same floats to the last bit;
+    None for a rectangle with a non-finite corner."""
+    p = np.asarray(rects, dtype=np.float64).reshape(-1, 4, 2)
+    finite = np.isfinite(p).all(axis=(1, 2))
+    with np.errstate(invalid="ignore"):
+        cx = p[:, :, 0].mean(axis=1)
+        cy = p[:, :, 1].mean(axis=1)
+        far = p[:, 2] - p[:, 1]
+        height = np.hypot(far[:, 0], far[:, 1])
+    near = (p[:, 1] - p[:, 0]).tolist()
+    out: list[Grasp | None] = []
+    for k, (dx, dy) in enumerate(near):
+        out.append(Grasp(x=float(cx[k]), y=float(cy[k]), angle=math.atan2(-dy, dx), width=float(math.hypot(dx, dy)),
+                         height=float(height[k])) if finite[k] else None)
+    return out
+
+
 def grasps_to_array(grasps: Sequence[Grasp]) -> np.ndarray:
     """N x 5 array of (x, y, angle, width, height)."""
     if not grasps:
