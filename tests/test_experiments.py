@@ -290,3 +290,15 @@ def test_identical_cells_of_two_tables_are_one_run(tmp_path):
     c = run_experiment("rgb-values", "smoke", out=grids / "rgb", only=["black"], seeds=[0],
                        clean_root=clean, share_root=grids, progress=False)
     assert not (grids / "rgb" / "runs" / "black-s0" / "shared_from.txt").exists() and not c.failed
+
+
+def test_a_run_resumed_across_sessions_counts_all_its_training():
+    from semba.experiments.catalog import RunSpec
+    from semba.experiments.runner import table_row
+
+    spec = RunSpec("static-s0", {}, {"positions": "static"}, seed=0)
+    # Resumed at epoch 20 of 30: the last invocation took 900 s, the training's epochs 2300 s.
+    assert table_row(spec, ("a_acc",), {"a_acc": 0.2, "time_s": 900.0, "train_time_s": 2300.0})["time_s"] == 2300.0
+    assert table_row(spec, ("a_acc",), {"a_acc": 0.2, "time_s": 950.0, "train_time_s": 800.0})["time_s"] == 950.0
+    assert table_row(spec, ("a_acc",), {"a_acc": 0.2, "time_s": 950.0})["time_s"] == 950.0  # older results
+    assert table_row(spec, ("a_acc",), None)["time_s"] is None

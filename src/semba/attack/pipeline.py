@@ -237,6 +237,8 @@ class AttackRun:
             "n_train": len(s["train"]),
             "n_val": len(s["val"]),
             "n_test": len(test_idx),
+            # every epoch of the poisoned training, across invocations (time_s counts only the last one)
+            "train_time_s": sum(h.get("epoch_time_s", h["train_time_s"]) for h in hist),
             "test_labels": "dense" if test_idx and ds[test_idx[0]].dense is not None else "annotated",
             "model": t.model,
             "modality": t.modality,

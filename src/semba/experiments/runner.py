@@ -214,7 +214,14 @@ def table_row(spec: RunSpec, metrics: tuple[str, ...], r: dict | None) -> dict:
     r = r or {}
     return {"run": spec.name, "cell": spec.cell, "seed": spec.seed, **spec.row,
             **{m: r.get(m) for m in metrics}, **{f"paper_{m}": spec.paper.get(m) for m in metrics},
-            "time_s": r.get("time_s"), "n_test": r.get("n_test"), "clean_o_acc": r.get("o_acc")}
+            "time_s": _run_time(r), "n_test": r.get("n_test"), "clean_o_acc": r.get("o_acc")}
+
+
+def _run_time(r: dict) -> float | None:
+    """An attack run's machine time: its last invocation, or its poisoned training's epochs over
+    every invocation where that is longer (a run resumed across sessions)."""
+    ts = [t for t in (r.get("time_s"), r.get("train_time_s")) if t is not None]
+    return max(ts) if ts else None
 
 
 def _clean_result(rd: TrainRunDir) -> dict | None:
