@@ -213,7 +213,7 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     mean = sum(vals) / 3
     sd = (sum((v - mean) ** 2 for v in vals) / 2) ** 0.5
     assert "| max | 0,1,2 |" in page and f"{mean:.1f} +- {sd:.1f}" in page
-    assert "| min | — |" in page and "1 of 3 cells finished" in page
+    assert "| min | — |" in page and "3 runs finished, in 1 of 3 cells" in page
     assert f"--out {grids}/depth-values-single --seeds 0,1,2" in page
     assert write_page(recipe, tmp_path / "results.md", tmp_path, check=True)[1]
     with pytest.raises(ConfigError, match="--seeds"):

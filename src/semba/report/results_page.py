@@ -173,7 +173,8 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path) -> str:
         if not done:
             lines += ["Not run yet.", ""]
             continue
-        lines += [f"{done} of {len(cells)} cells finished; attack runs {hours:.1f} machine hours (clean models "
+        runs = sum(max(len(c.seeds), 1) for c in cells if any(s.values for s in c.stats.values()))
+        lines += [f"{runs} runs finished, in {done} of {len(cells)} cells; attack runs {hours:.1f} machine hours (clean models "
                   f"apart); one test image is {', '.join(f'{100 / n:.1f}' for n in n_test)} points. Mean +- "
                   "standard deviation over the seeds listed.", "", *_grid_table(g, cells), ""]
         for fig in sorted((root / g.folder / "figures").glob("*.png")):
