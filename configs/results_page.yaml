@@ -9,7 +9,9 @@ intro: |
   Every number here was measured with the committed code on the development machine:
   2 CPU cores, 24 GiB, no GPU, Python 3.11, torch 2.13.0 CPU build, at the `cpu` preset
   (docs/conventions.md; GR-ConvNet RGB-D reaches 100 % O-Acc on held-out single-object
-  scenes in 6 minutes). The `paper` preset has not been run. Synthetic scenes stand in
+  scenes in 6 minutes on the faster of the two machine kinds this project has run on, and
+  in 32-36 minutes with two trainings sharing the 2 cores of the slower kind, a 2.0 GHz
+  Xeon without AMX, where the grids ran). The `paper` preset has not been run. Synthetic scenes stand in
   for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
