@@ -52,10 +52,9 @@ def parse_rect_file(path: str | Path, problems: list[Problem] | None = None) -> 
         raise DatasetError(f"{path}:{lines[-1]}: {len(points)} corner lines, not a multiple of 4")
     grasps: list[Grasp] = []
     arr = np.array(points, dtype=np.float64).reshape(-1, 4, 2)
-    nan = np.isnan(arr).any(axis=(1, 2))
     reasons = rect_problems(arr)
-    for k, g in enumerate(grasps_from_rects(arr)):
-        reason = "rectangle with NaN corners" if nan[k] else reasons[k]
+    for k, g in enumerate(grasps_from_rects(arr)):  # None: a NaN corner (infinite ones were refused above)
+        reason = "rectangle with NaN corners" if g is None else reasons[k]
         if reason:
             skip_label(problems, path, lines[4 * k], reason)
             continue
