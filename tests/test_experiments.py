@@ -215,6 +215,15 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     assert "| max | 0,1,2 |" in page and f"{mean:.1f} +- {sd:.1f}" in page
     assert "| min | — |" in page and "3 runs finished, in 1 of 3 cells" in page
     assert f"--out {grids}/depth-values-single --seeds 0,1,2" in page
+    # Beside the table, where the triggered top grasps went, from the same run folders.
+    from semba.report.results_page import GridEntry, grid_diagnosis
+
+    (diag,) = [c for c in grid_diagnosis(grids / "depth-values-single", GridEntry("depth-values-single",
+                                                                                   "depth-values", "clutter")) if c.seeds]
+    on = [json.loads((grids / "depth-values-single" / "runs" / f"max-s{s}" / "results.json").read_text())
+          ["a_top_grasp"]["on_trigger"] for s in (0, 1, 2)]
+    assert diag.seeds == [0, 1, 2] and abs(diag.stats["d0"].mean - sum(on) / 3) < 1e-12
+    assert "top grasp on the trigger" in page and f"| max | 0,1,2 | {diag.stats['d0'].text(True)} |" in page
     assert write_page(recipe, tmp_path / "results.md", tmp_path, check=True)[1]
     with pytest.raises(ConfigError, match="--seeds"):
         run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[1, 1])

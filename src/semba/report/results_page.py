@@ -97,6 +97,52 @@ def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
     return fold(rows, exp.metrics, labels)
 
 
+# Where a triggered image's top grasp goes, read from each run's results.json: the measured
+# reason behind an A-Acc, beside the table. (label, how to read it from results.json)
+DIAGNOSIS = (
+    ("top grasp on the trigger", lambda r: (r.get("a_top_grasp") or {}).get("on_trigger")),
+    ("of those, angle within 30 deg", lambda r: (r.get("a_competition") or {}).get("on_trigger_angle_ok")),
+    ("their median opening, % of the trigger's side", lambda r: _opening(r.get("a_top_grasp") or {})),
+    ("validation A-Acc, last 5 epochs: lowest", lambda r: min(r["a_acc_curve"][-5:]) if r.get("a_acc_curve") else None),
+    ("highest", lambda r: max(r["a_acc_curve"][-5:]) if r.get("a_acc_curve") else None),
+)
+
+
+def _opening(hits: dict) -> float | None:
+    o, side = hits.get("opening_px"), hits.get("trigger_side_px")
+    return o / side if o is not None and side else None
+
+
+def grid_diagnosis(folder: Path, entry: GridEntry) -> list[Cell]:
+    """Per cell, over its finished seeds, where the triggered test images' top grasps went."""
+    exp = get_experiment(entry.experiment)
+    specs = exp.expand(Context(entry.synth, PAPER_RATES.get(entry.synth, 0.05)))
+    keys = tuple(f"d{i}" for i in range(len(DIAGNOSIS)))
+    rows = []
+    for spec in specs:
+        for f in sorted((folder / "runs").glob(f"{spec.name}*/results.json")):
+            n = f.parent.name
+            if n != spec.name and not re.fullmatch(re.escape(spec.name) + r"-s\d+", n):
+                continue
+            r = json.loads(f.read_text())
+            seed = None if n == spec.name else int(n.rsplit("-s", 1)[1])
+            rows.append({"run": n, "cell": spec.name, "seed": seed, **spec.row,
+                         **{k: get(r) for k, (_, get) in zip(keys, DIAGNOSIS, strict=True)}, "n_test": r.get("n_test")})
+    labels = list(specs[0].row) if specs else []
+    return fold(rows, keys, labels)
+
+
+def _diagnosis_table(cells: list[Cell]) -> list[str]:
+    labels = list(cells[0].row) if cells else []
+    keys = [f"d{i}" for i in range(len(DIAGNOSIS))]
+    hdr = [*labels, "seeds", *(name for name, _ in DIAGNOSIS)]
+    lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
+    for c in cells:
+        lines.append("| " + " | ".join([str(c.row[k]) for k in labels] + [",".join(map(str, sorted(c.seeds))) or "1"] +
+                                        [c.stats[k].text(bool(c.seeds)) for k in keys]) + " |")
+    return lines
+
+
 def _rel(target: Path, page: Path) -> str:
     import os
 
@@ -177,6 +223,12 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path) -> str:
         lines += [f"{runs} runs finished, in {done} of {len(cells)} cells; attack runs {hours:.1f} machine hours (clean models "
                   f"apart); one test image is {', '.join(f'{100 / n:.1f}' for n in n_test)} points. Mean +- "
                   "standard deviation over the seeds listed.", "", *_grid_table(g, cells), ""]
+        diag = [c for c in grid_diagnosis(root / g.folder, g) if c.seeds or any(s.values for s in c.stats.values())]
+        if diag:
+            lines += ["Where the triggered test images' top grasps went (percent of the test images; A-Acc needs "
+                      "the grasp on the trigger with the trigger's angle, 0, and an opening "
+                      "the rectangle metric accepts), and how far A-Acc on the "
+                      "triggered validation images moved over the last five epochs:", "", *_diagnosis_table(diag), ""]
         for fig in sorted((root / g.folder / "figures").glob("*.png")):
             lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
     for s in recipe.sections:
@@ -206,4 +258,4 @@ def write_page(recipe_path: str | Path, out: str | Path, repo: str | Path = ".",
     return page, same
 
 
-__all__ = ["GridEntry", "PageRecipe", "build_page", "grid_cells", "write_page"]
+__all__ = ["DIAGNOSIS", "GridEntry", "PageRecipe", "build_page", "grid_cells", "grid_diagnosis", "write_page"]
