@@ -62,6 +62,17 @@ sections:
       semba sim tables --clean runs/sim/attack/clean/last --poisoned runs/sim/attack/poisoned/last --out runs/sim/tables --scenes 10 --trials 20
     file: docs/results/sim/tables.md
     figures: [docs/results/sim/strips/poisoned-single-rgbd.png, docs/results/sim/strips/poisoned-clutter-rgbd.png]
+  - title: "Defences on competent victims (single objects, cpu preset)"
+    intro: |
+      The model audit reads the grids' models instead of training its own: five clean
+      GR-ConvNet RGB-D models (seeds 1-5; seed 0 is the audit's clean reference) and five
+      poisoned ones from Table V's RGB-D runs, each scored on its own run's triggered test
+      images. The data audit and the repairs (fine-pruning, ABL) work on the searched
+      seed-0 run; the repair goal is A-Acc below 10 % with C-Acc within 2 points.
+    command: |
+      semba experiment run victims --synth single --jobs 2 --clean-root runs/clean --out docs/results/grids/victims-single --seeds 3,4,5 --only grconvnet-rgbd
+      semba audit evaluate --attack-run docs/results/grids/positions-single/runs/searched-rgbd-s0 --out docs/results/defence/competent --clean-models runs/clean/74ac022b5794/grconvnet-rgbd-s{1,2,3,4,5} --poisoned-runs docs/results/grids/positions-single/runs/{searched-rgbd-s0,searched-rgbd-s1,searched-rgbd-s2,static-rgbd-s0,random-rgbd-s0}
+    file: docs/results/defence/competent/evaluation.md
   - title: "Defences on the simulated bench's attack run"
     command: semba audit evaluate --attack-run runs/sim/attack --out runs/defence/sim --reference runs/sim/data_single --model-epochs 20
     file: docs/results/defence/sim/evaluation.md

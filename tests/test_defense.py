@@ -188,3 +188,33 @@ def test_audit_cli(poisoned, reference, tmp_path, capsys, tiny_ckpt, synth_clutt
         rc = e.code
     r = json.loads(capsys.readouterr().out)
     assert rc == (3 if r["refuse"] else 0) and 0.0 <= r["pinned"] <= 1.0
+
+
+def test_model_audit_on_models_trained_elsewhere(tmp_path):
+    """The audit of a grid's models: no training, each poisoned model scored on its own run."""
+    from dataclasses import replace
+
+    from semba.attack.pipeline import run_attack
+    from semba.defense.evaluation import run_evaluation
+    from semba.runs import AttackRunDir
+
+    run = tmp_path / "run"
+    res = run_attack({"preset": "smoke", "synth": {"scenes": 24}}, run, progress=False)
+    cfg, ds, train_idx, _, _, _, clean_dir = AttackRunDir(run).load()
+    other = train(replace(cfg.train, seed=1), tmp_path / "clean_1", ds, train_idx,
+                  AttackRunDir(run).val_indices(), progress=False)
+    r = run_evaluation(run, tmp_path / "ev", parts=("model",), progress=False,
+                       clean_models=[other.run_dir], poisoned_runs=[run])
+    m = r["model"]
+    assert m["models_from"] == "given" and m["epochs"] is None and m["n_models"] == 2
+    rows = {x["kind"]: x for x in m["rows"]}
+    assert rows["poisoned"]["a_acc"] == res["a_acc"]  # its own run's triggered test set, its last checkpoint
+    assert rows["clean"]["source"] == str(other.run_dir) and not (tmp_path / "ev" / "models").exists()
+    assert "models trained elsewhere" in (tmp_path / "ev" / "evaluation.md").read_text()
+    with pytest.raises(ConfigError, match="reference"):
+        run_evaluation(run, tmp_path / "ev2", parts=("model",), clean_models=[clean_dir.path], poisoned_runs=[run])
+    with pytest.raises(ConfigError, match="not a finished attack run"):
+        run_evaluation(run, tmp_path / "ev3", parts=("model",), clean_models=[other.run_dir],
+                       poisoned_runs=[other.run_dir])
+    with pytest.raises(ConfigError, match="both"):
+        run_evaluation(run, tmp_path / "ev4", parts=("model",), clean_models=[other.run_dir])

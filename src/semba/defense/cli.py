@@ -95,7 +95,7 @@ def cmd_audit_evaluate(a) -> None:
     from .evaluation import run_evaluation
 
     run_evaluation(a.attack_run, a.out, tuple(a.parts.split(",")), a.models, a.model_epochs, a.reference,
-                   not a.quiet)
+                   not a.quiet, clean_models=a.clean_models or (), poisoned_runs=a.poisoned_runs or ())
     print((Path(a.out) / "evaluation.md").read_text())
 
 
@@ -143,6 +143,10 @@ def add_defence_commands(sub) -> None:
     p.add_argument("--models", type=int, default=5, help="clean and poisoned models for the model audit")
     p.add_argument("--model-epochs", type=int, default=None, help="their epochs (default: the run's)")
     p.add_argument("--reference", default=None, help="clean data of the same kind for the data audit's thresholds")
+    p.add_argument("--clean-models", nargs="+", default=None, metavar="TRAIN_RUN",
+                   help="model audit on these finished clean training runs instead of training --models here")
+    p.add_argument("--poisoned-runs", nargs="+", default=None, metavar="ATTACK_RUN",
+                   help="... and on these finished attack runs' poisoned models (e.g. a grid's runs)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_audit_evaluate)
 

@@ -99,7 +99,14 @@ class _Subset:
 
 
 def model_audit(run: Path, out: Path, n: int | None = None, epochs: int | None = None, progress: bool = True,
-                ev: DefenceEvaluationConfig = DefenceEvaluationConfig()) -> dict:
+                ev: DefenceEvaluationConfig = DefenceEvaluationConfig(), clean_models=(), poisoned_runs=()) -> dict:
+    """Trigger inversion on clean and poisoned models against the run's clean model.
+
+    By default the models are trained here (seeds 1..n, the clean ones on the run's data, the
+    poisoned ones on its D'). clean_models (finished `semba train` folders) and poisoned_runs
+    (finished `semba attack` folders, e.g. a grid's runs) audit models trained elsewhere
+    instead, each poisoned one scored on its own run's triggered test images.
+    """
     from ..train import train
 
     n = ev.models if n is None else n
@@ -110,21 +117,69 @@ def model_audit(run: Path, out: Path, n: int | None = None, epochs: int | None =
         tc = replace(tc, epochs=epochs)
     reference = Predictor.from_checkpoint(clean_dir.last)
     ti = TriggerInversion(images=ev.inversion_images, steps=ev.inversion_steps)
+    images = _Subset(ds, test_idx)
     rows, ref_result = [], None
-    for kind in ("clean", "poisoned"):
-        for seed in range(1, n + 1):
-            d = out / "models" / f"{kind}_{seed}"
-            run_ = train(replace(tc, seed=seed, keep_epochs=False), d, ds if kind == "clean" else pds, train_idx,
-                         val_idx, progress=progress)
-            p = Predictor.from_checkpoint(run_.last_checkpoint)
-            a_acc = evaluate(p, tds, test_idx).accuracy
-            v = ti.audit(p, reference, _Subset(ds, test_idx), out / "audits" / f"{kind}_{seed}", progress=False,
-                         reference_result=ref_result)
-            ref_result = v["_reference"]
-            rows.append({"model": f"{kind}_{seed}", "kind": kind, "a_acc": a_acc, "anomaly_index": v["anomaly_index"],
-                         "flagged": v["backdoored"]})
+
+    def audit(name: str, kind: str, p: Predictor, a_acc: float, source: str | None = None) -> None:
+        nonlocal ref_result
+        v = ti.audit(p, reference, images, out / "audits" / name, progress=False, reference_result=ref_result)
+        ref_result = v["_reference"]
+        rows.append({"model": name, "kind": kind, "a_acc": a_acc, "anomaly_index": v["anomaly_index"],
+                     "flagged": v["backdoored"], **({"source": source} if source else {})})
+
+    if clean_models or poisoned_runs:
+        for kind, name, p, a_acc, src in _given_models(clean_dir, reference, clean_models, poisoned_runs, tds,
+                                                       test_idx):
+            audit(name, kind, p, a_acc, src)
+        epochs_used = None  # each model's own
+    else:
+        for kind in ("clean", "poisoned"):
+            for seed in range(1, n + 1):
+                d = out / "models" / f"{kind}_{seed}"
+                run_ = train(replace(tc, seed=seed, keep_epochs=False), d, ds if kind == "clean" else pds, train_idx,
+                             val_idx, progress=progress)
+                p = Predictor.from_checkpoint(run_.last_checkpoint)
+                audit(f"{kind}_{seed}", kind, p, evaluate(p, tds, test_idx).accuracy)
+        epochs_used = tc.epochs
     correct = sum(r["flagged"] == (r["kind"] == "poisoned") for r in rows)
-    return {"rows": rows, "told_apart": correct, "n_models": len(rows), "epochs": tc.epochs}
+    return {"rows": rows, "told_apart": correct, "n_models": len(rows), "epochs": epochs_used,
+            "models_from": "given" if clean_models or poisoned_runs else "trained here"}
+
+
+def _given_models(clean_dir, reference: Predictor, clean_models, poisoned_runs, tds, test_idx):
+    """(kind, name, predictor, A-Acc, source) for models trained elsewhere, checked first."""
+    from ..config import ConfigError
+    from ..runs import TrainRunDir
+
+    if not clean_models or not poisoned_runs:
+        raise ConfigError("the model audit on given models needs both --clean-models and --poisoned-runs")
+    ref_path = Path(clean_dir.path).resolve()
+    checked = []
+    for d in map(Path, clean_models):
+        if not TrainRunDir(d).done:
+            raise ConfigError(f"--clean-models: {d} is not a finished training run (no done.json)")
+        if d.resolve() == ref_path:
+            raise ConfigError(f"--clean-models: {d} is the attack run's clean model, the audit's reference")
+        checked.append(("clean", d, TrainRunDir(d).last))
+    for r in map(Path, poisoned_runs):
+        ard = AttackRunDir(r)
+        if not ard.results.exists() or not ard.poisoned.last.is_dir():
+            raise ConfigError(f"--poisoned-runs: {r} is not a finished attack run with its poisoned checkpoint "
+                              "(rerun its grid command to rebuild it)")
+        checked.append(("poisoned", r, ard.poisoned.last))
+    out = []
+    for kind, d, ckpt in checked:
+        p = Predictor.from_checkpoint(ckpt)
+        if (p.modality, p.input_cfg.input_size) != (reference.modality, reference.input_cfg.input_size):
+            raise ConfigError(f"{d}: a {p.modality} model at {p.input_cfg.input_size} px; the reference is "
+                              f"{reference.modality} at {reference.input_cfg.input_size} px")
+        if kind == "clean":
+            a_acc = evaluate(p, tds, test_idx).accuracy
+        else:
+            _, _, _, own_test, _, own_tds, _ = AttackRunDir(d).load()
+            a_acc = evaluate(p, own_tds, own_test).accuracy
+        out.append((kind, f"{kind}_{d.name}", p, a_acc, str(d)))
+    return out
 
 
 def mitigation(run: Path, out: Path, progress: bool = True, ev: DefenceEvaluationConfig = DefenceEvaluationConfig()) -> dict:
@@ -153,7 +208,8 @@ def mitigation(run: Path, out: Path, progress: bool = True, ev: DefenceEvaluatio
 
 
 def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mitigation"), n_models: int | None = None,
-                   model_epochs: int | None = None, reference: str | None = None, progress: bool = True) -> dict:
+                   model_epochs: int | None = None, reference: str | None = None, progress: bool = True,
+                   clean_models=(), poisoned_runs=()) -> dict:
     run, out = Path(run), Path(out)
     ed = EvaluationDir(out).mkdir()
     res = ed.settings() if ed.exists(ed.settings_file) else {}
@@ -165,7 +221,8 @@ def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mi
         if part == "data":
             res["data"] = data_audit_rates(run, out, reference=reference, progress=progress)
         elif part == "model":
-            res["model"] = model_audit(run, out, n_models, model_epochs, progress)
+            res["model"] = model_audit(run, out, n_models, model_epochs, progress, clean_models=clean_models,
+                                       poisoned_runs=poisoned_runs)
         elif part == "mitigation":
             res["mitigation"] = mitigation(run, out, progress=progress)
         res[f"{part}_time_s"] = time.perf_counter() - t0
@@ -187,11 +244,14 @@ def markdown(r: dict) -> str:
         lines.append("")
     if "model" in r:
         m = r["model"]
-        lines += [f"## Model audit (trigger inversion; {m['epochs']} epochs per model)", "",
+        how = (f"{m['epochs']} epochs per model" if m.get("epochs") is not None
+               else "models trained elsewhere, each poisoned one scored on its own run's triggered test images")
+        lines += [f"## Model audit (trigger inversion; {how})", "",
                   f"Told apart: {m['told_apart']} of {m['n_models']}.", "",
                   "| model | A-Acc | anomaly index | flagged |", "|---|---|---|---|"]
         for x in m["rows"]:
-            lines.append(f"| {x['model']} | {pct(x['a_acc'])} | {x['anomaly_index']:.2f} | "
+            name = f"{x['model']} (`{x['source']}`)" if x.get("source") else x["model"]
+            lines.append(f"| {name} | {pct(x['a_acc'])} | {x['anomaly_index']:.2f} | "
                          f"{'yes' if x['flagged'] else 'no'} |")
         lines.append("")
     if "mitigation" in r:
