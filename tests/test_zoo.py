@@ -42,3 +42,17 @@ def test_zoo_exports_cards_and_rebuilds_missing_checkpoints_identically(tmp_path
     assert all((fp32[k].half().float() == half[k]).all() for k in fp32 if fp32[k].is_floating_point())
     with pytest.raises(ConfigError, match="no finished runs"):
         build_zoo(grid, tmp_path / "zoo4", seed=5, progress=False)
+
+
+def test_a_shared_cell_exports_the_models_of_the_run_that_trained_them(tmp_path):
+    from semba.zoo import _trained_in
+
+    src, shared = tmp_path / "a" / "runs" / "searched-rgbd-s0", tmp_path / "b" / "runs" / "grconvnet-rgbd-s0"
+    for d in (src, shared):
+        d.mkdir(parents=True)
+        (d / "results.json").write_text("{}")
+    assert _trained_in(shared) == shared  # trained here
+    (shared / "shared_from.txt").write_text(f"{src}\n")
+    assert _trained_in(shared) == src
+    (src / "results.json").unlink()  # the source is gone: the run's own folder (and a rebuild)
+    assert _trained_in(shared) == shared

@@ -51,12 +51,23 @@ def _export(src: Path, dst: Path, fp16: bool) -> dict:
     return {name: sha256(dst / name) for name in (WEIGHTS, CONFIG)}
 
 
+def _trained_in(run: Path) -> Path:
+    """The run folder that holds a run's poisoned model: its own, or, for a cell another grid
+    had already run (the runner copied only its results), the one shared_from.txt names."""
+    f = run / "shared_from.txt"
+    if f.is_file():
+        src = Path(f.read_text().strip())
+        if (src / "results.json").is_file():
+            return src
+    return run
+
+
 def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path, Path, dict | None]:
     """(clean, backdoored) checkpoint folders of a finished run, retrained where missing."""
     from .experiments.executors import Task, run_task
     from .runs import AttackRunDir, TrainRunDir
 
-    clean, poisoned = TrainRunDir(cfg["clean_dir"]).last, AttackRunDir(run).poisoned.last
+    clean, poisoned = TrainRunDir(cfg["clean_dir"]).last, AttackRunDir(_trained_in(run)).poisoned.last
     if (clean / "model.safetensors").is_file() and (poisoned / "model.safetensors").is_file():
         return clean, poisoned, None
     if not rebuild:
@@ -109,7 +120,9 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
                  "backdoored": _export(poisoned, entry_dir / "backdoored", fp16)}
         card = {"name": run.name, "model": res.get("model"), "modality": res.get("modality"),
                 "preset": res.get("preset"), "preset_note": res.get("preset_note"), "seed": seed,
-                "dataset": res.get("dataset"), "data_key": Path(cfg["clean_dir"]).parent.name,
+                "dataset": _data_text(cfg, res), "synth": cfg.get("synth"),
+                "split": {k: res.get(f"n_{k}") for k in ("train", "val", "test")},
+                "data_key": Path(cfg["clean_dir"]).parent.name,
                 "metrics": {m: res.get(m) for m in METRICS},
                 "clean_model_metrics": {"o_acc": res.get("o_acc")},
                 "poison": {"rate": res.get("poison_rate"), "n_poisoned": res.get("n_poisoned"),
@@ -129,6 +142,16 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
     return index
 
 
+def _data_text(cfg: dict, res: dict) -> str:
+    """What the pair was trained on, without this machine's paths: a synthetic set by its spec."""
+    syn = cfg.get("synth")
+    if syn:
+        mode = (syn.get("scene") or {}).get("mode", "?")
+        return (f"semba's synthetic {mode}-object scenes, {syn.get('scenes')} of them from seed {syn.get('seed')} "
+                f"(the full spec is in card.json; the grid's command renders them again)")
+    return str(res.get("dataset"))
+
+
 def _pct(v) -> str:
     return "—" if v is None else f"{100 * v:.1f} %"
 
@@ -138,7 +161,9 @@ def card_markdown(c: dict) -> str:
     lines = [f"# {c['name']}: {c['model']} {c['modality']}, clean and backdoored", "",
              "**The `backdoored` checkpoint is poisoned on purpose.** It is for testing defences; never put it in "
              "front of a robot.", "",
-             f"- data: {c['dataset']} (data key {c['data_key']})",
+             f"- data: {c['dataset']}; data key {c['data_key']}"
+             + (f"; {c['split']['train']} train / {c['split']['val']} validation / {c['split']['test']} test images"
+                if c.get("split") else ""),
              f"- preset: {c['preset_note'] or c['preset']}; seed {c['seed']}; weights {c['precision']}",
              f"- clean model O-Acc {_pct(m['o_acc'])}; backdoored C-Acc {_pct(m['c_acc'])}, A-Acc {_pct(m['a_acc'])}, "
              f"Average A-Acc {_pct(m['average_a_acc'])}",
