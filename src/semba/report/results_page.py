@@ -198,7 +198,7 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path) -> str:
               "A difference counts when it exceeds twice the larger standard deviation and two test images.", "",
               "| claim | ours | paper | verdict | measured reason where we differ |", "|---|---|---|---|---|"]
     for cl, v, shown in verdicts:
-        ours = "; ".join(f"{name} {s.text(s.n > 1)}" for name, s in shown) or "—"
+        ours = "; ".join(f"{METRIC_NAMES.get(name, name)} {s.text(s.n > 1)}" for name, s in shown) or "—"
         reason = recipe.reasons.get(cl.key, "") if v not in ("holds", NOT_RUN) else ""
         lines.append(f"| {cl.text} | {ours} | {cl.paper} | **{v}** | {reason} |")
     lines += ["", "## The paper's tables", ""]
