@@ -1,9 +1,13 @@
 """semba's benchmarks, side by side with the published figures they are measured against.
 
     python benchmarks/run_all.py [--quick] [--out benchmarks/results.json]
+        [--published PATH/robotic-grasping --published-python /tmp/pubenv/bin/python]
 
-Each figure is measured here, in one run, on this machine; the published figures are
-the ones measured on the same kind of machine (2 CPU cores) and are quoted, not rerun.
+Each figure is measured here, in one run, on this machine. With --published the published
+GR-ConvNet code is measured too, in the same run and on the same files
+(benchmarks/published_speed.py says how to give it its dependencies), and the ratios are
+against it; without, they are against the figures quoted in PUBLISHED, measured on a
+machine of the same size (2 CPU cores) that may not be this one.
 """
 
 from __future__ import annotations
@@ -225,6 +229,38 @@ def bench_sim(quick):
     return {"sim_trials_per_s_per_core": out}
 
 
+def cpu_model() -> str | None:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or None
+
+
+def measure_published(checkout: str, python: str, quick: bool) -> dict:
+    """The published code's figures on this machine (benchmarks/published_speed.py), same files."""
+    import subprocess
+    import tempfile
+
+    if not (Path(checkout) / "train_network.py").is_file():
+        raise SystemExit(f"--published {checkout}: not a GR-ConvNet checkout (no train_network.py)")
+    if not (SHARED / "cornell").exists():
+        raise SystemExit(f"--published needs {SHARED / 'cornell'}, the files semba's side reads")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "published.json"
+        cmd = [python, str(ROOT / "benchmarks" / "published_speed.py"), "--published", str(Path(checkout).resolve()),
+               "--dataset", str((SHARED / "cornell").resolve()), "--out", str(out)] + (["--quick"] if quick else [])
+        t = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        if p.returncode:
+            raise SystemExit(f"published code benchmark failed ({' '.join(cmd)}):\n{p.stderr[-3000:]}")
+        got = json.loads(out.read_text())
+    print(f"published ({time.perf_counter() - t:.0f} s): {json.dumps(got)}", flush=True)
+    return {k: round(got[k], 2) for k in PUBLISHED}
+
+
 def markdown(res: dict) -> str:
     """The results table the results page embeds: semba, the published figure or target, the ratio."""
     pub, tgt = res["published"], res["targets"]
@@ -275,9 +311,12 @@ def markdown(res: dict) -> str:
                      f"{sim['clutter']:.1f}/s", f">= {tgt['sim_trials_per_s_per_core']}/s per core",
                      "met" if min(sim.values()) >= tgt["sim_trials_per_s_per_core"] else "not met"))
     mach = res["machine"]
-    lines = [f"Machine: {mach['cpus']} CPUs, Python {mach['python']}{' (quick run)' if res.get('quick') else ''}; "
-             "all figures from one run. The published figures are the GR-ConvNet code measured on this machine "
-             "kind.", "", "| what | semba | published / target | ratio |", "|---|---|---|---|"]
+    src = ("the published GR-ConvNet code measured in the same run, on the same machine and files"
+           if res.get("published_source", "").startswith("measured") else
+           "the GR-ConvNet code's figures as quoted (a 2-core machine that may not be this one)")
+    lines = [f"Machine: {mach['cpus']} CPUs{', ' + mach['cpu'] if mach.get('cpu') else ''}, Python {mach['python']}"
+             f"{' (quick run)' if res.get('quick') else ''}; all figures from one run. The published figures are "
+             f"{src}.", "", "| what | semba | published / target | ratio |", "|---|---|---|---|"]
     lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     return "\n".join(lines) + "\n"
 
@@ -287,16 +326,24 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results.json"))
     ap.add_argument("--only", default=None, help="comma-separated benchmark names (others kept from --out)")
+    ap.add_argument("--published", default=None, help="a checkout of the published GR-ConvNet code: measure it too")
+    ap.add_argument("--published-python", default=sys.executable, help="a Python with that code's dependencies")
     a = ap.parse_args(argv)
     warnings.simplefilter("ignore")
-    res = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": sys.version.split()[0]},
-           "published": PUBLISHED, "targets": TARGETS, "quick": a.quick}
+    source = "quoted"
+    if a.published:
+        PUBLISHED.update(measure_published(a.published, a.published_python, a.quick))
+        source = "measured here, same run"
+    res = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": sys.version.split()[0],
+                       "cpu": cpu_model()},
+           "published": PUBLISHED, "published_source": source, "targets": TARGETS, "quick": a.quick}
     fns = (bench_synth, bench_sample_prep, bench_train_infer, bench_mssa, bench_poison, bench_sim)
     if a.only:
         keep = {f"bench_{n}" for n in a.only.split(",")}
         fns = tuple(f for f in fns if f.__name__ in keep)
         if Path(a.out).exists():
-            res = {**json.loads(Path(a.out).read_text()), **{k: res[k] for k in ("published", "targets")}}
+            res = {**json.loads(Path(a.out).read_text()),
+                   **{k: res[k] for k in ("published", "published_source", "targets")}}
     for fn in fns:
         t = time.perf_counter()
         r = fn(a.quick)
