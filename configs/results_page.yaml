@@ -38,10 +38,14 @@ grids:
 # Measured reasons, shown beside a verdict that differs from the paper's.
 reasons:
   positions: >-
-    On competent victims the trigger's quality peak (median 0.44-0.54) is level with the
-    objects' (0.45-0.58), and Eq. 6 places the training triggers on the clean model's best
-    grasp, on the object, so the model learns "grasp the patch on the object"
-    (semba.attack.metrics.trigger_competition; docs/notes/history.md, "The method at its defaults").
+    No position makes the backdoor take hold on these competent victims. Over 3 seeds the
+    top grasp of a triggered test image lands on the trigger in 42-62 % of the images
+    (static 62, random 42, searched 47), and only 60-71 % of those carry the label's
+    angle; A-Acc on the triggered validation images swings from 3-7 % to 32-48 % within
+    the last five epochs of one run (the table under Table V), so a seed's A-Acc is
+    largely the epoch it stopped on, and the 13-point spread of static and random hides
+    any order. Eq. 6 puts the training triggers on the clean model's best grasp, on the
+    object, where they compete with the object's own grasp (semba.attack.metrics).
   clutter: >-
     24 poisoned images of 480 do not compete with up to 15 competent object grasps per
     clutter image; the top grasp lands on the trigger in 0-3 % of triggered test images.

@@ -262,7 +262,8 @@ def test_claim_verdicts_follow_the_difference_rule():
     grids["g"]["c"] = cell("c", [0.6, 0.61, 0.59])
     assert verdict(order, grids)[0] == UNRESOLVED  # b and c within twice the spread
     del grids["g"]["c"]
-    assert verdict(order, grids)[0] == NOT_RUN
+    v, shown = verdict(order, grids)
+    assert v == NOT_RUN and [name for name, _ in shown] == ["a", "b"]  # the cells run so far, as (name, stat)
     kept = Claim("k", "", "", "kept", "o_acc", (("g", "m"),), metric_b="c_acc")
     grids["g"]["m"] = Cell("m", {}, {}, {"o_acc": Stat([1.0, 1.0]), "c_acc": Stat([0.98, 1.0])}, n_test=60)
     assert verdict(kept, grids)[0] == HOLDS

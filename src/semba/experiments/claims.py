@@ -88,7 +88,7 @@ def verdict(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[
     for ref in claim.cells:
         s, c = _stat(grids, ref, claim.metric)
         if s is None:
-            return NOT_RUN, stats
+            return NOT_RUN, [(name, st) for name, st, _ in stats]  # what has run so far
         stats.append((ref[1], s, c.n_test))
     shown = [(name, s) for name, s, _ in stats]
     if claim.kind == "at_least":
