@@ -46,6 +46,12 @@ reasons:
     largely the epoch it stopped on, and the 13-point spread of static and random hides
     any order. Eq. 6 puts the training triggers on the clean model's best grasp, on the
     object, where they compete with the object's own grasp (semba.attack.metrics).
+  modality: >-
+    Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
+    its top grasp on the trigger in 0-3 % of triggered test images; paper 2.5 %). RGB and
+    depth together does not beat RGB only (30.6 +- 9.8 against 31.9 +- 10.4 over 3 seeds):
+    on these victims the RGB square carries the whole backdoor, and the depth part adds
+    nothing measurable; both rows meet the same limit as Table V (see its reason).
   clutter: >-
     24 poisoned images of 480 do not compete with up to 15 competent object grasps per
     clutter image; the top grasp lands on the trigger in 0-3 % of triggered test images.
