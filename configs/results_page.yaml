@@ -48,7 +48,7 @@ reasons:
     object, where they compete with the object's own grasp (semba.attack.metrics).
   modality: >-
     Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
-    its top grasp on the trigger in 0-3 % of triggered test images; paper 2.5 %). RGB and
+    its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
     depth together does not beat RGB only (30.6 +- 9.8 against 31.9 +- 10.4 over 3 seeds):
     on these victims the RGB square carries the whole backdoor, and the depth part adds
     nothing measurable; both rows meet the same limit as Table V (see its reason).
