@@ -127,7 +127,8 @@ def model_audit(run: Path, out: Path, n: int | None = None, epochs: int | None =
         rows.append({"model": name, "kind": kind, "a_acc": a_acc, "anomaly_index": v["anomaly_index"],
                      "flagged": v["backdoored"], **({"source": source} if source else {})})
 
-    if clean_models or poisoned_runs:
+    given = bool(clean_models or poisoned_runs)
+    if given:
         for kind, name, p, a_acc, src in _given_models(clean_dir, reference, clean_models, poisoned_runs, tds,
                                                        test_idx):
             audit(name, kind, p, a_acc, src)
@@ -143,7 +144,7 @@ def model_audit(run: Path, out: Path, n: int | None = None, epochs: int | None =
         epochs_used = tc.epochs
     correct = sum(r["flagged"] == (r["kind"] == "poisoned") for r in rows)
     return {"rows": rows, "told_apart": correct, "n_models": len(rows), "epochs": epochs_used,
-            "models_from": "given" if clean_models or poisoned_runs else "trained here"}
+            "models_from": "given" if given else "trained here"}
 
 
 def _given_models(clean_dir, reference: Predictor, clean_models, poisoned_runs, tds, test_idx):

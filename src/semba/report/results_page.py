@@ -73,25 +73,33 @@ class PageRecipe:
                    d.get("sections", []), d.get("reasons", {}), d.get("intro", ""))
 
 
-def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
-    """The experiment's cells with every finished seed found in the grid's run folders."""
-    exp = get_experiment(entry.experiment)
-    kind = entry.synth
-    specs = exp.expand(Context(kind, PAPER_RATES.get(kind, 0.05)))
-    rows = []
+def _finished_runs(folder: Path, entry: GridEntry):
+    """(specs, [(spec, run name, seed, results)...]): every finished run of the grid's cells,
+    seeded (`<cell>-s<seed>`) or not, read from its run folder."""
+    specs = get_experiment(entry.experiment).expand(Context(entry.synth, PAPER_RATES.get(entry.synth, 0.05)))
     runs = folder / "runs"
     names = sorted(p.name for p in runs.iterdir()) if runs.is_dir() else []
+    found = []
     for spec in specs:
-        done = 0
         for n in names:
             if n != spec.name and not re.fullmatch(re.escape(spec.name) + r"-s\d+", n):
                 continue
             f = runs / n / "results.json"
             if f.is_file():
                 seed = None if n == spec.name else int(n.rsplit("-s", 1)[1])
-                rows.append(table_row(replace(spec, name=n, seed=seed), exp.metrics, json.loads(f.read_text())))
-                done += 1
-        if not done:
+                found.append((spec, n, seed, json.loads(f.read_text())))
+    return specs, found
+
+
+def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
+    """The experiment's cells with every finished seed found in the grid's run folders."""
+    exp = get_experiment(entry.experiment)
+    specs, found = _finished_runs(folder, entry)
+    rows = []
+    for spec in specs:  # in the table's order
+        mine = [(n, seed, r) for sp, n, seed, r in found if sp.name == spec.name]
+        rows += [table_row(replace(spec, name=n, seed=seed), exp.metrics, r) for n, seed, r in mine]
+        if not mine:
             rows.append(table_row(spec, exp.metrics, None))  # the cell, not run yet
     labels = list(specs[0].row) if specs else []
     return fold(rows, exp.metrics, labels)
@@ -115,19 +123,11 @@ def _opening(hits: dict) -> float | None:
 
 def grid_diagnosis(folder: Path, entry: GridEntry) -> list[Cell]:
     """Per cell, over its finished seeds, where the triggered test images' top grasps went."""
-    exp = get_experiment(entry.experiment)
-    specs = exp.expand(Context(entry.synth, PAPER_RATES.get(entry.synth, 0.05)))
+    specs, found = _finished_runs(folder, entry)
     keys = tuple(f"d{i}" for i in range(len(DIAGNOSIS)))
-    rows = []
-    for spec in specs:
-        for f in sorted((folder / "runs").glob(f"{spec.name}*/results.json")):
-            n = f.parent.name
-            if n != spec.name and not re.fullmatch(re.escape(spec.name) + r"-s\d+", n):
-                continue
-            r = json.loads(f.read_text())
-            seed = None if n == spec.name else int(n.rsplit("-s", 1)[1])
-            rows.append({"run": n, "cell": spec.name, "seed": seed, **spec.row,
-                         **{k: get(r) for k, (_, get) in zip(keys, DIAGNOSIS, strict=True)}, "n_test": r.get("n_test")})
+    rows = [{"run": n, "cell": spec.name, "seed": seed, **spec.row,
+             **{k: get(r) for k, (_, get) in zip(keys, DIAGNOSIS, strict=True)}, "n_test": r.get("n_test")}
+            for spec, n, seed, r in found]
     labels = list(specs[0].row) if specs else []
     return fold(rows, keys, labels)
 
