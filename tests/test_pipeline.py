@@ -126,3 +126,29 @@ def test_width_scale_and_loss_reach_training_and_the_preset_line():
     for bad in (0, -60, "wide"):
         with pytest.raises(ConfigError, match="width_scale_px"):
             AttackConfig.from_dict({"preset": "cpu", "width_scale_px": bad})
+
+
+def test_unpoisoned_run_adopts_the_clean_training_bit_for_bit(tmp_path):
+    """Rate 0: the poisoned training would repeat the clean one, so the run adopts it; a real
+    retraining on the (trigger-free) poisoned set gives the same weights and the same A-Acc curve."""
+    from safetensors.torch import load_file
+
+    from semba.attack.pipeline import AttackRun
+    from semba.attack.unpoisoned import is_adopted
+    from semba.train import train
+
+    cfg = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 24, "seed": 1}, "poison": {"rate": 0.0}})
+    run = AttackRun(cfg, tmp_path / "run", progress=False)
+    r = run.run()
+    assert r["n_poisoned"] == 0 and is_adopted(tmp_path / "run" / "poisoned")
+    assert r["c_acc"] == r["o_acc"] and len(r["a_acc_curve"]) == cfg.train.epochs
+    # The clean model on triggered images and the adopted one score the same A-Acc.
+    assert r["a_acc"] == r["a_acc_clean_model"]
+
+    s = run._state
+    real = train(cfg.train, tmp_path / "real", s["pds"], s["train"], s["val"], s["test"],
+                 eval_sets={"attack": (s["tds"], s["val"])}, progress=False)
+    a = load_file(str(tmp_path / "run" / "poisoned" / "last" / "model.safetensors"))
+    b = load_file(str(real.last_checkpoint / "model.safetensors"))
+    assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)
+    assert r["a_acc_curve"] == [h["acc_attack"] for h in real.history]

@@ -33,6 +33,7 @@ from .mssa import MSSAResult, mssa, result_from_sums
 from .poison import Manifest, PoisonedDataset, poison_dataset, triggered_testset
 from .positions import PositionContext, place
 from .trigger import BaseTrigger
+from .unpoisoned import is_adopted
 
 STAGES = ("dataset", "split", "mssa", "clean", "poison", "test_trigger", "poisoned", "results")
 
@@ -171,7 +172,13 @@ class AttackRun:
 
     def train_poisoned(self, pds, train_idx, val_idx, test_idx, tds):
         from ..train import train
+        from .unpoisoned import adopt_clean_training, adoptable
 
+        clean = self.dir.clean(self.cfg.clean_dir)
+        if not pds.manifest.entries and adoptable(clean, self.cfg.train):
+            self.log("no training image carries the trigger: the clean training is the poisoned one "
+                     "(A-Acc per epoch from its checkpoints)")
+            return adopt_clean_training(clean, self.dir.poisoned, self.cfg.train, tds, val_idx, self.progress)
         self.log("training on the poisoned dataset (C-Acc and A-Acc on validation images each epoch)")
         return train(self.cfg.train, self.dir.poisoned.path, pds, train_idx, val_idx, test_idx,
                      eval_sets={"attack": (tds, val_idx)}, progress=self.progress)
@@ -222,6 +229,7 @@ class AttackRun:
         a, a_preds = evaluate(pois_pred, s["tds"], test_idx, keep=True)
         natural = evaluate(clean_pred, s["tds"], test_idx)  # the clean model on triggered images
         hist = self.dir.poisoned.history()
+        adopted = is_adopted(self.dir.poisoned.path)
         summary = attack_summary(o.accuracy, cc.accuracy, a.accuracy, [h["acc_attack"] for h in hist],
                                  [h["val_acc"] for h in hist])
         from ..report.attack import preset_note
@@ -237,8 +245,10 @@ class AttackRun:
             "n_train": len(s["train"]),
             "n_val": len(s["val"]),
             "n_test": len(test_idx),
-            # every epoch of the poisoned training, across invocations (time_s counts only the last one)
-            "train_time_s": sum(h.get("epoch_time_s", h["train_time_s"]) for h in hist),
+            # every epoch of the poisoned training, across invocations (time_s counts only the last one);
+            # an adopted clean training was paid for by the clean model
+            "train_time_s": 0.0 if adopted else sum(h.get("epoch_time_s", h["train_time_s"]) for h in hist),
+            "adopted_clean_training": adopted,
             "test_labels": "dense" if test_idx and ds[test_idx[0]].dense is not None else "annotated",
             "model": t.model,
             "modality": t.modality,
