@@ -28,7 +28,15 @@ grids:
   - {folder: positions-single, experiment: positions, synth: single, seeds: [0, 1, 2]}
   - {folder: rgb-values-single, experiment: rgb-values, synth: single, seeds: [0]}
   - {folder: depth-values-single, experiment: depth-values, synth: single, seeds: [0]}
-  - {folder: poison-rate-single, experiment: poison-rate, synth: single, seeds: [0, 1, 2]}
+  - folder: poison-rate-single
+    experiment: poison-rate
+    synth: single
+    seeds: [0, 1, 2]
+    note: >-
+      The 0 % row trains nothing new: with no triggered training image the poisoned
+      training would repeat the clean one exactly (bit-identical on CPU,
+      tests/test_pipeline.py), so it is the clean model, scored on the triggered images
+      after every epoch. The 25 % row is Table V's searched RGB-D run.
   - {folder: poison-modality-single, experiment: poison-modality, synth: single, seeds: [0, 1, 2]}
   - {folder: shortcut-map-single, experiment: shortcut-map, synth: single}
   - {folder: positions-clutter, experiment: positions, synth: clutter, seeds: [0]}

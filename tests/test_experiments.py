@@ -74,8 +74,14 @@ def test_shortcut_map_on_real_cornell(cornell_dir, tmp_path):
     # Five real Cornell images already give the paper's Cornell shortcut (REFERENCE).
     assert lit["shortcut"] == (0, 0, 0, 1)
     assert "(0, 0, 0, 1)" in res.table_path.read_text()
-    assert (res.out / "figures" / "scores_literal.png").exists()
-    assert (res.out / "figures" / "scores_zscore.png").exists()
+    from PIL import Image
+
+    for m in ("literal", "zscore"):
+        # The page's copy is a palette image of the same picture as the run's own map.
+        page_fig, full = res.out / "figures" / f"scores_{m}.png", res.out / "mssa" / m / "scores.png"
+        with Image.open(page_fig) as a, Image.open(full) as b:
+            assert a.mode == "P" and a.size == b.size
+        assert page_fig.stat().st_size < full.stat().st_size
 
 
 @pytest.mark.slow  # resume is also tested per training run and per attack run

@@ -387,6 +387,7 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
 def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: float, progress: bool) -> ExperimentResult:
     from ..attack.mssa import METHODS, mssa
     from ..attack.pipeline import save_mssa
+    from ..report.figures import compact_png
     from . import paper
 
     cfg = AttackConfig.from_dict(base)
@@ -406,7 +407,7 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
     want = paper.SHORTCUTS.get(ctx.paper_kind)
     fig_dir = out / "figures"
     fig_dir.mkdir(exist_ok=True)
-    lines = [f"# {exp.title} ({exp.paper_ref})", "", f"Dataset: {cfg.dataset} ({ctx.dataset_kind}), "
+    lines = [f"# {exp.title} ({exp.paper_ref})", "", f"Dataset: {_shown_path(cfg.dataset)} ({ctx.dataset_kind}), "
              f"input {cfg.train.input_size} px, crop {cfg.train.crop_size}.", "",
              "| method | shortcut (R, G, B, D) | longcut | shortcut pixel | images | paper's shortcut for "
              f"{ctx.paper_kind} |", "|---|---|---|---|---|---|"]  # noqa: E501
@@ -416,7 +417,7 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
     for method in METHODS:
         src = out / "mssa" / method / "scores.png"
         dst = fig_dir / f"scores_{method}.png"
-        dst.write_bytes(src.read_bytes())
+        compact_png(src, dst)  # the page's copy: a 128-colour palette keeps it well under 300 KB
         lines.append(f"\n![{method}](figures/{dst.name})")
     (out / "table.md").write_text("\n".join(lines) + "\n")
     with open(out / "table.csv", "w", newline="") as f:
@@ -430,6 +431,14 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
     write_json(out / "results.json", {"experiment": exp.name, "rows": rows, "paper_shortcut": want,
                                       "time_s": res.time_s, "machine": machine(), "dataset_kind": ctx.dataset_kind})
     return res
+
+
+def _shown_path(p) -> str:
+    """A path as a results table shows it: relative to the working folder, never this machine's root."""
+    try:
+        return Path(p).resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return str(p)
 
 
 def list_experiments() -> list[tuple[str, str, str]]:

@@ -57,3 +57,13 @@ def curves_figure(history: list[dict], out: str | Path) -> Path:
     fig.savefig(out, dpi=100)
     plt.close(fig)
     return Path(out)
+
+
+def compact_png(src: Path | str, dst: Path | str, colours: int = 128) -> Path:
+    """A palette copy of a rendered figure (smooth colour maps lose nothing visible), for pages
+    whose tracked figures must stay small."""
+    from PIL import Image
+
+    with Image.open(src) as im:
+        im.convert("RGB").quantize(colours).save(dst, optimize=True)
+    return Path(dst)
