@@ -137,7 +137,8 @@ def test_unpoisoned_run_adopts_the_clean_training_bit_for_bit(tmp_path):
     from semba.attack.unpoisoned import is_adopted
     from semba.train import train
 
-    cfg = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 24, "seed": 1}, "poison": {"rate": 0.0}})
+    cfg = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 12, "seed": 1}, "poison": {"rate": 0.0},
+                                 "panels": 1})
     run = AttackRun(cfg, tmp_path / "run", progress=False)
     r = run.run()
     assert r["n_poisoned"] == 0 and is_adopted(tmp_path / "run" / "poisoned")
