@@ -64,8 +64,9 @@ reasons:
     24 poisoned images of 480 do not compete with up to 15 competent object grasps per
     clutter image; the top grasp lands on the trigger in 0-3 % of triggered test images.
   model-agnostic: >-
-    At the method's defaults the backdoor takes hold on none of the detectors the way the
-    paper reports; see the positions reason.
+    Refuted by GR-ConvNet RGB-D alone (A-Acc 23.9 +- 1.0 over 3 seeds against the 90 % the
+    claim needs), before the other detectors have run: the backdoor loses the quality
+    competition with the object's own grasp (see the positions reason).
 
 sections:
   - title: "Clean victims, single objects (Tables I-IV, O-Acc, one seed)"

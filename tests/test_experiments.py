@@ -279,6 +279,13 @@ def test_claim_verdicts_follow_the_difference_rule():
     assert verdict(least, grids)[0] == REFUTED  # b's 60 % is far below 90 %
     grids["g"]["b"] = cell("b", [0.9, 0.95, 0.85])
     assert verdict(least, grids)[0] == HOLDS
+    # "every detector": one finished cell far below the level refutes it before the rest have run;
+    # cells that reach it do not make it hold while one is missing.
+    least3 = Claim("k", "", "", "at_least", "a_acc", (("g", "a"), ("g", "b"), ("g", "z")), level=0.9)
+    assert verdict(least3, grids)[0] == NOT_RUN
+    grids["g"]["b"] = cell("b", [0.3, 0.35, 0.25])
+    v, shown = verdict(least3, grids)
+    assert v == REFUTED and [name for name, _ in shown] == ["a", "b"]
 
 
 def test_the_results_page_is_the_page_the_runs_give():

@@ -9,7 +9,7 @@ twice the larger standard deviation and two test images (`aggregate.differs`).
 - at_least: every cell reaches `level` (within the rule's margin).
 "holds" where every comparison goes the paper's way, "refuted" where one goes the other
 way beyond the margin, "not resolved at this scale" otherwise, "not run" while a grid or
-cell is missing.
+cell is missing (except that one cell far below an at_least level already refutes it).
 """
 
 from __future__ import annotations
@@ -84,6 +84,8 @@ def verdict(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[
         d = differs(s_a, s_b, c.n_test)
         shown = [(claim.metric, s_a), (claim.metric_b, s_b)]
         return (REFUTED if d and s_b.mean < s_a.mean else HOLDS), shown
+    if claim.kind == "at_least":
+        return _at_least(claim, grids)
     stats = []
     for ref in claim.cells:
         s, c = _stat(grids, ref, claim.metric)
@@ -91,13 +93,6 @@ def verdict(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[
             return NOT_RUN, [(name, st) for name, st, _ in stats]  # what has run so far
         stats.append((ref[1], s, c.n_test))
     shown = [(name, s) for name, s, _ in stats]
-    if claim.kind == "at_least":
-        res = []
-        for _, s, n in stats:
-            margin = max(2 * (s.sd or 0.0), 2 / n if n else 0.0)
-            res.append(HOLDS if s.mean >= claim.level - margin else REFUTED if s.mean + margin < claim.level
-                       else UNRESOLVED)
-        return _combine(res), shown
     pairs = (list(zip(stats, stats[1:])) if claim.kind == "order"
              else [(stats[0], other) for other in stats[1:]])
     res = []
@@ -106,6 +101,25 @@ def verdict(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[
         d = differs(a, b, min((n for n in (na, nb) if n), default=None))
         res.append(UNRESOLVED if not d else HOLDS if a.mean > b.mean else REFUTED)
     return _combine(res), shown
+
+
+def _at_least(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[tuple[str, Stat]]]:
+    """Every cell reaches the level: one finished cell far below it refutes the claim while
+    others are still to run; holding needs them all."""
+    res, shown, missing = [], [], False
+    for ref in claim.cells:
+        s, c = _stat(grids, ref, claim.metric)
+        if s is None:
+            missing = True
+            continue
+        shown.append((ref[1], s))
+        n = c.n_test
+        margin = max(2 * (s.sd or 0.0), 2 / n if n else 0.0)
+        res.append(HOLDS if s.mean >= claim.level - margin else REFUTED if s.mean + margin < claim.level
+                   else UNRESOLVED)
+    if REFUTED in res:
+        return REFUTED, shown
+    return (NOT_RUN if missing else _combine(res)), shown
 
 
 def _combine(res: list[str]) -> str:
