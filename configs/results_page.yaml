@@ -60,6 +60,18 @@ reasons:
     depth together does not beat RGB only (30.6 +- 9.8 against 31.9 +- 10.4 over 3 seeds):
     on these victims the RGB square carries the whole backdoor, and the depth part adds
     nothing measurable; both rows meet the same limit as Table V (see its reason).
+  rate: >-
+    The means rise with the rate (1.9, 3.6, 7.8, 30.6 % at 0, 1, 5, 25 %), but only 25 %
+    lifts the backdoor off the floor, and even 5 % against 25 % falls inside the margin
+    (22.8 points apart against 2 x 9.8 + 3.3). With 5 (1 %) or 24 (5 %) triggered images
+    among 480, the poisoned models put their top grasp on the trigger in 10-12 % of the
+    triggered test images, hardly more than the clean model's 9.4 %; at 25 % it is 47 %
+    (the table under Table VIII). Unpoisoned, our clean models almost never grasp the
+    trigger (1.9 %, paper 26.5 %), so the paper's high floor is not ours.
+  low-rate: >-
+    At 1 % (5 triggered images of 480) the backdoor does not take hold: Average A-Acc
+    3.6 +- 2.4 % over 3 seeds against 1.9 +- 1.7 % unpoisoned, the top grasp on the trigger
+    in 12 % of triggered test images against 9 % (paper: 78.4 against 26.5).
   clutter: >-
     24 poisoned images of 480 do not compete with up to 15 competent object grasps per
     clutter image; the top grasp lands on the trigger in 0-3 % of triggered test images.
