@@ -213,8 +213,14 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     recipe = tmp_path / "page.yaml"
     recipe.write_text(f"grids_root: {grids}\nclean_root: runs/clean\ngrids:\n"
                       "  - {folder: depth-values-single, experiment: depth-values, synth: clutter, seeds: [0, 1, 2]}\n")
+    fig = grids / "depth-values-single" / "figures" / "depth-values.png"
+    fig.unlink()
+    write_page(recipe, tmp_path / "results.md", tmp_path, check=True)
+    assert not fig.exists()  # --check writes nothing
     page, same = write_page(recipe, tmp_path / "results.md", tmp_path)
     assert not same and (tmp_path / "results.md").read_text() == page
+    # Building the page redraws the grid's figure from every finished run, and embeds it.
+    assert fig.exists() and "figures/depth-values.png" in page
     vals = [100 * r["a_acc"] for r in sorted(more.rows, key=lambda r: r["seed"])]
     mean = sum(vals) / 3
     sd = (sum((v - mean) ** 2 for v in vals) / 2) ** 0.5

@@ -312,30 +312,13 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    figs = []
+    from ..report.grid_figures import bar_chart, rate_curves
+
     fig_dir = res.out / "figures"
     fig_dir.mkdir(exist_ok=True)
     rows = res.rows
     labels = _row_labels(rows, exp)
-    metric = next((m for m in ("a_acc", "average_a_acc") if m in exp.metrics), exp.metrics[-1])
-    cells = fold(rows, exp.metrics, labels)
-    cnames = [" ".join(str(c.row[k]) for k in labels) for c in cells]
-    ours = [np.nan if c.stats[metric].mean is None else 100 * c.stats[metric].mean for c in cells]
-    spread = [0.0 if c.stats[metric].sd is None else 100 * c.stats[metric].sd for c in cells]
-    theirs = [np.nan if c.paper.get(metric) is None else c.paper[metric] for c in cells]
-    fig, ax = plt.subplots(figsize=(max(5, 0.6 * len(cells) + 2), 3.6))
-    x = np.arange(len(cells))
-    ax.bar(x - 0.2, ours, 0.4, yerr=spread, capsize=3, label="semba", color="tab:red")
-    ax.bar(x + 0.2, theirs, 0.4, label="paper", color="tab:gray")
-    ax.set_xticks(x, cnames, rotation=45, ha="right", fontsize=8)
-    ax.set_ylabel(f"{METRIC_NAMES[metric]} (%)")
-    ax.set_ylim(0, 100)
-    ax.set_title(f"{exp.title} ({exp.paper_ref})", fontsize=9)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    figs.append(fig_dir / f"{exp.name}.png")
-    fig.savefig(figs[-1], dpi=110)
-    plt.close(fig)
+    figs = [bar_chart(exp, fold(rows, exp.metrics, labels), labels, fig_dir / f"{exp.name}.png")]
     if exp.figure == "clean":
         # Budget against accuracy: validation accuracy over each model's cumulative training time.
         # One colour per detector, one line style per input, so fifteen curves stay apart.
@@ -360,27 +343,14 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
         fig.savefig(figs[-1], dpi=110)
         plt.close(fig)
     if exp.figure == "rates":
-        fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+        curves = []
         for r in rows:
             # The per-epoch curves as results.json keeps them (a grid keeps no training folders).
             rd = ExperimentDir(res.out).run(r["run"])
             done = rd.read_json("results.json") if rd.results.exists() else {}
-            a, c = done.get("a_acc_curve") or [], done.get("c_acc_curve") or []
-            if not a:
-                continue
-            label = str(r["poison_rate"]) + ("" if r.get("seed") is None else f" s{r['seed']}")
-            axes[0].plot(range(1, len(a) + 1), [100 * v for v in a], label=label)
-            axes[1].plot(range(1, len(c) + 1), [100 * v for v in c], label=label)
-        for a, t in zip(axes, ("A-Acc per epoch", "C-Acc per epoch"), strict=True):
-            a.set_xlabel("epoch")
-            a.set_ylabel("%")
-            a.set_ylim(0, 100)
-            a.set_title(t, fontsize=9)
-        axes[0].legend(fontsize=7, title="poison rate", title_fontsize=7)
-        fig.tight_layout()
-        figs.append(fig_dir / "curves.png")
-        fig.savefig(figs[-1], dpi=110)
-        plt.close(fig)
+            if done.get("a_acc_curve"):
+                curves.append((str(r["poison_rate"]), done["a_acc_curve"], done.get("c_acc_curve") or []))
+        figs.append(rate_curves(curves, fig_dir / "curves.png"))
     return figs
 
 

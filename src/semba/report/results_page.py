@@ -177,7 +177,22 @@ def _grid_table(entry: GridEntry, cells: list[Cell]) -> list[str]:
     return lines
 
 
-def build_page(recipe: PageRecipe, page: Path, repo: Path) -> str:
+def _draw_grid_figures(folder: Path, entry: GridEntry, cells: list[Cell]) -> None:
+    """The grid's figures from every finished run (a partial invocation drew only its own cells)."""
+    from .grid_figures import bar_chart, rate_curves
+
+    exp = get_experiment(entry.experiment)
+    labels = list(cells[0].row) if cells else []
+    bar_chart(exp, cells, labels, folder / "figures" / f"{exp.name}.png")
+    if exp.figure == "rates":
+        _, found = _finished_runs(folder, entry)
+        curves = [(" ".join(str(v) for v in spec.row.values()), r["a_acc_curve"], r.get("c_acc_curve") or [])
+                  for spec, _, _, r in found if r.get("a_acc_curve")]
+        rate_curves(curves, folder / "figures" / "curves.png")
+
+
+def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -> str:
+    """The page's markdown; with draw, each grid's figures are redrawn from its finished runs."""
     root = repo / recipe.grids_root
     grids = {g.folder: grid_cells(root / g.folder, g) for g in recipe.grids}
     by_name = {g: {c.name: c for c in cells} for g, cells in grids.items()}
@@ -229,6 +244,8 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path) -> str:
                       "the grasp on the trigger with the trigger's angle, 0, and an opening "
                       "the rectangle metric accepts), and how far A-Acc on the "
                       "triggered validation images moved over the last five epochs:", "", *_diagnosis_table(diag), ""]
+        if draw:
+            _draw_grid_figures(root / g.folder, g, cells)
         for fig in sorted((root / g.folder / "figures").glob("*.png")):
             lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
     for s in recipe.sections:
@@ -250,7 +267,7 @@ def write_page(recipe_path: str | Path, out: str | Path, repo: str | Path = ".",
     """Build the page; with check, compare it with `out` instead of writing. Returns (page, same)."""
     repo, out = Path(repo), Path(out)
     recipe = PageRecipe.load(recipe_path)
-    page = build_page(recipe, out, repo)
+    page = build_page(recipe, out, repo, draw=not check)
     same = out.is_file() and out.read_text() == page
     if not check:
         out.parent.mkdir(parents=True, exist_ok=True)

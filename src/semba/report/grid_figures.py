@@ -1,0 +1,78 @@
+"""A grid's figures, drawn from its cells: ours (mean +- sd over seeds) beside the paper's, and
+the per-epoch curves of the poison-rate grid. One drawing for the runner (the cells of one
+invocation) and for the results page (every finished run of the grid), so a later partial
+invocation cannot leave the page showing only its own cells."""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..experiments.aggregate import Cell
+from ..experiments.catalog import METRIC_NAMES, Experiment
+from .draw import plt
+
+DPI = 110
+
+
+def bar_metric(exp: Experiment, cells: Sequence[Cell] = ()) -> str:
+    """The attack metric the paper prints for this table (Table VIII and IX print Average A-Acc)."""
+    attack = [m for m in ("a_acc", "average_a_acc") if m in exp.metrics]
+    printed = [m for m in attack if any(c.paper.get(m) is not None for c in cells)]
+    return (printed or attack or [exp.metrics[-1]])[0]
+
+
+def bar_chart(exp: Experiment, cells: Sequence[Cell], labels: Sequence[str], path: Path) -> Path:
+    metric = bar_metric(exp, cells)
+    names = [" ".join(str(c.row[k]) for k in labels) for c in cells]
+    ours = [np.nan if c.stats[metric].mean is None else 100 * c.stats[metric].mean for c in cells]
+    spread = [0.0 if c.stats[metric].sd is None else 100 * c.stats[metric].sd for c in cells]
+    theirs = [np.nan if c.paper.get(metric) is None else c.paper[metric] for c in cells]
+    fig, ax = plt.subplots(figsize=(max(5, 0.6 * len(cells) + 2), 3.6))
+    x = np.arange(len(cells))
+    ax.bar(x - 0.2, ours, 0.4, yerr=spread, capsize=3, label="semba (mean +- sd over seeds)", color="tab:red")
+    ax.bar(x + 0.2, theirs, 0.4, label="paper", color="tab:gray")
+    ax.set_xticks(x, names, rotation=45, ha="right", fontsize=8)
+    ax.set_ylabel(f"{METRIC_NAMES[metric]} (%)")
+    ax.set_ylim(0, 100)
+    ax.set_title(f"{exp.title} ({exp.paper_ref})", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def rate_curves(curves: Sequence[tuple[str, Sequence[float], Sequence[float]]], path: Path) -> Path:
+    """curves: (rate label, A-Acc per epoch, C-Acc per epoch), one per finished run; the seeds
+    of one rate are drawn as their mean with a +- sd band, one colour per rate."""
+    groups: dict[str, list[tuple[Sequence[float], Sequence[float]]]] = {}
+    for label, a, c in curves:
+        groups.setdefault(label, []).append((a, c))
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for k, (label, runs) in enumerate(groups.items()):
+        colour = plt.cm.viridis(k / max(len(groups) - 1, 1))
+        for ax, j in zip(axes, (0, 1), strict=True):
+            n = min(len(r[j]) for r in runs)
+            if not n:
+                continue
+            v = 100 * np.array([list(r[j])[:n] for r in runs], dtype=float)
+            x, m = np.arange(1, n + 1), v.mean(axis=0)
+            ax.plot(x, m, color=colour, label=f"{label} ({len(runs)} seed{'s' if len(runs) > 1 else ''})")
+            if len(runs) > 1:
+                sd = v.std(axis=0, ddof=1)
+                ax.fill_between(x, m - sd, m + sd, color=colour, alpha=0.15, lw=0)
+    for ax, title in zip(axes, ("A-Acc per epoch (triggered validation images)", "C-Acc per epoch"), strict=True):
+        ax.set_xlabel("epoch")
+        ax.set_ylabel("% (mean +- sd over seeds)")
+        ax.set_ylim(0, 100)
+        ax.set_title(title, fontsize=9)
+    if groups:
+        axes[0].legend(fontsize=7, title="poison rate", title_fontsize=7)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
