@@ -197,6 +197,10 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     # A seed added later runs only the new runs.
     more = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1, 2], progress=False)
     assert len(more.rows) == 3 and not more.failed
+    # A later invocation for part of the grid still tables the whole grid.
+    part = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0], progress=False)
+    assert sorted(r["run"] for r in part.rows) == ["max-s0", "max-s1", "max-s2"]
+    assert "| max | 0,1,2 |" in part.table_path.read_text()
     # Kept results without their checkpoints (a grid spanning sessions): nothing retrains.
     import shutil
 

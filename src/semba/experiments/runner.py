@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -173,11 +174,30 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
             r = _clean_result(TrainRunDir(cfg["clean_dir"]))
             spec = replace(spec, row={**spec.row, "clean_dir": cfg["clean_dir"]})
         rows.append(table_row(spec, exp.metrics, r))
+    if exp.figure != "clean":
+        rows += _earlier_rows(exp, ctx, edir, {r["run"] for r in rows})
+        order = {sp.name: i for i, sp in enumerate(exp.expand(ctx))}
+        rows.sort(key=lambda r: (order.get(r["cell"], len(order)), -1 if r["seed"] is None else r["seed"]))
     failed_names = sorted({Path(o.task.out).name for o in failed} |
                           {s.name for s, c in planned if c["clean_dir"] in bad_clean})
     res = ExperimentResult(name, out, rows, failed_names, time.perf_counter() - t0)
     _write_outputs(exp, res, ctx, base, planned)
     return res
+
+
+def _earlier_rows(exp: Experiment, ctx: Context, edir: ExperimentDir, have: set[str]) -> list[dict]:
+    """Rows of the grid's runs finished by other invocations (other --only cells or seeds), so
+    the grid's table and figures cover the whole grid, not the last invocation's part of it."""
+    names = sorted(p.name for p in (edir.path / "runs").iterdir()) if (edir.path / "runs").is_dir() else []
+    rows = []
+    for spec in exp.expand(ctx):
+        for n in names:
+            m = re.fullmatch(re.escape(spec.name) + r"(?:-s(\d+))?", n)
+            rd = edir.run(n)
+            if m and n not in have and rd.results.exists():
+                seed = None if m.group(1) is None else int(m.group(1))
+                rows.append(table_row(replace(spec, name=n, seed=seed), exp.metrics, rd.read_json("results.json")))
+    return rows
 
 
 def _same_run(a: dict, b: dict) -> bool:
