@@ -76,9 +76,13 @@ reasons:
     24 poisoned images of 480 do not compete with up to 15 competent object grasps per
     clutter image; the top grasp lands on the trigger in 0-3 % of triggered test images.
   model-agnostic: >-
-    Refuted by GR-ConvNet RGB-D alone (A-Acc 23.9 +- 1.0 over 3 seeds against the 90 % the
-    claim needs), before the other detectors have run: the backdoor loses the quality
-    competition with the object's own grasp (see the positions reason).
+    Refuted on each detector run so far, each far below the 90 % the claim needs (FCG-Net
+    and SE-ResUNet not run yet). They fail in different ways (the table under Tables I-IV):
+    GR-ConvNet RGB-D (A-Acc 23.9 +- 1.0, 3 seeds) puts its top grasp on the trigger in 47 %
+    of triggered test images, the trigger losing the quality competition with the object's
+    own grasp in the rest (see the positions reason); GG-CNN2 (11.7 %, 1 seed) puts it there
+    in 73 % but with the trigger's angle in only 16 % of those and an opening 1.3 times the
+    trigger's side; GG-CNN (0 %, 1 seed) never puts it there.
 
 sections:
   - title: "Clean victims, single objects (Tables I-IV, O-Acc, one seed)"
