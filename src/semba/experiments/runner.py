@@ -185,19 +185,25 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     return res
 
 
+def finished_runs(specs: list[RunSpec], runs: Path) -> list[tuple[RunSpec, str, int | None, dict]]:
+    """(spec, run name, seed, results) of every finished run of these cells in a grid's runs/
+    folder, seeded (`<cell>-s<seed>`) or not, in the cells' order."""
+    names = sorted(p.name for p in runs.iterdir()) if runs.is_dir() else []
+    found = []
+    for spec in specs:
+        for n in names:
+            m = re.fullmatch(re.escape(spec.name) + r"(?:-s(\d+))?", n)
+            f = runs / n / "results.json"
+            if m and f.is_file():
+                found.append((spec, n, None if m.group(1) is None else int(m.group(1)), json.loads(f.read_text())))
+    return found
+
+
 def _earlier_rows(exp: Experiment, ctx: Context, edir: ExperimentDir, have: set[str]) -> list[dict]:
     """Rows of the grid's runs finished by other invocations (other --only cells or seeds), so
     the grid's table and figures cover the whole grid, not the last invocation's part of it."""
-    names = sorted(p.name for p in (edir.path / "runs").iterdir()) if (edir.path / "runs").is_dir() else []
-    rows = []
-    for spec in exp.expand(ctx):
-        for n in names:
-            m = re.fullmatch(re.escape(spec.name) + r"(?:-s(\d+))?", n)
-            rd = edir.run(n)
-            if m and n not in have and rd.results.exists():
-                seed = None if m.group(1) is None else int(m.group(1))
-                rows.append(table_row(replace(spec, name=n, seed=seed), exp.metrics, rd.read_json("results.json")))
-    return rows
+    return [table_row(replace(spec, name=n, seed=seed), exp.metrics, r)
+            for spec, n, seed, r in finished_runs(exp.expand(ctx), edir.path / "runs") if n not in have]
 
 
 def _same_run(a: dict, b: dict) -> bool:

@@ -16,7 +16,7 @@ from .draw import plt
 DPI = 110
 
 
-def bar_metric(exp: Experiment, cells: Sequence[Cell] = ()) -> str:
+def bar_metric(exp: Experiment, cells: Sequence[Cell]) -> str:
     """The attack metric the paper prints for this table (Table VIII and IX print Average A-Acc)."""
     attack = [m for m in ("a_acc", "average_a_acc") if m in exp.metrics]
     printed = [m for m in attack if any(c.paper.get(m) is not None for c in cells)]

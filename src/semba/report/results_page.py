@@ -13,7 +13,6 @@ from the table its last invocation wrote, so seeds added by later invocations co
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -24,7 +23,7 @@ from ..config import PAPER_RATES, ConfigError
 from ..experiments.aggregate import Cell, fold
 from ..experiments.catalog import METRIC_NAMES, Context, get_experiment
 from ..experiments.claims import CLAIMS, NOT_RUN, verdict
-from ..experiments.runner import table_row
+from ..experiments.runner import finished_runs, table_row
 
 
 @dataclass
@@ -74,21 +73,9 @@ class PageRecipe:
 
 
 def _finished_runs(folder: Path, entry: GridEntry):
-    """(specs, [(spec, run name, seed, results)...]): every finished run of the grid's cells,
-    seeded (`<cell>-s<seed>`) or not, read from its run folder."""
+    """(specs, [(spec, run name, seed, results)...]): the grid's cells and its finished runs."""
     specs = get_experiment(entry.experiment).expand(Context(entry.synth, PAPER_RATES.get(entry.synth, 0.05)))
-    runs = folder / "runs"
-    names = sorted(p.name for p in runs.iterdir()) if runs.is_dir() else []
-    found = []
-    for spec in specs:
-        for n in names:
-            if n != spec.name and not re.fullmatch(re.escape(spec.name) + r"-s\d+", n):
-                continue
-            f = runs / n / "results.json"
-            if f.is_file():
-                seed = None if n == spec.name else int(n.rsplit("-s", 1)[1])
-                found.append((spec, n, seed, json.loads(f.read_text())))
-    return specs, found
+    return specs, finished_runs(specs, folder / "runs")
 
 
 def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
