@@ -323,6 +323,13 @@ def test_identical_cells_of_two_tables_are_one_run(tmp_path):
     c = run_experiment("rgb-values", "smoke", out=grids / "rgb", only=["black"], seeds=[0],
                        clean_root=clean, share_root=grids, progress=False)
     assert not (grids / "rgb" / "runs" / "black-s0" / "shared_from.txt").exists() and not c.failed
+    # The shared run's machine time counts in the table that trained it, not again here.
+    from semba.report.results_page import GridEntry, grid_cells
+
+    mine = {x.name: x for x in grid_cells(grids / "rgb", GridEntry("rgb", "rgb-values"))}
+    theirs = {x.name: x for x in grid_cells(grids / "depth", GridEntry("depth", "depth-values"))}
+    assert mine["searched"].time_s == 0.0 and theirs["searched"].time_s > 0.0
+    assert mine["searched"].shared_time_s == theirs["searched"].time_s and mine["black"].time_s > 0.0
 
 
 def test_a_run_resumed_across_sessions_counts_all_its_training():

@@ -53,7 +53,8 @@ class Cell:
     stats: dict[str, Stat] = field(default_factory=dict)
     seeds: list[int] = field(default_factory=list)  # seeds finished
     n_test: int | None = None
-    time_s: float = 0.0  # summed over the finished seeds' runs
+    time_s: float = 0.0  # summed over the finished seeds' runs trained for this table
+    shared_time_s: float = 0.0  # ... and over those taken from another table, which counts them
 
     @property
     def point_per_image(self) -> float | None:
@@ -61,7 +62,7 @@ class Cell:
 
     def to_dict(self) -> dict:
         return {"cell": self.name, **self.row, "seeds": self.seeds, "n_test": self.n_test,
-                "time_s": self.time_s, **{m: s.to_dict() for m, s in self.stats.items()},
+                "time_s": self.time_s, "shared_time_s": self.shared_time_s, **{m: s.to_dict() for m, s in self.stats.items()},
                 **{f"paper_{m}": v for m, v in self.paper.items()}}
 
 
@@ -81,7 +82,10 @@ def fold(rows: list[dict], metrics: tuple[str, ...], labels: list[str]) -> list[
         if done:
             if r.get("seed") is not None:
                 c.seeds.append(r["seed"])
-            c.time_s += r.get("time_s") or 0.0
+            if r.get("shared"):
+                c.shared_time_s += r.get("time_s") or 0.0
+            else:
+                c.time_s += r.get("time_s") or 0.0
             c.n_test = c.n_test or r.get("n_test")
     return list(cells.values())
 

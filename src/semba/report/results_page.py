@@ -85,7 +85,9 @@ def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
     rows = []
     for spec in specs:  # in the table's order
         mine = [(n, seed, r) for sp, n, seed, r in found if sp.name == spec.name]
-        rows += [table_row(replace(spec, name=n, seed=seed), exp.metrics, r) for n, seed, r in mine]
+        # A run taken from another grid (shared_from.txt) counts its machine time there only.
+        rows += [{**table_row(replace(spec, name=n, seed=seed), exp.metrics, r),
+                  "shared": (folder / "runs" / n / "shared_from.txt").is_file()} for n, seed, r in mine]
         if not mine:
             rows.append(table_row(spec, exp.metrics, None))  # the cell, not run yet
     labels = list(specs[0].row) if specs else []
@@ -195,7 +197,9 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
         lines += [recipe.intro.strip(), ""]
     lines += ["## Headline", "",
               "Of the paper's " + f"{len(CLAIMS)} claims at the cpu preset: " + ", ".join(
-                  f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: kv[0])) + ".", "",
+                  f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: kv[0])) + ". The grids' attack "
+              f"runs so far sum to {sum(c.time_s for cs in grids.values() for c in cs) / 3600:.1f} run hours (each run's "
+              "wall time, counted once, clean models apart; most ran two at a time, sharing the 2 cores).", "",
               "## The paper's claims", "",
               "A difference counts when it exceeds twice the larger standard deviation and two test images.", "",
               "| claim | ours | paper | verdict | measured reason where we differ |", "|---|---|---|---|---|"]
@@ -222,8 +226,10 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
             lines += ["Not run yet.", ""]
             continue
         runs = sum(max(len(c.seeds), 1) for c in cells if any(s.values for s in c.stats.values()))
-        lines += [f"{runs} runs finished, in {done} of {len(cells)} cells; attack runs {hours:.1f} machine hours (clean models "
-                  f"apart); one test image is {', '.join(f'{100 / n:.1f}' for n in n_test)} points. Mean +- "
+        shared = sum(c.shared_time_s for c in cells) / 3600
+        also = f", and {shared:.1f} h in runs shared with another table and counted there" if shared else ""
+        lines += [f"{runs} runs finished, in {done} of {len(cells)} cells; attack runs {hours:.1f} run hours (clean models "
+                  f"apart{also}); one test image is {', '.join(f'{100 / n:.1f}' for n in n_test)} points. Mean +- "
                   "standard deviation over the seeds listed.", "", *_grid_table(g, cells), ""]
         diag = [c for c in grid_diagnosis(root / g.folder, g) if c.seeds or any(s.values for s in c.stats.values())]
         if diag:
