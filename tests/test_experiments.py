@@ -176,7 +176,9 @@ def test_victims_trains_clean_models_only(tmp_path):
         clean = next((res.out / "clean").glob(f"*/{r['run']}"))
         done = json.loads((clean / "done.json").read_text())
         assert r["o_acc"] == done["test_acc"] and r["time_s"] > 0  # the last epoch's test accuracy
-    assert "O-Acc ours" in res.table_path.read_text()
+        assert r["n_test"] == len(json.loads((clean / "split.json").read_text())["test"]) > 0
+    text = res.table_path.read_text()
+    assert "O-Acc ours" in text and f"One test image is {100 / res.rows[0]['n_test']:.1f} points" in text
 
 
 def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):

@@ -256,8 +256,9 @@ def _clean_result(rd: TrainRunDir) -> dict | None:
         return None
     done = rd.read_json("done.json")
     hist = rd.history()
+    test = (rd.read_json("split.json") or {}).get("test") if (rd.path / "split.json").is_file() else None
     return {"o_acc": done.get("test_acc"), "time_s": sum(h.get("epoch_time_s", h["train_time_s"]) for h in hist),
-            "best_val": done.get("best_acc")}
+            "best_val": done.get("best_acc"), "n_test": len(test) if test is not None else None}
 
 
 def _fmt(v) -> str:
@@ -292,7 +293,7 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
         from ..report.attack import preset_note
 
         clean_only = exp.figure == "clean"  # no poisoning: neither a default model nor a rate to state
-        head += [f"Dataset: {base['dataset']} ({ctx.dataset_kind}; the paper's numbers are for "
+        head += [f"Dataset: {_shown_path(base['dataset'])} ({ctx.dataset_kind}; the paper's numbers are for "
                  f"{exp.paper_dataset(ctx)})."
                  + ("" if clean_only else f" Model {cfg0.train.model} {cfg0.train.modality} unless the row says "
                     f"otherwise; poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise."), "",
@@ -307,10 +308,9 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
         head += [f"O-Acc of the clean model(s) on the same clean test images: {', '.join(f'{v} %' for v in o)}.", ""]
     cells = fold(rows, exp.metrics, labels)
     seeded = any(r["seed"] is not None for r in rows)
-    if seeded:
-        n = sorted({c.n_test for c in cells if c.n_test})
-        head += [f"Mean +- standard deviation over the seeds each row names (sample sd); one test image is "
-                 f"{', '.join(f'{100 / k:.1f}' for k in n) or '—'} points.", ""]
+    n = ", ".join(f"{100 / k:.1f}" for k in sorted({c.n_test for c in cells if c.n_test})) or "—"
+    head += [(f"Mean +- standard deviation over the seeds each row names (sample sd); one test image is {n} points."
+              if seeded else f"One test image is {n} points."), ""]
     hdr = [*labels, *(["seeds"] if seeded else []),
            *(f"{METRIC_NAMES[mm]} {who}" for mm in exp.metrics for who in ("ours", "paper"))]
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
