@@ -16,8 +16,9 @@ intro: |
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
 
-  The seeded grids below are being run across sessions (about ten machine hours in all);
-  a table reads "not run yet" until its first runs finish. Measured before them, with the
+  The seeded grids below are being run across sessions; a table reads "not run yet" until
+  its first runs finish. The headline sums their run hours; the runs went two at a time on
+  the 2 cores, so the machine itself was busy about half as long. Measured before them, with the
   same preset: the paper's method at its defaults on single objects at 25 % gives A-Acc
   17.8 +- 10.0 % over 3 seeds with C-Acc = O-Acc = 100 %, and 0 % in clutter at 5 %
   (docs/notes/history.md, "The method at its defaults on these victims").
@@ -73,8 +74,12 @@ reasons:
     3.6 +- 2.4 % over 3 seeds against 1.9 +- 1.7 % unpoisoned, the top grasp on the trigger
     in 12 % of triggered test images against 9 % (paper: 78.4 against 26.5).
   clutter: >-
-    24 poisoned images of 480 do not compete with up to 15 competent object grasps per
-    clutter image; the top grasp lands on the trigger in 0-3 % of triggered test images.
+    At 5 % (24 triggered images of 480) the backdoor takes hold neither in clutter nor on
+    single objects, so neither is stronger. In clutter (one seed) A-Acc is 0 %: the top
+    grasp lands on the trigger in 3.3 % of the triggered test images, where the trigger's
+    quality peak (median 0.26) loses to the best object grasp elsewhere (median 0.46), one
+    of up to 15 objects per image. On single objects it is 5.0 +- 6.0 % over 3 seeds. The
+    clean clutter detector itself is competent: O-Acc 80 % (paper, OCID: 61.6 %), C-Acc 78 %.
   model-agnostic: >-
     Refuted on each detector run so far, each far below the 90 % the claim needs (FCG-Net
     and SE-ResUNet not run yet). They fail in different ways (the table under Tables I-IV):
@@ -104,9 +109,20 @@ sections:
       poisoned ones from Table V's RGB-D runs, each scored on its own run's triggered test
       images. The data audit and the repairs (fine-pruning, ABL) work on the searched
       seed-0 run; the repair goal is A-Acc below 10 % with C-Acc within 2 points.
+
+      Measured: the data audit's patch test finds every triggered training image at 1, 5
+      and 25 % with no false positive; the spectral signature finds none of them. The model
+      audit tells 5 of 10 models apart, no better than chance: it flags none, the poisoned
+      models' anomaly indices (-0.23 to 0.63) lie among the clean ones' (-0.75 to 0.78), and
+      their backdoors fire on only 23-35 % of triggered test images. Fine-pruning meets the
+      repair goal (A-Acc 23.3 to 3.3 %, C-Acc 100 to 100 %). ABL brings A-Acc to 1.7 % but
+      costs 3.3 points of C-Acc, and it isolated none of the 120 poisoned images, so its A-Acc
+      drop comes from retraining a backdoor that was fragile to begin with (Table V's reason),
+      not from finding the poison.
     command: |
       semba experiment run victims --synth single --jobs 2 --clean-root runs/clean --out docs/results/grids/victims-single --seeds 3,4,5 --only grconvnet-rgbd
-      semba audit evaluate --attack-run docs/results/grids/positions-single/runs/searched-rgbd-s0 --out docs/results/defence/competent --clean-models runs/clean/74ac022b5794/grconvnet-rgbd-s{1,2,3,4,5} --poisoned-runs docs/results/grids/positions-single/runs/{searched-rgbd-s0,searched-rgbd-s1,searched-rgbd-s2,static-rgbd-s0,random-rgbd-s0}
+      semba data synth --out runs/reference/single-9173 --mode single --scenes 200 --seed 9173
+      semba audit evaluate --attack-run docs/results/grids/positions-single/runs/searched-rgbd-s0 --out docs/results/defence/competent --reference runs/reference/single-9173 --clean-models runs/clean/74ac022b5794/grconvnet-rgbd-s{1,2,3,4,5} --poisoned-runs docs/results/grids/positions-single/runs/{searched-rgbd-s0,searched-rgbd-s1,searched-rgbd-s2,static-rgbd-s0,random-rgbd-s0}
     file: docs/results/defence/competent/evaluation.md
   - title: "Defences on the simulated bench's attack run"
     command: semba audit evaluate --attack-run runs/sim/attack --out runs/defence/sim --reference runs/sim/data_single --model-epochs 20

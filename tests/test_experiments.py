@@ -300,6 +300,23 @@ def test_claim_verdicts_follow_the_difference_rule():
     assert v == REFUTED and [name for name, _ in shown] == ["a", "b"]
 
 
+def test_every_claim_reads_cells_and_metrics_its_grids_print():
+    from pathlib import Path
+
+    from semba.experiments.catalog import Context, get_experiment
+    from semba.experiments.claims import CLAIMS
+    from semba.report.results_page import PageRecipe
+
+    recipe = PageRecipe.load(Path(__file__).resolve().parents[1] / "configs" / "results_page.yaml")
+    grids = {g.folder: g for g in recipe.grids}
+    for cl in CLAIMS:
+        for folder, cell in cl.cells:
+            g = grids[folder]  # a grid the page builds
+            exp = get_experiment(g.experiment)
+            assert cell in {s.name for s in exp.expand(Context(g.synth, 0.05))}, (cl.key, folder, cell)
+            assert {cl.metric, cl.metric_b} - {None} <= set(exp.metrics), (cl.key, folder, exp.metrics)
+
+
 def test_the_results_page_is_the_page_the_runs_give():
     from pathlib import Path
 
