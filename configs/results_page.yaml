@@ -28,7 +28,14 @@ grids:
      more: [{only: grconvnet, seeds: [0, 1, 2]}]}
   - {folder: positions-single, experiment: positions, synth: single, seeds: [0, 1, 2]}
   - {folder: rgb-values-single, experiment: rgb-values, synth: single, seeds: [0]}
-  - {folder: depth-values-single, experiment: depth-values, synth: single, seeds: [0]}
+  - folder: depth-values-single
+    experiment: depth-values
+    synth: single
+    seeds: [0]
+    note: >-
+      On these scenes MSSA's searched depth is the minimum (Fig. 9: shortcut (1, 1, 1, 0)),
+      so the min row's trigger carries the searched row's depth; the two rows give the same
+      C-Acc, A-Acc and top-grasp pattern. The searched row is Table V's searched RGB-D run.
   - folder: poison-rate-single
     experiment: poison-rate
     synth: single
