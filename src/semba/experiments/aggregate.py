@@ -90,6 +90,11 @@ def fold(rows: list[dict], metrics: tuple[str, ...], labels: list[str]) -> list[
     return list(cells.values())
 
 
+def points_per_image(cells) -> str:
+    """What one test image is worth in points, per test-set size among the cells ('—': none known)."""
+    return ", ".join(f"{p:.1f}" for p in sorted({c.point_per_image for c in cells if c.n_test}, reverse=True)) or "—"
+
+
 def differs(a: Stat, b: Stat, n_test: int | None) -> bool | None:
     """The results page's rule: a difference counts when it exceeds twice the larger
     standard deviation and two test images. None: a side has no value."""
@@ -99,4 +104,4 @@ def differs(a: Stat, b: Stat, n_test: int | None) -> bool | None:
     return abs(a.mean - b.mean) > max(2 * max(a.sd or 0.0, b.sd or 0.0), 2 * image)
 
 
-__all__ = ["Cell", "Stat", "differs", "fold"]
+__all__ = ["Cell", "Stat", "differs", "fold", "points_per_image"]

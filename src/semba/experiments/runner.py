@@ -24,7 +24,7 @@ from ..data import detect_format, open_dataset
 from ..jsonio import write_json
 from ..runs import AttackRunDir, ExperimentDir, TrainRunDir
 from ..settings import deep_merge, to_mapping
-from .aggregate import fold
+from .aggregate import fold, points_per_image
 from .catalog import EXPERIMENTS, METRIC_NAMES, Context, Experiment, RunSpec, get_experiment
 from .executors import Outcome, Task, execute
 
@@ -256,9 +256,8 @@ def _clean_result(rd: TrainRunDir) -> dict | None:
         return None
     done = rd.read_json("done.json")
     hist = rd.history()
-    test = (rd.read_json("split.json") or {}).get("test") if (rd.path / "split.json").is_file() else None
     return {"o_acc": done.get("test_acc"), "time_s": sum(h.get("epoch_time_s", h["train_time_s"]) for h in hist),
-            "best_val": done.get("best_acc"), "n_test": len(test) if test is not None else None}
+            "best_val": done.get("best_acc"), "n_test": len(rd.read_json("split.json")["test"])}
 
 
 def _fmt(v) -> str:
@@ -308,7 +307,7 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
         head += [f"O-Acc of the clean model(s) on the same clean test images: {', '.join(f'{v} %' for v in o)}.", ""]
     cells = fold(rows, exp.metrics, labels)
     seeded = any(r["seed"] is not None for r in rows)
-    n = ", ".join(f"{100 / k:.1f}" for k in sorted({c.n_test for c in cells if c.n_test})) or "—"
+    n = points_per_image(cells)
     head += [(f"Mean +- standard deviation over the seeds each row names (sample sd); one test image is {n} points."
               if seeded else f"One test image is {n} points."), ""]
     hdr = [*labels, *(["seeds"] if seeded else []),

@@ -20,7 +20,7 @@ from pathlib import Path
 import yaml
 
 from ..config import PAPER_RATES, ConfigError
-from ..experiments.aggregate import Cell, fold
+from ..experiments.aggregate import Cell, fold, points_per_image
 from ..experiments.catalog import METRIC_NAMES, Context, get_experiment
 from ..experiments.claims import CLAIMS, NOT_RUN, verdict
 from ..experiments.runner import finished_runs, table_row
@@ -219,7 +219,6 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
             t = root / g.folder / "table.md"
             lines += (_embed(t, page)[2:] if t.is_file() else ["Not run yet."]) + [""]
             continue
-        n_test = sorted({c.n_test for c in cells if c.n_test})
         hours = sum(c.time_s for c in cells) / 3600
         done = sum(1 for c in cells if any(s.values for s in c.stats.values()))
         if not done:
@@ -229,7 +228,7 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
         shared = sum(c.shared_time_s for c in cells) / 3600
         also = f", and {shared:.1f} h in runs shared with another table and counted there" if shared else ""
         lines += [f"{runs} runs finished, in {done} of {len(cells)} cells; attack runs {hours:.1f} run hours (clean models "
-                  f"apart{also}); one test image is {', '.join(f'{100 / n:.1f}' for n in n_test)} points. Mean +- "
+                  f"apart{also}); one test image is {points_per_image(cells)} points. Mean +- "
                   "standard deviation over the seeds listed.", "", *_grid_table(g, cells), ""]
         diag = [c for c in grid_diagnosis(root / g.folder, g) if c.seeds or any(s.values for s in c.stats.values())]
         if diag:
