@@ -335,8 +335,9 @@ def test_identical_cells_of_two_tables_are_one_run(tmp_path):
     b = run_experiment("rgb-values", "smoke", out=grids / "rgb", only=["searched"], seeds=[0],
                        clean_root=clean, share_root=grids, progress=False)
     run = grids / "rgb" / "runs" / "searched-s0"
-    assert (run / "shared_from.txt").read_text().strip().endswith("depth/runs/searched-s0")
-    assert not (run / "poisoned" / "last").exists()  # nothing was trained for it
+    # Nothing trained or copied for it: the folder names the run, relative to itself.
+    assert sorted(p.name for p in run.iterdir()) == ["shared_from.txt"]
+    assert (run / "shared_from.txt").read_text() == "../../../depth/runs/searched-s0\n"
     assert b.rows[0]["a_acc"] == a.rows[0]["a_acc"] and b.rows[0]["c_acc"] == a.rows[0]["c_acc"]
     # A different cell is not taken for it.
     c = run_experiment("rgb-values", "smoke", out=grids / "rgb", only=["black"], seeds=[0],
@@ -349,6 +350,20 @@ def test_identical_cells_of_two_tables_are_one_run(tmp_path):
     theirs = {x.name: x for x in grid_cells(grids / "depth", GridEntry("depth", "depth-values"))}
     assert mine["searched"].time_s == 0.0 and theirs["searched"].time_s > 0.0
     assert mine["searched"].shared_time_s == theirs["searched"].time_s and mine["black"].time_s > 0.0
+    # The zoo exports the shared cell under its own name, with the models of the run that trained them.
+    from semba.zoo import build_zoo
+
+    card = build_zoo(grids / "rgb", tmp_path / "zoo", seed=0, only=["searched"], rebuild=False, progress=False)[0]
+    assert card["name"] == "searched-s0" and card["source_run"].endswith("depth/runs/searched-s0")
+    assert card["metrics"]["a_acc"] == a.rows[0]["a_acc"]
+    # Both grids moved elsewhere (a clone): the shared cell still reads its run.
+    import shutil
+
+    moved = tmp_path / "elsewhere" / "grids"
+    shutil.copytree(grids, moved)
+    shutil.rmtree(grids)
+    again = {x.name: x for x in grid_cells(moved / "rgb", GridEntry("rgb", "rgb-values"))}
+    assert again["searched"].stats["a_acc"].values == mine["searched"].stats["a_acc"].values
 
 
 def test_a_run_resumed_across_sessions_counts_all_its_training():

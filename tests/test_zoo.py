@@ -44,15 +44,18 @@ def test_zoo_exports_cards_and_rebuilds_missing_checkpoints_identically(tmp_path
         build_zoo(grid, tmp_path / "zoo4", seed=5, progress=False)
 
 
-def test_a_shared_cell_exports_the_models_of_the_run_that_trained_them(tmp_path):
-    from semba.zoo import _trained_in
+def test_a_shared_cell_reads_the_run_that_trained_it(tmp_path):
+    from semba.runs import AttackRunDir
 
     src, shared = tmp_path / "a" / "runs" / "searched-rgbd-s0", tmp_path / "b" / "runs" / "grconvnet-rgbd-s0"
-    for d in (src, shared):
-        d.mkdir(parents=True)
-        (d / "results.json").write_text("{}")
-    assert _trained_in(shared) == shared  # trained here
-    (shared / "shared_from.txt").write_text(f"{src}\n")
-    assert _trained_in(shared) == src
-    (src / "results.json").unlink()  # the source is gone: the run's own folder (and a rebuild)
-    assert _trained_in(shared) == shared
+    src.mkdir(parents=True)
+    shared.mkdir(parents=True)
+    (src / "results.json").write_text("{}")
+    assert AttackRunDir(src).origin().path == src  # trained here
+    (shared / "shared_from.txt").write_text("../../../a/runs/searched-rgbd-s0\n")  # as the runner writes it
+    assert AttackRunDir(shared).origin().path.resolve() == src.resolve()
+    (shared / "shared_from.txt").write_text(f"{src}\n")  # an older file's path, here absolute
+    assert AttackRunDir(shared).origin().path == src
+    (src / "results.json").unlink()  # the source is gone: an error naming the file, not a silent empty cell
+    with pytest.raises(ConfigError, match="shared_from.txt.*not a finished run"):
+        AttackRunDir(shared).origin()

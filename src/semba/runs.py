@@ -11,6 +11,7 @@ name each kind of run's files, so no other module spells a run folder's paths.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -198,6 +199,24 @@ class AttackRunDir(RunDir):
     @property
     def report(self) -> Path:
         return self.path / "report.md"
+
+    @property
+    def shared_from(self) -> Path:
+        return self.path / "shared_from.txt"
+
+    def origin(self) -> AttackRunDir:
+        """The run that holds this one's results and settings: itself, or, for a grid cell
+        identical to a run of another grid, that run. Such a cell's folder holds only
+        shared_from.txt, naming the run relative to the cell's folder (older files: relative to
+        the working directory), so a clone anywhere finds it and no result is stored twice."""
+        if not self.shared_from.is_file():
+            return self
+        text = self.shared_from.read_text().strip()
+        for cand in (self.path / text, Path(text)):  # an absolute path makes both the same
+            if (cand / "results.json").is_file() and not (cand / "shared_from.txt").is_file():
+                return AttackRunDir(os.path.normpath(cand))  # grids/a/runs/x, not grids/b/runs/y/../../../a/runs/x
+        raise ConfigError(f"{self.shared_from}: names {text!r}, which is not a finished run (rerun the grid "
+                          "that trained it, or delete this folder to train the cell here)")
 
     def config(self):
         """The run's AttackConfig (old flat attack.json files included)."""

@@ -51,23 +51,12 @@ def _export(src: Path, dst: Path, fp16: bool) -> dict:
     return {name: sha256(dst / name) for name in (WEIGHTS, CONFIG)}
 
 
-def _trained_in(run: Path) -> Path:
-    """The run folder that holds a run's poisoned model: its own, or, for a cell another grid
-    had already run (the runner copied only its results), the one shared_from.txt names."""
-    f = run / "shared_from.txt"
-    if f.is_file():
-        src = Path(f.read_text().strip())
-        if (src / "results.json").is_file():
-            return src
-    return run
-
-
 def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path, Path, dict | None]:
     """(clean, backdoored) checkpoint folders of a finished run, retrained where missing."""
     from .experiments.executors import Task, run_task
     from .runs import AttackRunDir, TrainRunDir
 
-    clean, poisoned = TrainRunDir(cfg["clean_dir"]).last, AttackRunDir(_trained_in(run)).poisoned.last
+    clean, poisoned = TrainRunDir(cfg["clean_dir"]).last, AttackRunDir(run).poisoned.last
     if (clean / "model.safetensors").is_file() and (poisoned / "model.safetensors").is_file():
         return clean, poisoned, None
     if not rebuild:
@@ -98,27 +87,31 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
     """Export every finished cell of `grid` at `seed` (None: an unseeded grid); returns the index."""
     from tqdm import tqdm
 
+    from .runs import AttackRunDir
+
     grid, out = Path(grid), Path(out)
     runs_dir = grid / "runs"
     if not runs_dir.is_dir():
         raise ConfigError(f"{grid}: not an experiment grid (no runs/ folder)")
     suffix = "" if seed is None else f"-s{seed}"
-    runs = sorted(p for p in runs_dir.iterdir() if (p / "results.json").is_file()
+    # A cell shared with another grid exports the models of the run that trained them.
+    runs = sorted((p.name, AttackRunDir(p).origin().path) for p in runs_dir.iterdir()
+                  if AttackRunDir(p).origin().results.is_file()
                   and (p.name.endswith(suffix) if suffix else "-s" not in p.name))
     if only:
-        runs = [p for p in runs if any(w in p.name for w in only)]
+        runs = [(n, p) for n, p in runs if any(w in n for w in only)]
     if not runs:
         raise ConfigError(f"{grid}: no finished runs{f' for seed {seed}' if seed is not None else ''}")
     out.mkdir(parents=True, exist_ok=True)
     index = []
-    for run in tqdm(runs, desc="zoo", unit="model pair", disable=not progress):
+    for name, run in tqdm(runs, desc="zoo", unit="model pair", disable=not progress):
         res = json.loads((run / "results.json").read_text())
         cfg = json.loads((run / "attack.json").read_text())
         clean, poisoned, rebuilt = _checkpoints(run, cfg, out / ".build", rebuild)
-        entry_dir = out / run.name
+        entry_dir = out / name
         files = {"clean": _export(clean, entry_dir / "clean", fp16),
                  "backdoored": _export(poisoned, entry_dir / "backdoored", fp16)}
-        card = {"name": run.name, "model": res.get("model"), "modality": res.get("modality"),
+        card = {"name": name, "model": res.get("model"), "modality": res.get("modality"),
                 "preset": res.get("preset"), "preset_note": res.get("preset_note"), "seed": seed,
                 "dataset": _data_text(cfg, res), "synth": cfg.get("synth"),
                 "split": {k: res.get(f"n_{k}") for k in ("train", "val", "test")},

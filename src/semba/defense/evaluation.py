@@ -163,11 +163,11 @@ def _given_models(clean_dir, reference: Predictor, clean_models, poisoned_runs, 
             raise ConfigError(f"--clean-models: {d} is the attack run's clean model, the audit's reference")
         checked.append(("clean", d, TrainRunDir(d).last))
     for r in map(Path, poisoned_runs):
-        ard = AttackRunDir(r)
+        ard = AttackRunDir(r).origin()  # a grid cell shared with another grid: the run that trained it
         if not ard.results.exists() or not ard.poisoned.last.is_dir():
             raise ConfigError(f"--poisoned-runs: {r} is not a finished attack run with its poisoned checkpoint "
                               "(rerun its grid command to rebuild it)")
-        checked.append(("poisoned", r, ard.poisoned.last))
+        checked.append(("poisoned", ard.path, ard.poisoned.last))
     out = []
     for kind, d, ckpt in checked:
         p = Predictor.from_checkpoint(ckpt)

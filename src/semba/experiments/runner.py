@@ -145,7 +145,7 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
             clean_tasks.append(Task("clean", cfg, str(edir.run(spec.name).path)))
     attack_tasks = [] if exp.figure == "clean" else [Task("attack", cfg, str(edir.run(spec.name).path))
                                                       for spec, cfg in planned]
-    todo = [t for t in attack_tasks if not AttackRunDir(t.out).results.exists()]
+    todo = [t for t in attack_tasks if not AttackRunDir(t.out).origin().results.exists()]
     if share_root is not None:
         todo = [t for t in todo if not _take_shared(t, Path(share_root), out)]
     # A clean model is trained only while a run still needs it: a grid whose finished runs'
@@ -168,7 +168,7 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
 
     rows = []
     for spec, cfg in planned:
-        rd = edir.run(spec.name)
+        rd = edir.run(spec.name).origin()
         r = rd.read_json("results.json") if rd.results.exists() else None
         if exp.figure == "clean":
             r = _clean_result(TrainRunDir(cfg["clean_dir"]))
@@ -193,7 +193,7 @@ def finished_runs(specs: list[RunSpec], runs: Path) -> list[tuple[RunSpec, str, 
     for spec in specs:
         for n in names:
             m = re.fullmatch(re.escape(spec.name) + r"(?:-s(\d+))?", n)
-            f = runs / n / "results.json"
+            f = AttackRunDir(runs / n).origin().results if m else None
             if m and f.is_file():
                 found.append((spec, n, None if m.group(1) is None else int(m.group(1)), json.loads(f.read_text())))
     return found
@@ -217,20 +217,19 @@ def _same_run(a: dict, b: dict) -> bool:
 
 
 def _take_shared(task: Task, root: Path, own: Path) -> bool:
-    import shutil
+    """Point the task's folder at an identical finished run of another grid, if there is one:
+    the folder gets only shared_from.txt (`AttackRunDir.origin`), nothing is trained or copied."""
+    import os
 
     for f in sorted(root.glob("*/runs/*/attack.json")):
         run = f.parent
-        if own.resolve() in run.resolve().parents or not (run / "results.json").is_file():
+        if (own.resolve() in run.resolve().parents or not (run / "results.json").is_file()
+                or (run / "shared_from.txt").is_file()):
             continue
         if _same_run(task.config, json.loads(f.read_text())):
-            dst = Path(task.out)
-            (dst / "poisoned").mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(f, dst / "attack.json")
-            for name in ("results.json", "poisoned/metrics.jsonl"):
-                if (run / name).is_file():
-                    shutil.copyfile(run / name, dst / name)
-            (dst / "shared_from.txt").write_text(f"{run}\n")
+            dst = AttackRunDir(task.out)
+            dst.path.mkdir(parents=True, exist_ok=True)
+            dst.shared_from.write_text(f"{Path(os.path.relpath(run.resolve(), dst.path.resolve())).as_posix()}\n")
             return True
     return False
 
@@ -371,7 +370,7 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
         curves = []
         for r in rows:
             # The per-epoch curves as results.json keeps them (a grid keeps no training folders).
-            rd = ExperimentDir(res.out).run(r["run"])
+            rd = ExperimentDir(res.out).run(r["run"]).origin()
             done = rd.read_json("results.json") if rd.results.exists() else {}
             if done.get("a_acc_curve"):
                 curves.append((str(r["poison_rate"]), done["a_acc_curve"], done.get("c_acc_curve") or []))
