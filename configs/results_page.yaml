@@ -68,6 +68,17 @@ reasons:
     depth together does not beat RGB only (30.6 +- 9.8 against 31.9 +- 10.4 over 3 seeds):
     on these victims the RGB square carries the whole backdoor, and the depth part adds
     nothing measurable; both rows meet the same limit as Table V (see its reason).
+  rgb-value: >-
+    At one seed the searched value (23.3 %) beats five colours beyond the margin (red 5.0,
+    black 6.7, green 10.0, blue 15.0, plain white 16.7) and not the other three: cyan 20.0,
+    magenta 23.3 and yellow 25.0 lie within two test images of it. One seed cannot settle
+    even the five: A-Acc on the triggered validation images of one run moves by 13 to 50
+    points over its last five epochs (the table under Table VI), more than any gap between
+    colours. MSSA's searched colour is white itself (Fig. 9's shortcut (1, 1, 1, 0)), so the
+    searched row differs from the white one by the longcut and the depth part: both put the
+    top grasp on the trigger in 45-48 % of triggered test images, 83-89 % of those at the
+    trigger's angle, yet only about half of those count, with a median opening of 46-57 %
+    of the trigger's side.
   rate: >-
     The means rise with the rate (1.9, 3.6, 7.8, 30.6 % at 0, 1, 5, 25 %), but only 25 %
     lifts the backdoor off the floor, and even 5 % against 25 % falls inside the margin
