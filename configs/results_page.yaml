@@ -86,7 +86,9 @@ reasons:
     among 480, the poisoned models put their top grasp on the trigger in 10-12 % of the
     triggered test images, hardly more than the clean model's 9.4 %; at 25 % it is 47 %
     (the table under Table VIII). Unpoisoned, our clean models almost never grasp the
-    trigger (1.9 %, paper 26.5 %), so the paper's high floor is not ours.
+    trigger (1.9 %, paper 26.5 %), so the paper's high floor is not ours. At 90 % (432 of 480, one seed, outside the claim's four rates) the backdoor does take hold:
+    A-Acc 91.7 %, the top grasp on the trigger in every triggered test image, at the cost of
+    C-Acc 55 %.
   low-rate: >-
     At 1 % (5 triggered images of 480) the backdoor does not take hold: Average A-Acc
     3.6 +- 2.4 % over 3 seeds against 1.9 +- 1.7 % unpoisoned, the top grasp on the trigger
