@@ -95,9 +95,9 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
         raise ConfigError(f"{grid}: not an experiment grid (no runs/ folder)")
     suffix = "" if seed is None else f"-s{seed}"
     # A cell shared with another grid exports the models of the run that trained them.
-    runs = sorted((p.name, AttackRunDir(p).origin().path) for p in runs_dir.iterdir()
-                  if AttackRunDir(p).origin().results.is_file()
-                  and (p.name.endswith(suffix) if suffix else "-s" not in p.name))
+    cells = [(p.name, AttackRunDir(p).origin()) for p in sorted(runs_dir.iterdir())
+             if (p.name.endswith(suffix) if suffix else "-s" not in p.name)]
+    runs = [(n, o.path) for n, o in cells if o.results.is_file()]
     if only:
         runs = [(n, p) for n, p in runs if any(w in n for w in only)]
     if not runs:
