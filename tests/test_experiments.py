@@ -366,6 +366,25 @@ def test_identical_cells_of_two_tables_are_one_run(tmp_path):
     assert again["searched"].stats["a_acc"].values == mine["searched"].stats["a_acc"].values
 
 
+def test_a_clone_elsewhere_shares_the_committed_runs():
+    from pathlib import Path
+
+    from semba.experiments.runner import _same_run
+
+    repo = Path(__file__).resolve().parents[1]
+    committed = json.loads((repo / "docs/results/grids/positions-single/runs/searched-rgbd-s0/attack.json").read_text())
+    clean = Path(committed["clean_dir"])
+    # The same grid planned in a clone at another path: its data and clean root lie elsewhere.
+    clone = {**committed, "dataset": "/elsewhere/grids/positions-single/data",
+             "clean_dir": f"/elsewhere/runs/clean/{clean.parent.name}/{clean.name}"}
+    assert _same_run(clone, committed)
+    # Other data (another hash), another clean seed, or another option is another run.
+    assert not _same_run({**clone, "clean_dir": f"/elsewhere/runs/clean/000000000000/{clean.name}"}, committed)
+    assert not _same_run({**clone, "clean_dir": f"/elsewhere/runs/clean/{clean.parent.name}/grconvnet-rgbd-s9"},
+                         committed)
+    assert not _same_run({**clone, "poison": {**committed["poison"], "rate": 0.5}}, committed)
+
+
 def test_a_run_resumed_across_sessions_counts_all_its_training():
     from semba.experiments.catalog import RunSpec
     from semba.experiments.runner import table_row

@@ -207,13 +207,19 @@ def _earlier_rows(exp: Experiment, ctx: Context, edir: ExperimentDir, have: set[
 
 
 def _same_run(a: dict, b: dict) -> bool:
-    """Two attack configs that train the same model: equal but for where the data lie (the
-    clean model's folder, keyed by the data's hash, says they are the same data)."""
+    """Two attack configs that train the same model: equal but for where the data and the clean
+    models lie. The clean model's folder names the data's hash and the model, modality and
+    seed (`<hash>/<model>-<modality>-s<seed>`), so those two names say it is the same clean
+    model wherever the clean root is: a clone at another path shares the committed runs."""
     try:
-        x, y = AttackConfig.from_dict({**a, "dataset": "-"}), AttackConfig.from_dict({**b, "dataset": "-"})
+        x, y = (AttackConfig.from_dict({**c, "dataset": "-", "clean_dir": None}) for c in (a, b))
     except ConfigError:
         return False
-    return x == y and a.get("clean_dir") == b.get("clean_dir")
+    return x == y and _clean_key(a) == _clean_key(b)
+
+
+def _clean_key(cfg: dict) -> tuple[str, ...] | None:
+    return Path(cfg["clean_dir"]).parts[-2:] if cfg.get("clean_dir") else None
 
 
 def _take_shared(task: Task, root: Path, own: Path) -> bool:
