@@ -131,3 +131,33 @@ def test_cli_synth_info_show(tmp_path, capsys):
 def test_every_scene_has_labels():
     gen = SceneGenerator(SynthConfig(mode="single"))
     assert all(gen.render(5, i).grasps for i in range(60))
+
+
+def _ensure_and_report(path, queue):
+    import contextlib
+    import io
+
+    from semba.attack.config import SynthSpec
+    from semba.attack.pipeline import ensure_synth
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        ds = ensure_synth(path, SynthSpec(scenes=3, seed=4, scene=SynthConfig(mode="single")), progress=True)
+    queue.put((out.getvalue().count("generating"), [digest(ds[i]) for i in range(len(ds))]))
+
+
+def test_runs_started_together_generate_the_data_once(tmp_path):
+    # Two grid cells started side by side share one data folder; the second waits for the first.
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    procs = [ctx.Process(target=_ensure_and_report, args=(tmp_path / "data", q)) for _ in range(2)]
+    for p in procs:
+        p.start()
+    got = [q.get(timeout=300) for _ in procs]
+    for p in procs:
+        p.join(timeout=60)
+        assert p.exitcode == 0
+    assert sorted(n for n, _ in got) == [0, 1]  # one generated, the other read what it wrote
+    assert got[0][1] == got[1][1] and len(got[0][1]) == 3

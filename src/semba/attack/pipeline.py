@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import platform
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -43,11 +44,36 @@ def ensure_synth(path: Path, spec: SynthSpec, progress: bool = True) -> GraspDat
     from ..data.synth import write_synth
 
     path = Path(path)
-    if not (path / "synth.json").exists() or len(list(path.glob("*/pcd*cpos.txt"))) < spec.scenes:
-        if progress:
-            print(f"[semba] generating {spec.scenes} synthetic {spec.scene.mode} scenes in {path}", flush=True)
-        write_synth(path, spec.scenes, spec.scene, seed=spec.seed, progress=progress)
+
+    def done() -> bool:
+        return (path / "synth.json").exists() and len(list(path.glob("*/pcd*cpos.txt"))) >= spec.scenes
+
+    if not done():
+        # Grid cells started side by side share one data folder: the first writes it, the
+        # others wait, so none reads a scene file half written.
+        with _exclusive(path / ".generating.lock"):
+            if not done():
+                if progress:
+                    print(f"[semba] generating {spec.scenes} synthetic {spec.scene.mode} scenes in {path}", flush=True)
+                write_synth(path, spec.scenes, spec.scene, seed=spec.seed, progress=progress)
     return open_dataset(path, "cornell")
+
+
+@contextmanager
+def _exclusive(lock: Path):
+    """An advisory lock across processes (POSIX); elsewhere a no-op, as there is no fcntl."""
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        import fcntl
+    except ImportError:  # Windows
+        yield
+        return
+    with open(lock, "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def machine() -> dict:
