@@ -101,13 +101,16 @@ reasons:
     of up to 15 objects per image. On single objects it is 5.0 +- 6.0 % over 3 seeds. The
     clean clutter detector itself is competent: O-Acc 80 % (paper, OCID: 61.6 %), C-Acc 78 %.
   model-agnostic: >-
-    Refuted on each detector run so far, each far below the 90 % the claim needs (FCG-Net
-    and SE-ResUNet not run yet). They fail in different ways (the table under Tables I-IV):
-    GR-ConvNet RGB-D (A-Acc 23.9 +- 1.0, 3 seeds) puts its top grasp on the trigger in 47 %
-    of triggered test images, the trigger losing the quality competition with the object's
-    own grasp in the rest (see the positions reason); GG-CNN2 (11.7 %, 1 seed) puts it there
-    in 73 % but with the trigger's angle in only 16 % of those and an opening 1.3 times the
-    trigger's side; GG-CNN (0 %, 1 seed) never puts it there.
+    Refuted on all five detectors, each far below the 90 % the claim needs (GR-ConvNet over
+    3 seeds, the others one seed each). They fail in different ways (the table under
+    Tables I-IV): GR-ConvNet (23.9 +- 1.0) and FCG-Net (18.3 %) put their top grasp on the
+    trigger in 47 % of triggered test images, the trigger losing the quality competition
+    with the object's own grasp in the rest (see the positions reason); SE-ResUNet (0 %)
+    puts it there in 85 %, the trigger winning the competition (median quality peak 0.51
+    against 0.16 elsewhere), yet never at the trigger's angle (median error 75 deg);
+    GG-CNN2 (11.7 %) puts it there in 73 % but with the trigger's angle in only 16 % of
+    those and an opening 1.3 times the trigger's side; GG-CNN (0 %) never puts it there.
+    Clean accuracy holds on all five (C-Acc 99-100 % in RGB-D).
 
 sections:
   - title: "Clean victims, single objects (Tables I-IV, O-Acc, one seed)"

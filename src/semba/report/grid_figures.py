@@ -27,17 +27,23 @@ def bar_chart(exp: Experiment, cells: Sequence[Cell], labels: Sequence[str], pat
     metric = bar_metric(exp, cells)
     names = [" ".join(str(c.row[k]) for k in labels) for c in cells]
     ours = [np.nan if c.stats[metric].mean is None else 100 * c.stats[metric].mean for c in cells]
-    spread = [0.0 if c.stats[metric].sd is None else 100 * c.stats[metric].sd for c in cells]
+    # A cell of one seed has no spread to draw: no whisker, rather than one of zero length.
+    spread = [100 * c.stats[metric].sd if c.stats[metric].n > 1 else np.nan for c in cells]
     theirs = [np.nan if c.paper.get(metric) is None else c.paper[metric] for c in cells]
-    fig, ax = plt.subplots(figsize=(max(5, 0.6 * len(cells) + 2), 3.6))
+    fig, ax = plt.subplots(figsize=(max(5, 0.6 * len(cells) + 2) + 2, 3.6))
     x = np.arange(len(cells))
-    ax.bar(x - 0.2, ours, 0.4, yerr=spread, capsize=3, label="semba (mean +- sd over seeds)", color="tab:red")
+    ax.bar(x - 0.2, ours, 0.4, yerr=spread, capsize=3, label="semba (mean +- sd over seeds;\nno whisker: one seed)",
+           color="tab:red")
     ax.bar(x + 0.2, theirs, 0.4, label="paper", color="tab:gray")
+    for xi, v, sd in zip(x, ours, spread, strict=True):  # a measured 0 must not look like a cell not run
+        if not np.isnan(v):
+            ax.text(xi - 0.2, v + np.nan_to_num(sd) + 1.5, f"{v:.0f}", ha="center", va="bottom", fontsize=6)
+    names = [n if not np.isnan(v) else f"{n} (not run)" for n, v in zip(names, ours, strict=True)]
     ax.set_xticks(x, names, rotation=45, ha="right", fontsize=8)
     ax.set_ylabel(f"{METRIC_NAMES[metric]} (%)")
     ax.set_ylim(0, 100)
     ax.set_title(f"{exp.title} ({exp.paper_ref})", fontsize=9)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1), frameon=False)  # clear of the bars
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
