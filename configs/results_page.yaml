@@ -11,7 +11,8 @@ intro: |
   (docs/conventions.md; GR-ConvNet RGB-D reaches 100 % O-Acc on held-out single-object
   scenes in 6 minutes on the faster of the two machine kinds this project has run on, and
   in 32-36 minutes with two trainings sharing the 2 cores of the slower kind, a 2.0 GHz
-  Xeon without AMX, where the grids ran). The `paper` preset has not been run. Synthetic scenes stand in
+  Xeon without AMX, where most grid runs went; the FCG-Net, SE-ResUNet and RGB-only runs of
+  2026-12-17 ran on a third kind, an AMD EPYC, at 45-80 s an epoch two at a time). The `paper` preset has not been run. Synthetic scenes stand in
   for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
@@ -61,7 +62,9 @@ reasons:
     the last five epochs of one run (the table under Table V), so a seed's A-Acc is
     largely the epoch it stopped on, and the 13-point spread of static and random hides
     any order. Eq. 6 puts the training triggers on the clean model's best grasp, on the
-    object, where they compete with the object's own grasp (semba.attack.metrics).
+    object, where they compete with the object's own grasp (semba.attack.metrics). The
+    RGB-only trigger (one seed so far) meets the same limit: static 25.0 %, searched
+    26.7 %, within two test images of each other.
   modality: >-
     Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
     its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
