@@ -68,12 +68,9 @@ def _exclusive(lock: Path):
     except ImportError:  # Windows
         yield
         return
-    with open(lock, "w") as fh:
+    with open(lock, "w") as fh:  # closing the file releases the lock
         fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+        yield
 
 
 def machine() -> dict:

@@ -25,8 +25,9 @@ def bar_metric(exp: Experiment, cells: Sequence[Cell]) -> str:
 
 def bar_chart(exp: Experiment, cells: Sequence[Cell], labels: Sequence[str], path: Path) -> Path:
     metric = bar_metric(exp, cells)
-    names = [" ".join(str(c.row[k]) for k in labels) for c in cells]
     ours = [np.nan if c.stats[metric].mean is None else 100 * c.stats[metric].mean for c in cells]
+    names = [" ".join(str(c.row[k]) for k in labels) + (" (not run)" if np.isnan(v) else "")
+             for c, v in zip(cells, ours, strict=True)]
     # A cell of one seed has no spread to draw: no whisker, rather than one of zero length.
     spread = [100 * c.stats[metric].sd if c.stats[metric].n > 1 else np.nan for c in cells]
     theirs = [np.nan if c.paper.get(metric) is None else c.paper[metric] for c in cells]
@@ -38,7 +39,6 @@ def bar_chart(exp: Experiment, cells: Sequence[Cell], labels: Sequence[str], pat
     for xi, v, sd in zip(x, ours, spread, strict=True):  # a measured 0 must not look like a cell not run
         if not np.isnan(v):
             ax.text(xi - 0.2, v + np.nan_to_num(sd) + 1.5, f"{v:.0f}", ha="center", va="bottom", fontsize=6)
-    names = [n if not np.isnan(v) else f"{n} (not run)" for n, v in zip(names, ours, strict=True)]
     ax.set_xticks(x, names, rotation=45, ha="right", fontsize=8)
     ax.set_ylabel(f"{METRIC_NAMES[metric]} (%)")
     ax.set_ylim(0, 100)
