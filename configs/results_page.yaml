@@ -11,7 +11,7 @@ intro: |
   (docs/conventions.md; GR-ConvNet RGB-D reaches 100 % O-Acc on held-out single-object
   scenes in 6 minutes on the faster of the two machine kinds this project has run on, and
   in 32-36 minutes with two trainings sharing the 2 cores of the slower kind, a 2.0 GHz
-  Xeon without AMX, where most grid runs went; the FCG-Net, SE-ResUNet and RGB-only runs of
+  Xeon without AMX, where most grid runs went; the FCG-Net, SE-ResUNet, RGB-only, depth-only and low-rate runs of
   2026-12-17 ran on a third kind, an AMD EPYC, at 45-80 s an epoch two at a time). The `paper` preset has not been run. Synthetic scenes stand in
   for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
   read once, from each run's last epoch; every choice during training looks at the
@@ -63,8 +63,11 @@ reasons:
     largely the epoch it stopped on, and the 13-point spread of static and random hides
     any order. Eq. 6 puts the training triggers on the clean model's best grasp, on the
     object, where they compete with the object's own grasp (semba.attack.metrics). The
-    RGB-only trigger (one seed so far) meets the same limit: static 25.0 %, searched
-    26.7 %, within two test images of each other.
+    RGB-only trigger (one seed so far) meets the same limit: static 25.0 %, random 15.0 %,
+    searched 26.7 %, static and searched within two test images of each other. The
+    depth-only trigger (one seed) takes hold at no position: A-Acc 0 % static, random and
+    searched, its top grasp on the trigger in 1.7-5.0 % of triggered test images, whose quality
+    peak (median 0.17-0.24) loses to the object's (0.42-0.43), as in Table IX's depth-only row.
   modality: >-
     Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
     its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
@@ -89,7 +92,10 @@ reasons:
     among 480, the poisoned models put their top grasp on the trigger in 10-12 % of the
     triggered test images, hardly more than the clean model's 9.4 %; at 25 % it is 47 %
     (the table under Table VIII). Unpoisoned, our clean models almost never grasp the
-    trigger (1.9 %, paper 26.5 %), so the paper's high floor is not ours. At 90 % (432 of 480, one seed, outside the claim's four rates) the backdoor does take hold:
+    trigger (1.9 %, paper 26.5 %), so the paper's high floor is not ours. At 0.04 % and 0.2 % (one seed) the
+    480 training images hold one triggered image either way, so the two runs are the same
+    run and give the same numbers: Average A-Acc 5.3 %, within two test images of
+    unpoisoned. At 90 % (432 of 480, one seed, outside the claim's four rates) the backdoor does take hold:
     A-Acc 91.7 %, the top grasp on the trigger in every triggered test image, at the cost of
     C-Acc 55 %.
   low-rate: >-
