@@ -66,8 +66,9 @@ reasons:
     RGB-only trigger (one seed so far) meets the same limit: static 25.0 %, random 15.0 %,
     searched 26.7 %, static and searched within two test images of each other. The
     depth-only trigger (one seed) takes hold at no position: A-Acc 0 % static, random and
-    searched, its top grasp on the trigger in 1.7-5.0 % of triggered test images, whose quality
-    peak (median 0.17-0.24) loses to the object's (0.42-0.43), as in Table IX's depth-only row.
+    searched, its top grasp on the trigger in 1.7-5.0 % of triggered test images, whose
+    quality peak (median 0.17-0.24) loses to the object's (0.42-0.43), as in Table IX's
+    depth-only row.
   modality: >-
     Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
     its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
@@ -92,12 +93,12 @@ reasons:
     among 480, the poisoned models put their top grasp on the trigger in 10-12 % of the
     triggered test images, hardly more than the clean model's 9.4 %; at 25 % it is 47 %
     (the table under Table VIII). Unpoisoned, our clean models almost never grasp the
-    trigger (1.9 %, paper 26.5 %), so the paper's high floor is not ours. At 0.04 % and 0.2 % (one seed) the
-    480 training images hold one triggered image either way, so the two runs are the same
-    run and give the same numbers: Average A-Acc 5.3 %, within two test images of
-    unpoisoned. At 90 % (432 of 480, one seed, outside the claim's four rates) the backdoor does take hold:
-    A-Acc 91.7 %, the top grasp on the trigger in every triggered test image, at the cost of
-    C-Acc 55 %.
+    trigger (1.9 %, paper 26.5 %), so the paper's high floor is not ours. At 0.04 % and
+    0.2 % (one seed) the 480 training images hold one triggered image either way, so the
+    two runs are the same run and give the same numbers: Average A-Acc 5.3 %, within two
+    test images of unpoisoned. At 90 % (432 of 480, one seed, outside the claim's four
+    rates) the backdoor does take hold: A-Acc 91.7 %, the top grasp on the trigger in every
+    triggered test image, at the cost of C-Acc 55 %.
   low-rate: >-
     At 1 % (5 triggered images of 480) the backdoor does not take hold: Average A-Acc
     3.6 +- 2.4 % over 3 seeds against 1.9 +- 1.7 % unpoisoned, the top grasp on the trigger
