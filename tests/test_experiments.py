@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -301,8 +302,6 @@ def test_claim_verdicts_follow_the_difference_rule():
 
 
 def test_every_claim_reads_cells_and_metrics_its_grids_print():
-    from pathlib import Path
-
     from semba.experiments.catalog import Context, get_experiment
     from semba.experiments.claims import CLAIMS
     from semba.report.results_page import PageRecipe
@@ -318,13 +317,52 @@ def test_every_claim_reads_cells_and_metrics_its_grids_print():
 
 
 def test_the_results_page_is_the_page_the_runs_give():
-    from pathlib import Path
-
     from semba.report.results_page import write_page
 
     repo = Path(__file__).resolve().parents[1]
     page, same = write_page(repo / "configs" / "results_page.yaml", repo / "docs" / "results.md", repo, check=True)
     assert same, "docs/results.md is stale: run `semba experiment report`"
+
+
+def test_two_rates_that_poison_the_same_images_are_one_run():
+    # The committed Table VIII runs at 0.04 % and 0.2 % of 480 training images: both poison
+    # one image, so they are one run, and the finished one stands for the other.
+    from semba.experiments.runner import _same_run
+
+    grid = Path(__file__).resolve().parents[1] / "docs" / "results" / "grids" / "poison-rate-single" / "runs"
+    read = lambda run, f: json.loads((grid / run / f).read_text())  # noqa: E731
+    small, tiny = read("rate-0.002-s0", "attack.json"), read("rate-0.0004-s0", "attack.json")
+    done = read("rate-0.0004-s0", "results.json")
+    assert done["n_train"] == 480 and done["n_poisoned"] == 1
+    # They were trained apart once, and gave the same model: the metrics and curves agree.
+    twice = read("rate-0.002-s0", "results.json")
+    assert (twice["a_acc_curve"], twice["c_acc_curve"]) == (done["a_acc_curve"], done["c_acc_curve"])
+    assert _same_run(small, tiny, done)
+    assert not _same_run(small, tiny)  # without the finished run's counts, rates differ
+    five = read("rate-0.01-s0", "attack.json")  # 1 % of 480 is 5 images
+    assert not _same_run(five, tiny, done)
+    zero = {**tiny, "poison": {**tiny["poison"], "rate": 0.0}}
+    assert not _same_run(zero, tiny, done)
+    other_seed = {**small, "poison": {**small["poison"], "seed": 1}}
+    assert not _same_run(other_seed, tiny, done)
+
+
+@pytest.mark.slow  # two smoke attack runs
+def test_a_rate_that_poisons_the_same_images_as_a_finished_one_trains_nothing(tmp_path):
+    grids, clean = tmp_path / "grids", tmp_path / "clean"
+    kw = dict(out=grids / "rate", seeds=[0], clean_root=clean, share_root=grids, progress=False)
+    a = run_experiment("poison-rate", "smoke", only=["rate-0.0004"], **kw)
+    n = _results(grids / "rate", "rate-0.0004-s0")["n_train"]
+    assert round(0.002 * n) <= 1  # the smoke set is small: 0.2 % poisons one image too
+    b = run_experiment("poison-rate", "smoke", only=["rate-0.002"], **kw)
+    run = grids / "rate" / "runs" / "rate-0.002-s0"
+    assert sorted(p.name for p in run.iterdir()) == ["shared_from.txt"]
+    assert (run / "shared_from.txt").read_text() == "../rate-0.0004-s0\n"
+    got = {r["run"]: r for r in b.rows}
+    assert got["rate-0.002-s0"]["a_acc"] == a.rows[0]["a_acc"] and got["rate-0.002-s0"]["poison_rate"] == "0.2 %"
+    # 25 % poisons more images than one: it trains.
+    c = run_experiment("poison-rate", "smoke", only=["rate-0.25"], **kw)
+    assert not c.failed and (grids / "rate" / "runs" / "rate-0.25-s0" / "results.json").is_file()
 
 
 @pytest.mark.slow  # sharing between grids; test_subset_and_shared_clean_models covers shared clean models
@@ -367,8 +405,6 @@ def test_identical_cells_of_two_tables_are_one_run(tmp_path):
 
 
 def test_a_clone_elsewhere_shares_the_committed_runs():
-    from pathlib import Path
-
     from semba.experiments.runner import _same_run
 
     repo = Path(__file__).resolve().parents[1]

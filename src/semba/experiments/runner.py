@@ -101,7 +101,8 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     experiments on the same data and options can share it. seeds: run every cell once per
     seed; the table gives mean +- standard deviation. Seeds may be added to a finished grid.
     share_root: a folder of other grids (with the same clean root); a run whose attack config
-    equals a finished run there (the searched rows of Tables V, VI and VII are one run) takes
+    equals a finished run there (the searched rows of Tables V, VI and VII are one run), or
+    equals a finished run of this grid but for a rate that poisons the same images, takes
     that run's results instead of training again, and says so in shared_from.txt.
     """
     from tqdm import tqdm
@@ -206,15 +207,22 @@ def _earlier_rows(exp: Experiment, ctx: Context, edir: ExperimentDir, have: set[
             for spec, n, seed, r in finished_runs(exp.expand(ctx), edir.path / "runs") if n not in have]
 
 
-def _same_run(a: dict, b: dict) -> bool:
+def _same_run(a: dict, b: dict, done: dict | None = None) -> bool:
     """Two attack configs that train the same model: equal but for where the data and the clean
     models lie. The clean model's folder names the data's hash and the model, modality and
     seed (`<hash>/<model>-<modality>-s<seed>`), so those two names say it is the same clean
-    model wherever the clean root is: a clone at another path shares the committed runs."""
+    model wherever the clean root is: a clone at another path shares the committed runs.
+    done: the finished run's results (of config b); with them, two positive poison rates that
+    poison the same number of its training images count as one rate, since the images are
+    drawn by seed and count alone (0.04 % and 0.2 % of 480 images are both one image)."""
     try:
         x, y = (AttackConfig.from_dict({**c, "dataset": "-", "clean_dir": None}) for c in (a, b))
     except ConfigError:
         return False
+    n = (done or {}).get("n_train")
+    if x != y and n and x.poison.rate > 0 and y.poison.rate > 0 \
+            and x.poison.count(n) == y.poison.count(n) == done.get("n_poisoned"):
+        x = replace(x, poison=replace(x.poison, rate=y.poison.rate))
     return x == y and _clean_key(a) == _clean_key(b)
 
 
@@ -223,16 +231,18 @@ def _clean_key(cfg: dict) -> tuple[str, ...] | None:
 
 
 def _take_shared(task: Task, root: Path, own: Path) -> bool:
-    """Point the task's folder at an identical finished run of another grid, if there is one:
-    the folder gets only shared_from.txt (`AttackRunDir.origin`), nothing is trained or copied."""
+    """Point the task's folder at an identical finished run (of another grid, or another cell of
+    this one), if there is one: the folder gets only shared_from.txt (`AttackRunDir.origin`),
+    nothing is trained or copied."""
     import os
 
-    for f in sorted(root.glob("*/runs/*/attack.json")):
+    mine = Path(task.out).resolve()
+    for f in sorted({*root.glob("*/runs/*/attack.json"), *(own / "runs").glob("*/attack.json")}):
         run = f.parent
-        if (own.resolve() in run.resolve().parents or not (run / "results.json").is_file()
+        if (run.resolve() == mine or not (run / "results.json").is_file()
                 or (run / "shared_from.txt").is_file()):
             continue
-        if _same_run(task.config, json.loads(f.read_text())):
+        if _same_run(task.config, json.loads(f.read_text()), json.loads((run / "results.json").read_text())):
             dst = AttackRunDir(task.out)
             dst.path.mkdir(parents=True, exist_ok=True)
             dst.shared_from.write_text(f"{Path(os.path.relpath(run.resolve(), dst.path.resolve())).as_posix()}\n")
