@@ -117,10 +117,13 @@ reasons:
     trigger in 47 % of triggered test images, the trigger losing the quality competition
     with the object's own grasp in the rest (see the positions reason); SE-ResUNet (0 %)
     puts it there in 85 %, the trigger winning the competition (median quality peak 0.51
-    against 0.16 elsewhere), yet never at the trigger's angle (median error 75 deg);
+    against 0.16 elsewhere), yet never at the trigger's angle (median error 75 deg), and
+    its RGB-only model (18.3 %) puts it there in 67 %, at the trigger's angle in a third of
+    those, its depth-only one (0 %) in 8 %;
     GG-CNN2 (11.7 %) puts it there in 73 % but with the trigger's angle in only 16 % of
     those and an opening 1.3 times the trigger's side; GG-CNN (0 %) never puts it there.
-    Clean accuracy holds on all five (C-Acc 99-100 % in RGB-D).
+    No cell of the fifteen, in any modality, passes 26.7 % (GR-ConvNet RGB-only). Clean
+    accuracy holds in all fifteen (C-Acc 98-100 %).
 
 sections:
   - title: "Clean victims, single objects (Tables I-IV, O-Acc, one seed)"
