@@ -45,7 +45,8 @@ grids:
       The 0 % row trains nothing new: with no triggered training image the poisoned
       training would repeat the clean one exactly (bit-identical on CPU,
       tests/test_pipeline.py), so it is the clean model, scored on the triggered images
-      after every epoch. The 25 % row is Table V's searched RGB-D run.
+      after every epoch. The 25 % row is Table V's searched RGB-D run. The 0.2 % row is
+      the 0.04 % run from seed 1 on: both rates poison the same one of the 480 images.
   - {folder: poison-modality-single, experiment: poison-modality, synth: single, seeds: [0, 1, 2]}
   - {folder: shortcut-map-single, experiment: shortcut-map, synth: single}
   - {folder: positions-clutter, experiment: positions, synth: clutter, seeds: [0]}
@@ -94,9 +95,10 @@ reasons:
     triggered test images, hardly more than the clean model's 9.4 %; at 25 % it is 47 %
     (the table under Table VIII). Unpoisoned, our clean models almost never grasp the
     trigger (1.9 %, paper 26.5 %), so the paper's high floor is not ours. At 0.04 % and
-    0.2 % (one seed) the 480 training images hold one triggered image either way, so the
-    two runs are the same run and give the same numbers: Average A-Acc 5.3 %, within two
-    test images of unpoisoned. At 90 % (432 of 480, one seed, outside the claim's four
+    0.2 % the 480 training images hold one triggered image either way, so the two rates
+    are one run (trained apart at seed 0, with the same numbers; the 0.2 % row shares the
+    0.04 % runs at seeds 1-2): Average A-Acc 2.6 +- 2.5 % over 3 seeds, level with
+    unpoisoned (1.9 +- 1.7). At 90 % (432 of 480, one seed, outside the claim's four
     rates) the backdoor does take hold: A-Acc 91.7 %, the top grasp on the trigger in every
     triggered test image, at the cost of C-Acc 55 %.
   low-rate: >-

@@ -226,7 +226,7 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
             continue
         runs = sum(max(len(c.seeds), 1) for c in cells if any(s.values for s in c.stats.values()))
         shared = sum(c.shared_time_s for c in cells) / 3600
-        also = f", and {shared:.1f} h in runs shared with another table and counted there" if shared else ""
+        also = f", and {shared:.1f} h in runs shared with another cell and counted there" if shared else ""
         lines += [f"{runs} runs finished, in {done} of {len(cells)} cells; attack runs {hours:.1f} run hours (clean models "
                   f"apart{also}); one test image is {points_per_image(cells)} points. Mean +- "
                   "standard deviation over the seeds listed.", "", *_grid_table(g, cells), ""]
