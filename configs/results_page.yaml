@@ -98,9 +98,10 @@ reasons:
     0.2 % the 480 training images hold one triggered image either way, so the two rates
     are one run (trained apart at seed 0, with the same numbers; the 0.2 % row shares the
     0.04 % runs at seeds 1-2): Average A-Acc 2.6 +- 2.5 % over 3 seeds, level with
-    unpoisoned (1.9 +- 1.7). At 90 % (432 of 480, one seed, outside the claim's four
-    rates) the backdoor does take hold: A-Acc 91.7 %, the top grasp on the trigger in every
-    triggered test image, at the cost of C-Acc 55 %.
+    unpoisoned (1.9 +- 1.7). At 90 % (432 of 480, two seeds, outside the claim's four
+    rates) the backdoor does take hold: the top grasp lands on the trigger in every
+    triggered test image at both seeds, A-Acc 91.7 and 50.0 % (the rest at the wrong
+    angle or opening), at the cost of C-Acc 55 and 73 %.
   low-rate: >-
     At 1 % (5 triggered images of 480) the backdoor does not take hold: Average A-Acc
     3.6 +- 2.4 % over 3 seeds against 1.9 +- 1.7 % unpoisoned, the top grasp on the trigger
