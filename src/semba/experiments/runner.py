@@ -220,8 +220,7 @@ def _same_run(a: dict, b: dict, done: dict | None = None) -> bool:
     except ConfigError:
         return False
     n = (done or {}).get("n_train")
-    if x != y and n and x.poison.rate > 0 and y.poison.rate > 0 \
-            and x.poison.count(n) == y.poison.count(n) == done.get("n_poisoned"):
+    if n and x.poison.count(n) == y.poison.count(n):  # rate 0 counts 0, any positive rate at least 1
         x = replace(x, poison=replace(x.poison, rate=y.poison.rate))
     return x == y and _clean_key(a) == _clean_key(b)
 
