@@ -29,6 +29,13 @@ def test_zoo_exports_cards_and_rebuilds_missing_checkpoints_identically(tmp_path
     assert list_zoo(zoo)[0]["name"] == "grconvnet-rgbd-s0"
     out = run_semba(["zoo", "list", str(zoo)])
     assert out.returncode == 0 and "grconvnet-rgbd-s0" in out.stdout
+    # A build that stops on a later cell (its checkpoints gone) keeps the pairs before it indexed, once.
+    late = grid / "runs" / "zz-late-s0"
+    shutil.copytree(grid / "runs" / "grconvnet-rgbd-s0", late, ignore=shutil.ignore_patterns("poisoned"))
+    with pytest.raises(ConfigError, match="zz-late-s0: its checkpoints are gone"):
+        build_zoo(grid, zoo, seed=0, rebuild=False, progress=False)
+    assert [c["name"] for c in list_zoo(zoo)] == ["grconvnet-rgbd-s0"]
+    shutil.rmtree(late)
     # The grid keeps only its results (as in git): the zoo retrains both models from the
     # recorded config and, training being deterministic on CPU, gets the same weights.
     shutil.rmtree(grid / "clean")
@@ -59,3 +66,27 @@ def test_a_shared_cell_reads_the_run_that_trained_it(tmp_path):
     (src / "results.json").unlink()  # the source is gone: an error naming the file, not a silent empty cell
     with pytest.raises(ConfigError, match="shared_from.txt.*not a finished run"):
         AttackRunDir(shared).origin()
+
+
+def _card(zoo, name):
+    (zoo / name).mkdir(parents=True)
+    (zoo / name / "card.json").write_text("{}")
+    return {"name": name}
+
+
+def test_a_build_into_an_earlier_zoo_keeps_its_other_entries(tmp_path):
+    from semba.jsonio import write_json
+    from semba.zoo import INDEX, _earlier_entries
+
+    zoo, grid = tmp_path / "zoo", tmp_path / "grid"
+    assert _earlier_entries(zoo, grid, 0, set()) == []  # no zoo yet
+    a, b = _card(zoo, "a-s0"), _card(zoo, "b-s0")
+    write_json(zoo / INDEX, {"grid": str(grid), "seed": 0, "entries": [a, b, {"name": "gone-s0"}]})
+    assert _earlier_entries(zoo, grid, 0, {"b-s0"}) == [a]  # b is rebuilt now; gone-s0 has no card left
+    with pytest.raises(ConfigError, match="seed 0; build this grid or seed into another --out"):
+        _earlier_entries(zoo, grid, 1, set())
+    with pytest.raises(ConfigError, match="holds the zoo of"):
+        _earlier_entries(zoo, tmp_path / "other", 0, set())
+    (zoo / INDEX).write_text("{not json")
+    with pytest.raises(ConfigError, match="index.json: not a zoo index"):
+        _earlier_entries(zoo, grid, 0, set())

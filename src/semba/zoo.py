@@ -84,7 +84,10 @@ def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path
 
 def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: bool = False, rebuild: bool = True,
               only: list[str] | None = None, progress: bool = True) -> list[dict]:
-    """Export every finished cell of `grid` at `seed` (None: an unseeded grid); returns the index."""
+    """Export every finished cell of `grid` at `seed` (None: an unseeded grid); returns the cards built.
+
+    Building into an earlier zoo of the same grid and seed adds to its index (`--only` a few cells).
+    """
     from tqdm import tqdm
 
     from .runs import AttackRunDir
@@ -103,6 +106,7 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
     if not runs:
         raise ConfigError(f"{grid}: no finished runs{f' for seed {seed}' if seed is not None else ''}")
     out.mkdir(parents=True, exist_ok=True)
+    kept = _earlier_entries(out, grid, seed, {n for n, _ in runs})
     index = []
     for name, run in tqdm(runs, desc="zoo", unit="model pair", disable=not progress):
         res = json.loads((run / "results.json").read_text())
@@ -130,9 +134,28 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
         write_json(entry_dir / "card.json", card)
         (entry_dir / "card.md").write_text(card_markdown(card))
         index.append(card)
-    write_json(out / INDEX, {"grid": str(grid), "seed": seed, "entries": index})
+        # Indexed after every pair: a build stopped on a later pair leaves the exported ones listed.
+        write_json(out / INDEX, {"grid": str(grid), "seed": seed,
+                                 "entries": sorted(kept + index, key=lambda c: c["name"])})
     shutil.rmtree(out / ".build", ignore_errors=True)
     return index
+
+
+def _earlier_entries(out: Path, grid: Path, seed: int | None, rebuilding: set[str]) -> list[dict]:
+    """The entries of an earlier build into `out` that this one keeps (same grid and seed, not rebuilt now)."""
+    p = out / INDEX
+    if not p.is_file():
+        return []
+    try:
+        old = json.loads(p.read_text())
+        same = Path(old["grid"]).resolve() == grid.resolve() and old["seed"] == seed
+        entries = old["entries"]
+    except (ValueError, KeyError, TypeError) as e:
+        raise ConfigError(f"{p}: not a zoo index ({e}); remove it or build into another --out") from e
+    if not same:
+        raise ConfigError(f"{out}: holds the zoo of {old['grid']} at seed {old['seed']}; "
+                          "build this grid or seed into another --out")
+    return [c for c in entries if c.get("name") not in rebuilding and (out / c.get("name", "") / "card.json").is_file()]
 
 
 def _data_text(cfg: dict, res: dict) -> str:
