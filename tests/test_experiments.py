@@ -365,6 +365,21 @@ def test_a_rate_that_poisons_the_same_images_as_a_finished_one_trains_nothing(tm
     assert not c.failed and (grids / "rate" / "runs" / "rate-0.25-s0" / "results.json").is_file()
 
 
+@pytest.mark.slow  # two smoke attack runs
+def test_two_rates_that_poison_the_same_images_in_one_invocation_train_once(tmp_path):
+    grids = tmp_path / "grids"
+    res = run_experiment("poison-rate", "smoke", out=grids / "rate", seeds=[0], clean_root=tmp_path / "clean",
+                         share_root=grids, only=["rate-0.0004", "rate-0.002", "rate-0.25"], progress=False)
+    assert not res.failed
+    runs = grids / "rate" / "runs"
+    # 0.2 % waits for its twin 0.04 % (one image each) and takes its results; 25 % trains.
+    assert sorted(p.name for p in (runs / "rate-0.002-s0").iterdir()) == ["shared_from.txt"]
+    assert (runs / "rate-0.002-s0" / "shared_from.txt").read_text() == "../rate-0.0004-s0\n"
+    assert (runs / "rate-0.0004-s0" / "results.json").is_file() and (runs / "rate-0.25-s0" / "results.json").is_file()
+    got = {r["run"]: r for r in res.rows}
+    assert got["rate-0.002-s0"]["a_acc"] == got["rate-0.0004-s0"]["a_acc"]
+
+
 @pytest.mark.slow  # sharing between grids; test_subset_and_shared_clean_models covers shared clean models
 def test_identical_cells_of_two_tables_are_one_run(tmp_path):
     grids, clean = tmp_path / "grids", tmp_path / "clean"

@@ -103,7 +103,8 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     share_root: a folder of other grids (with the same clean root); a run whose attack config
     equals a finished run there (the searched rows of Tables V, VI and VII are one run), or
     equals a finished run of this grid but for a rate that poisons the same images, takes
-    that run's results instead of training again, and says so in shared_from.txt.
+    that run's results instead of training again, and says so in shared_from.txt; two such
+    runs of one invocation train once (the second waits for the first).
     """
     from tqdm import tqdm
 
@@ -147,14 +148,16 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     attack_tasks = [] if exp.figure == "clean" else [Task("attack", cfg, str(edir.run(spec.name).path))
                                                       for spec, cfg in planned]
     todo = [t for t in attack_tasks if not AttackRunDir(t.out).origin().results.exists()]
+    twins: list[Task] = []
     if share_root is not None:
         todo = [t for t in todo if not _take_shared(t, Path(share_root), out)]
+        todo, twins = _defer_twins(todo, base)
     # A clean model is trained only while a run still needs it: a grid whose finished runs'
     # results were kept (they span sessions in the repo; checkpoints do not) resumes without it.
     needed = {t.config["clean_dir"] for t in todo} if exp.figure != "clean" else None
     clean_todo = [t for t in clean_tasks if not TrainRunDir(t.config["clean_dir"]).done
                   and (needed is None or t.config["clean_dir"] in needed)]
-    bar = tqdm(total=len(clean_todo) + len(todo), desc=f"{name} runs", disable=not progress, unit="run")
+    bar = tqdm(total=len(clean_todo) + len(todo) + len(twins), desc=f"{name} runs", disable=not progress, unit="run")
 
     def tick(o: Outcome) -> None:
         bar.update(1)
@@ -165,6 +168,13 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     bad_clean = {o.task.config["clean_dir"] for o in failed}
     todo = [t for t in todo if t.config["clean_dir"] not in bad_clean]
     failed += [o for o in execute(todo, executor, jobs, ray_address, tick) if o.error]
+    # A twin takes the finished run it waited for; it trains only where that run failed.
+    twins = [t for t in twins if t.config["clean_dir"] not in bad_clean]
+    for t in twins:
+        if _take_shared(t, Path(share_root), out):
+            tick(Outcome(t, None))
+    failed += [o for o in execute([t for t in twins if not AttackRunDir(t.out).origin().results.exists()],
+                                  executor, jobs, ray_address, tick) if o.error]
     bar.close()
 
     rows = []
@@ -223,6 +233,27 @@ def _same_run(a: dict, b: dict, done: dict | None = None) -> bool:
     if n and x.poison.count(n) == y.poison.count(n):  # rate 0 counts 0, any positive rate at least 1
         x = replace(x, poison=replace(x.poison, rate=y.poison.rate))
     return x == y and _clean_key(a) == _clean_key(b)
+
+
+def _defer_twins(todo: list[Task], base: dict) -> tuple[list[Task], list[Task]]:
+    """(tasks to train now, twins): a twin would train the same model as an earlier task of
+    this invocation (`_same_run`, counting poisoned images on the split its config draws), so
+    it waits for that run and takes its results rather than training beside it."""
+    from ..train.trainer import config_split
+
+    ds, n_train = None, {}
+    first: list[Task] = []
+    twins: list[Task] = []
+    for t in todo:
+        cfg = AttackConfig.from_dict(t.config)
+        key = (cfg.train.split_file, cfg.train.fold, cfg.train.val_fraction, cfg.train.test_fraction,
+               cfg.train.seed, cfg.train.split)
+        if key not in n_train:
+            ds = ds or open_dataset(base["dataset"], base["format"])
+            n_train[key] = len(config_split(cfg.train, ds)[0])
+        done = {"n_train": n_train[key]}
+        (twins if any(_same_run(t.config, f.config, done) for f in first) else first).append(t)
+    return first, twins
 
 
 def _clean_key(cfg: dict) -> tuple[str, ...] | None:
