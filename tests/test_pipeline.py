@@ -153,3 +153,30 @@ def test_unpoisoned_run_adopts_the_clean_training_bit_for_bit(tmp_path):
     b = load_file(str(real.last_checkpoint / "model.safetensors"))
     assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)
     assert r["a_acc_curve"] == [h["acc_attack"] for h in real.history]
+
+
+@pytest.mark.slow  # a smoke attack run, held at its clean model's lock for a while
+def test_a_run_waits_for_another_training_the_same_clean_model(tmp_path, capsys):
+    import fcntl
+    import threading
+    import time
+
+    from semba.attack.pipeline import AttackRun
+
+    clean = tmp_path / "clean" / "grconvnet-rgbd-s0"
+    clean.parent.mkdir()
+    cfg = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 12, "seed": 1}, "clean_dir": str(clean),
+                                  "panels": 1})
+    got: dict = {}
+    with open(clean.parent / ".grconvnet-rgbd-s0.lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)  # as another invocation training this clean model holds it
+        t = threading.Thread(target=lambda: got.update(r=AttackRun(cfg, tmp_path / "run").run()))
+        t.start()
+        seen, deadline = "", time.monotonic() + 300
+        while "waiting for another run training" not in seen and t.is_alive() and time.monotonic() < deadline:
+            time.sleep(0.2)
+            seen += capsys.readouterr().out
+        assert "waiting for another run training" in seen and str(clean) in seen
+        assert t.is_alive() and not (clean / "last").exists()  # it waits, training nothing
+    t.join()
+    assert got["r"]["o_acc"] is not None and (clean / "last" / "model.safetensors").is_file()

@@ -14,6 +14,7 @@ rerunning after a kill continues where it stopped (training itself resumes mid-r
 
 from __future__ import annotations
 
+import os
 import platform
 import time
 from contextlib import contextmanager
@@ -60,8 +61,9 @@ def ensure_synth(path: Path, spec: SynthSpec, progress: bool = True) -> GraspDat
 
 
 @contextmanager
-def _exclusive(lock: Path):
-    """An advisory lock across processes (POSIX); elsewhere a no-op, as there is no fcntl."""
+def _exclusive(lock: Path, on_wait=None):
+    """An advisory lock across processes (POSIX); elsewhere a no-op, as there is no fcntl.
+    on_wait() is called once if another holder makes this one wait."""
     lock.parent.mkdir(parents=True, exist_ok=True)
     try:
         import fcntl
@@ -69,13 +71,16 @@ def _exclusive(lock: Path):
         yield
         return
     with open(lock, "w") as fh:  # closing the file releases the lock
-        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            if on_wait:
+                on_wait()
+            fcntl.flock(fh, fcntl.LOCK_EX)
         yield
 
 
 def machine() -> dict:
-    import os
-
     import torch
 
     dev = "cuda:" + torch.cuda.get_device_name(0) if torch.cuda.is_available() else "cpu"
@@ -148,7 +153,13 @@ class AttackRun:
         from ..train import train
 
         self.log(f"training the clean model (O-Acc) in {self.clean_dir}")
-        return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
+        if int(os.environ.get("WORLD_SIZE", "1")) > 1:  # torchrun: every rank trains it together
+            return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
+        # Invocations sharing a clean root (--clean-root) may reach one clean model together:
+        # the first trains it, the others wait and read it (train returns at once when done).
+        with _exclusive(self.clean_dir.parent / f".{self.clean_dir.name}.lock",
+                        lambda: self.log(f"waiting for another run training {self.clean_dir}")):
+            return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
 
     def run_clean(self) -> Path:
         """Only the clean model (shared by runs that differ in the attack); returns its folder."""
