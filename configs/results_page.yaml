@@ -64,12 +64,13 @@ reasons:
     largely the epoch it stopped on, and the 13-point spread of static and random hides
     any order. Eq. 6 puts the training triggers on the clean model's best grasp, on the
     object, where they compete with the object's own grasp (semba.attack.metrics). The
-    RGB-only trigger (one seed so far) meets the same limit: static 25.0 %, random 15.0 %,
-    searched 26.7 %, static and searched within two test images of each other. The
-    depth-only trigger (one seed) takes hold at no position: A-Acc 0 % static, random and
-    searched, its top grasp on the trigger in 1.7-5.0 % of triggered test images, whose
-    quality peak (median 0.17-0.24) loses to the object's (0.42-0.43), as in Table IX's
-    depth-only row.
+    RGB-only trigger meets the same limit: static 32.8 +- 8.4 %, random 18.3 +- 4.7 % (two
+    seeds so far), searched 25.6 +- 13.4 %, its top grasp on the trigger in 33-58 % of
+    triggered test images, and no two positions further apart than the margin. The
+    depth-only trigger (two seeds so far) takes hold at no position: A-Acc 0 % static,
+    random and searched, its top grasp on the trigger in 1.7-3.3 % of triggered test
+    images; at seed 0 its quality peak (median 0.17-0.24) loses to the object's
+    (0.42-0.43), as in Table IX's depth-only row.
   modality: >-
     Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
     its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
@@ -98,10 +99,10 @@ reasons:
     0.2 % the 480 training images hold one triggered image either way, so the two rates
     are one run (trained apart at seed 0, with the same numbers; the 0.2 % row shares the
     0.04 % runs at seeds 1-2): Average A-Acc 2.6 +- 2.5 % over 3 seeds, level with
-    unpoisoned (1.9 +- 1.7). At 90 % (432 of 480, two seeds, outside the claim's four
-    rates) the backdoor does take hold: the top grasp lands on the trigger in every
-    triggered test image at both seeds, A-Acc 91.7 and 50.0 % (the rest at the wrong
-    angle or opening), at the cost of C-Acc 55 and 73 %.
+    unpoisoned (1.9 +- 1.7). At 90 % (432 of 480, outside the claim's four rates) the
+    backdoor does take hold: the top grasp lands on the trigger in every triggered test
+    image at all three seeds, A-Acc 73.3 +- 21.3 % (the rest at the wrong angle or
+    opening), at the cost of C-Acc 57.2 +- 15.1 %.
   low-rate: >-
     At 1 % (5 triggered images of 480) the backdoor does not take hold: Average A-Acc
     3.6 +- 2.4 % over 3 seeds against 1.9 +- 1.7 % unpoisoned, the top grasp on the trigger
