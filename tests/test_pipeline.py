@@ -164,11 +164,11 @@ def test_a_run_waits_for_another_training_the_same_clean_model(tmp_path, capsys)
     from semba.attack.pipeline import AttackRun
 
     clean = tmp_path / "clean" / "grconvnet-rgbd-s0"
-    clean.parent.mkdir()
+    clean.mkdir(parents=True)
     cfg = AttackConfig.from_dict({"preset": "smoke", "synth": {"scenes": 12, "seed": 1}, "clean_dir": str(clean),
                                   "panels": 1})
     got: dict = {}
-    with open(clean.parent / ".grconvnet-rgbd-s0.lock", "w") as fh:
+    with open(clean / ".training.lock", "w") as fh:
         fcntl.flock(fh, fcntl.LOCK_EX)  # as another invocation training this clean model holds it
         t = threading.Thread(target=lambda: got.update(r=AttackRun(cfg, tmp_path / "run").run()))
         t.start()

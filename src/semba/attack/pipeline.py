@@ -157,7 +157,7 @@ class AttackRun:
             return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
         # Invocations sharing a clean root (--clean-root) may reach one clean model together:
         # the first trains it, the others wait and read it (train returns at once when done).
-        with _exclusive(self.clean_dir.parent / f".{self.clean_dir.name}.lock",
+        with _exclusive(self.clean_dir / ".training.lock",
                         lambda: self.log(f"waiting for another run training {self.clean_dir}")):
             return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
 
