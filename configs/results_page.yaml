@@ -64,8 +64,8 @@ reasons:
     largely the epoch it stopped on, and the 13-point spread of static and random hides
     any order. Eq. 6 puts the training triggers on the clean model's best grasp, on the
     object, where they compete with the object's own grasp (semba.attack.metrics). The
-    RGB-only trigger meets the same limit: static 32.8 +- 8.4 %, random 18.3 +- 4.7 % (two
-    seeds so far), searched 25.6 +- 13.4 %, its top grasp on the trigger in 33-58 % of
+    RGB-only trigger meets the same limit over 3 seeds: static 32.8 +- 8.4 %, random
+    22.2 +- 7.5 %, searched 25.6 +- 13.4 %, its top grasp on the trigger in 33-58 % of
     triggered test images, and no two positions further apart than the margin. The
     depth-only trigger (two seeds so far) takes hold at no position: A-Acc 0 % static,
     random and searched, its top grasp on the trigger in 1.7-3.3 % of triggered test
