@@ -17,7 +17,7 @@ from __future__ import annotations
 import os
 import platform
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 import numpy as np
@@ -153,12 +153,12 @@ class AttackRun:
         from ..train import train
 
         self.log(f"training the clean model (O-Acc) in {self.clean_dir}")
-        if int(os.environ.get("WORLD_SIZE", "1")) > 1:  # torchrun: every rank trains it together
-            return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
         # Invocations sharing a clean root (--clean-root) may reach one clean model together:
         # the first trains it, the others wait and read it (train returns at once when done).
-        with _exclusive(self.clean_dir / ".training.lock",
-                        lambda: self.log(f"waiting for another run training {self.clean_dir}")):
+        # Under torchrun every rank trains it together, so no lock.
+        lock = nullcontext() if int(os.environ.get("WORLD_SIZE", "1")) > 1 else _exclusive(
+            self.clean_dir / ".training.lock", lambda: self.log(f"waiting for another run training {self.clean_dir}"))
+        with lock:
             return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
 
     def run_clean(self) -> Path:

@@ -241,17 +241,13 @@ def _defer_twins(todo: list[Task], base: dict) -> tuple[list[Task], list[Task]]:
     it waits for that run and takes its results rather than training beside it."""
     from ..train.trainer import config_split
 
-    ds, n_train = None, {}
+    if len(todo) < 2:
+        return todo, []
+    ds = open_dataset(base["dataset"], base["format"])
     first: list[Task] = []
     twins: list[Task] = []
     for t in todo:
-        cfg = AttackConfig.from_dict(t.config)
-        key = (cfg.train.split_file, cfg.train.fold, cfg.train.val_fraction, cfg.train.test_fraction,
-               cfg.train.seed, cfg.train.split)
-        if key not in n_train:
-            ds = ds or open_dataset(base["dataset"], base["format"])
-            n_train[key] = len(config_split(cfg.train, ds)[0])
-        done = {"n_train": n_train[key]}
+        done = {"n_train": len(config_split(AttackConfig.from_dict(t.config).train, ds)[0])}
         (twins if any(_same_run(t.config, f.config, done) for f in first) else first).append(t)
     return first, twins
 
