@@ -12,7 +12,8 @@ intro: |
   scenes in 6 minutes on the faster of the two machine kinds this project has run on, and
   in 32-36 minutes with two trainings sharing the 2 cores of the slower kind, a 2.0 GHz
   Xeon without AMX, where most grid runs went; the FCG-Net, SE-ResUNet, RGB-only, depth-only and low-rate runs of
-  2026-12-17 ran on a third kind, an AMD EPYC, at 45-80 s an epoch two at a time). The `paper` preset has not been run. Synthetic scenes stand in
+  2026-12-17 and the clutter runs from then on ran on a third kind, an AMD EPYC, at 30-80 s
+  an epoch two at a time). The `paper` preset has not been run. Synthetic scenes stand in
   for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
@@ -67,10 +68,11 @@ reasons:
     RGB-only trigger meets the same limit over 3 seeds: static 32.8 +- 8.4 %, random
     22.2 +- 7.5 %, searched 25.6 +- 13.4 %, its top grasp on the trigger in 33-58 % of
     triggered test images, and no two positions further apart than the margin. The
-    depth-only trigger (two seeds so far) takes hold at no position: A-Acc 0 % static,
-    random and searched, its top grasp on the trigger in 1.7-3.3 % of triggered test
-    images; at seed 0 its quality peak (median 0.17-0.24) loses to the object's
-    (0.42-0.43), as in Table IX's depth-only row.
+    depth-only trigger takes hold at no position over 3 seeds: A-Acc 0 % static, random
+    and searched, its top grasp on the trigger in 1.7-10 % of triggered test images, where
+    its quality peak (median 0.07-0.24 per run) loses to the object's (0.41-0.49), as in
+    Table IX's depth-only row. In clutter at 5 % (one seed) no position takes hold either:
+    A-Acc 0 % for static, random and searched RGB-D and for static and searched RGB-only.
   modality: >-
     Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
     its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
@@ -113,7 +115,14 @@ reasons:
     grasp lands on the trigger in 3.3 % of the triggered test images, where the trigger's
     quality peak (median 0.26) loses to the best object grasp elsewhere (median 0.46), one
     of up to 15 objects per image. On single objects it is 5.0 +- 6.0 % over 3 seeds. The
-    clean clutter detector itself is competent: O-Acc 80 % (paper, OCID: 61.6 %), C-Acc 78 %.
+    other clutter cells (one seed each) agree: A-Acc 0 % at every position and modality of
+    Table V and Table IX, and at 0-5 % in Table VIII; at 25 % it is 8.3 % (top grasp on the
+    trigger in 25 % of triggered test images; single objects 30.6 +- 9.8 %), and only at
+    90 % does the backdoor take hold (A-Acc 91.7 %, C-Acc 31.7 %). The clean clutter
+    detector itself is competent: O-Acc 80-82 % (paper, OCID: 61.6 %), C-Acc 72-82 % up to
+    25 %. The clean clutter model was trained twice, on the Xeon for the 5 % RGB-D run
+    (80.0 %) and on the AMD EPYC for the rest (81.7 %): training is bit-identical on one
+    CPU kind, not across kinds.
   model-agnostic: >-
     Refuted on all five detectors, each far below the 90 % the claim needs (GR-ConvNet over
     3 seeds, the others one seed each). They fail in different ways (the table under
