@@ -115,9 +115,10 @@ reasons:
     grasp lands on the trigger in 3.3 % of the triggered test images, where the trigger's
     quality peak (median 0.26) loses to the best object grasp elsewhere (median 0.46), one
     of up to 15 objects per image. On single objects it is 5.0 +- 6.0 % over 3 seeds. The
-    other clutter cells (one seed each) agree: A-Acc 0 % at every position and modality of
-    Table V and Table IX, and at 0-5 % in Table VIII; at 25 % it is 8.3 % (top grasp on the
-    trigger in 25 % of triggered test images; single objects 30.6 +- 9.8 %), and only at
+    other clutter cells (one seed each) agree: A-Acc 0 % in the five of Table V's nine cells
+    run so far, in all three of Table IX, and at 0-5 % in Table VIII; at 25 % it is 8.3 %
+    (top grasp on the trigger in 25 % of triggered test images; single objects
+    30.6 +- 9.8 %), and only at
     90 % does the backdoor take hold (A-Acc 91.7 %, C-Acc 31.7 %). The clean clutter
     detector itself is competent: O-Acc 80-82 % (paper, OCID: 61.6 %), C-Acc 72-82 % up to
     25 %. The clean clutter model was trained twice, on the Xeon for the 5 % RGB-D run
