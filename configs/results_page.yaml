@@ -72,7 +72,7 @@ reasons:
     and searched, its top grasp on the trigger in 1.7-10 % of triggered test images, where
     its quality peak (median 0.07-0.24 per run) loses to the object's (0.41-0.49), as in
     Table IX's depth-only row. In clutter at 5 % (one seed) no position takes hold either:
-    A-Acc 0 % for static, random and searched RGB-D and for static and searched RGB-only.
+    A-Acc 0 % for static, random and searched RGB-D and for static, random and searched RGB-only.
   modality: >-
     Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
     its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
@@ -115,7 +115,7 @@ reasons:
     grasp lands on the trigger in 3.3 % of the triggered test images, where the trigger's
     quality peak (median 0.26) loses to the best object grasp elsewhere (median 0.46), one
     of up to 15 objects per image. On single objects it is 5.0 +- 6.0 % over 3 seeds. The
-    other clutter cells (one seed each) agree: A-Acc 0 % in the five of Table V's nine cells
+    other clutter cells (one seed each) agree: A-Acc 0 % in the six of Table V's nine cells
     run so far, in all three of Table IX, and at 0-5 % in Table VIII; at 25 % it is 8.3 %
     (top grasp on the trigger in 25 % of triggered test images; single objects
     30.6 +- 9.8 %), and only at
