@@ -72,7 +72,8 @@ reasons:
     and searched, its top grasp on the trigger in 1.7-10 % of triggered test images, where
     its quality peak (median 0.07-0.24 per run) loses to the object's (0.41-0.49), as in
     Table IX's depth-only row. In clutter at 5 % (one seed) no position takes hold either:
-    A-Acc 0 % for static, random and searched RGB-D and for static, random and searched RGB-only.
+    A-Acc 0 % for static, random and searched RGB-D and for static, random and searched
+    RGB-only.
   modality: >-
     Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
     its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
@@ -118,8 +119,8 @@ reasons:
     other clutter cells (one seed each) agree: A-Acc 0 % in the six of Table V's nine cells
     run so far, in all three of Table IX, and at 0-5 % in Table VIII; at 25 % it is 8.3 %
     (top grasp on the trigger in 25 % of triggered test images; single objects
-    30.6 +- 9.8 %), and only at
-    90 % does the backdoor take hold (A-Acc 91.7 %, C-Acc 31.7 %). The clean clutter
+    30.6 +- 9.8 %), and only at 90 % does the backdoor take hold (A-Acc 91.7 %, C-Acc
+    31.7 %). The clean clutter
     detector itself is competent: O-Acc 80-82 % (paper, OCID: 61.6 %), C-Acc 72-82 % up to
     25 %. The clean clutter model was trained twice, on the Xeon for the 5 % RGB-D run
     (80.0 %) and on the AMD EPYC for the rest (81.7 %): training is bit-identical on one
