@@ -169,6 +169,13 @@ def test_experiment_cli_lists_every_table(capsys):
     assert any("Table VIII" in line for line in out)
 
 
+def test_table_head_describes_the_grid_not_the_subset(tmp_path):
+    # The subset trains a depth-only model; the head still names the grid's default (RGB-D).
+    res = run_experiment("positions", "smoke", out=tmp_path / "p", only=["static-d"], progress=False)
+    assert [(r["run"], r["modality"]) for r in res.rows] == [("static-d", "d")]
+    assert "Model grconvnet rgbd unless the row says otherwise" in res.table_path.read_text()
+
+
 def test_victims_trains_clean_models_only(tmp_path):
     res = run_experiment("victims", "smoke", out=tmp_path / "v", only=["ggcnn-d", "grconvnet-rgbd"], progress=False)
     _check_table(res, 2)

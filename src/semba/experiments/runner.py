@@ -192,7 +192,7 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     failed_names = sorted({Path(o.task.out).name for o in failed} |
                           {s.name for s, c in planned if c["clean_dir"] in bad_clean})
     res = ExperimentResult(name, out, rows, failed_names, time.perf_counter() - t0)
-    _write_outputs(exp, res, ctx, base, planned)
+    _write_outputs(exp, res, ctx, base)
     return res
 
 
@@ -311,7 +311,7 @@ def _row_labels(rows: list[dict], exp: Experiment) -> list[str]:
     return [k for k in rows[0] if k not in skip] if rows else []
 
 
-def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: dict, planned) -> None:
+def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: dict) -> None:
     out, rows = res.out, res.rows
     labels = _row_labels(rows, exp)
     cols = [c for m in exp.metrics for c in (m, f"paper_{m}")]
@@ -322,23 +322,24 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
             w.writerow([r["run"], "" if r["seed"] is None else r["seed"], *(r[k] for k in labels),
                         *("" if r[c] is None else (r[c] if c.startswith("paper_") else round(100 * r[c], 2))
                           for c in cols), "" if r["time_s"] is None else round(r["time_s"], 1)])
-    cfgs = [AttackConfig.from_dict(c) for _, c in planned]
-    cfg0 = cfgs[0] if cfgs else None
+    # The head describes the whole grid, not this invocation's `only`, so the table reads the
+    # same whichever subset wrote it last.
+    cfgs = [AttackConfig.from_dict(deep_merge(base, s.overrides)) for s in exp.expand(ctx)]
+    cfg0 = AttackConfig.from_dict(base)
     # The preset line names the channel width, which fixed-filter models (GG-CNN) lack: take
     # it from a run that has one, and say which rows keep their fixed filters.
     sized = next((c for c in cfgs if c.train.channel_size is not None), None)
     fixed = sorted({c.train.model for c in cfgs if c.train.channel_size is None})
     head = [f"# {exp.title} ({exp.paper_ref})", ""]
-    if cfg0 is not None:
-        from ..report.attack import preset_note
+    from ..report.attack import preset_note
 
-        clean_only = exp.figure == "clean"  # no poisoning: neither a default model nor a rate to state
-        head += [f"Dataset: {_shown_path(base['dataset'])} ({ctx.dataset_kind}; the paper's numbers are for "
-                 f"{exp.paper_dataset(ctx)})."
-                 + ("" if clean_only else f" Model {cfg0.train.model} {cfg0.train.modality} unless the row says "
-                    f"otherwise; poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise."), "",
-                 f"Preset: {preset_note(sized or cfg0)}"
-                 + (f"; {', '.join(fixed)} keep their fixed filter sizes" if fixed and sized else "") + ".", ""]
+    clean_only = exp.figure == "clean"  # no poisoning: neither a default model nor a rate to state
+    head += [f"Dataset: {_shown_path(base['dataset'])} ({ctx.dataset_kind}; the paper's numbers are for "
+             f"{exp.paper_dataset(ctx)})."
+             + ("" if clean_only else f" Model {cfg0.train.model} {cfg0.train.modality} unless the row says "
+                f"otherwise; poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise."), "",
+             f"Preset: {preset_note(sized or cfg0)}"
+             + (f"; {', '.join(fixed)} keep their fixed filter sizes" if fixed and sized else "") + ".", ""]
     m = machine()
     head += [f"Machine: {m['device']}, {m['cpus']} CPUs, torch {m['torch']}. This invocation: "
              f"{res.time_s / 60:.1f} min; run times (each run's own invocation) in table.csv.", "",
