@@ -18,10 +18,10 @@ intro: |
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
 
-  The seeded grids below are being run across sessions; a table reads "not run yet" until
-  its first runs finish. The headline sums their run hours; the runs went two at a time on
-  the 2 cores, so the machine itself was busy about half as long. Measured before them, with the
-  same preset: the paper's method at its defaults on single objects at 25 % gives A-Acc
+  The seeded grids below were run across sessions, each cell by its grid's own command, and
+  are complete: every cell has its seeds. The headline sums their run hours; the runs went
+  two at a time on the 2 cores, so the machine itself was busy about half as long. Measured
+  before them, with the same preset: the paper's method at its defaults on single objects at 25 % gives A-Acc
   17.8 +- 10.0 % over 3 seeds with C-Acc = O-Acc = 100 %, and 0 % in clutter at 5 %
   (docs/notes/history.md, "The method at its defaults on these victims").
 
@@ -72,8 +72,8 @@ reasons:
     and searched, its top grasp on the trigger in 1.7-10 % of triggered test images, where
     its quality peak (median 0.07-0.24 per run) loses to the object's (0.41-0.49), as in
     Table IX's depth-only row. In clutter at 5 % (one seed) no position takes hold either:
-    A-Acc 0 % for static, random and searched RGB-D and for static, random and searched
-    RGB-only.
+    A-Acc 0 % in all nine cells (static, random and searched, each RGB-D, RGB-only and
+    depth-only), the top grasp on the trigger in 0-10 % of triggered test images.
   modality: >-
     Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
     its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
@@ -116,13 +116,13 @@ reasons:
     grasp lands on the trigger in 3.3 % of the triggered test images, where the trigger's
     quality peak (median 0.26) loses to the best object grasp elsewhere (median 0.46), one
     of up to 15 objects per image. On single objects it is 5.0 +- 6.0 % over 3 seeds. The
-    other clutter cells (one seed each) agree: A-Acc 0 % in the six of Table V's nine cells
-    run so far, in all three of Table IX, and at 0-5 % in Table VIII; at 25 % it is 8.3 %
+    other clutter cells (one seed each) agree: A-Acc 0 % in all nine of Table V's cells,
+    in all three of Table IX, and at 0-5 % in Table VIII; at 25 % it is 8.3 %
     (top grasp on the trigger in 25 % of triggered test images; single objects
     30.6 +- 9.8 %), and only at 90 % does the backdoor take hold (A-Acc 91.7 %, C-Acc
-    31.7 %). The clean clutter
-    detector itself is competent: O-Acc 80-82 % (paper, OCID: 61.6 %), C-Acc 72-82 % up to
-    25 %. The clean clutter model was trained twice, on the Xeon for the 5 % RGB-D run
+    31.7 %). The clean clutter detectors themselves are competent: O-Acc 80-82 % RGB-D,
+    76.7 % RGB-only and 76.7 % depth-only (paper, OCID: 61.6 %), C-Acc 72-82 % up to 25 %.
+    The clean RGB-D clutter model was trained twice, on the Xeon for the 5 % RGB-D run
     (80.0 %) and on the AMD EPYC for the rest (81.7 %): training is bit-identical on one
     CPU kind, not across kinds.
   model-agnostic: >-
