@@ -22,6 +22,7 @@ from ..attack.pipeline import ensure_synth, machine
 from ..config import PAPER_RATES, ConfigError
 from ..data import detect_format, open_dataset
 from ..jsonio import write_json
+from ..report.attack import preset_note
 from ..runs import AttackRunDir, ExperimentDir, TrainRunDir
 from ..settings import deep_merge, to_mapping
 from .aggregate import fold, points_per_image
@@ -331,8 +332,6 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     sized = next((c for c in cfgs if c.train.channel_size is not None), None)
     fixed = sorted({c.train.model for c in cfgs if c.train.channel_size is None})
     head = [f"# {exp.title} ({exp.paper_ref})", ""]
-    from ..report.attack import preset_note
-
     clean_only = exp.figure == "clean"  # no poisoning: neither a default model nor a rate to state
     head += [f"Dataset: {_shown_path(base['dataset'])} ({ctx.dataset_kind}; the paper's numbers are for "
              f"{exp.paper_dataset(ctx)})."
