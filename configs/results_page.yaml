@@ -21,8 +21,9 @@ intro: |
   The seeded grids below were run across sessions, each cell by its grid's own command, and
   are complete: every cell has its seeds. The headline sums their run hours; the runs went
   two at a time on the 2 cores, so the machine itself was busy about half as long. Measured
-  before them, with the same preset: the paper's method at its defaults on single objects at 25 % gives A-Acc
-  17.8 +- 10.0 % over 3 seeds with C-Acc = O-Acc = 100 %, and 0 % in clutter at 5 %
+  before them, with the same preset: the paper's method at its defaults on single objects
+  at 25 % gives A-Acc 17.8 +- 10.0 % over 3 seeds with C-Acc = O-Acc = 100 %, and 0 % in
+  clutter at 5 %
   (docs/notes/history.md, "The method at its defaults on these victims").
 
 grids:
