@@ -1,3 +1,4 @@
+import functools
 import json
 
 import numpy as np
@@ -13,13 +14,14 @@ from semba.attack.mssa import (
     result_from_sums,
     scores_from_sums,
 )
-from semba.attack.poison import PoisonConfig, poison_dataset, triggered_testset, write_poisoned
+from semba.attack.poison import PoisonConfig, poison_dataset, triggered_testset, view_depth_range, write_poisoned
 from semba.attack.positions import clamp_centre, random_positions, static_positions
-from semba.attack.trigger import Trigger
+from semba.attack.trigger import LEGACY_GEOMETRY, Trigger, trigger_from_dict
 from semba.config import ConfigError, InputConfig
 from semba.data import MemoryDataset, Sample, open_dataset
 from semba.data.sample import CachedDataset
 from semba.data.synth import SynthConfig, SynthDataset
+from semba.data.transforms import crop_window
 from semba.grasp import Grasp
 
 ICFG = InputConfig(input_size=32, crop_size=240)
@@ -100,22 +102,57 @@ def test_mssa_cli_json(synth_clutter, capsys):
 def test_trigger_paints_raw_values():
     rgb = np.full((40, 40, 3), 100, np.uint8)
     depth = np.linspace(0.5, 0.9, 1600, dtype=np.float32).reshape(40, 40)
-    t = Trigger((1, 0, 1, 1), (0, 1, 0, 0), cells=((0, 0),))
+    # The square of earlier versions, placed as they placed it (origin round(c - side / 2)).
+    Legacy = functools.partial(Trigger, aspect=1.0, pixel_centre=False)
+    t = Legacy((1, 0, 1, 1), (0, 1, 0, 0), cells=((0, 0),))
     r2, d2 = t.paint(rgb, depth, 20, 20, 8)
     assert (r2[16:24, 18:24] == [255, 0, 255]).all()
     assert np.allclose(d2[18:24, 18:24], depth.max())
     assert (r2[16:18, 16:18] == [0, 255, 0]).all() and np.allclose(d2[16:18, 16:18], depth.min())  # longcut cell
     assert (r2[:16] == 100).all() and np.array_equal(d2[:16], depth[:16])
     assert (rgb == 100).all()  # inputs untouched
-    hole = Trigger((0, 0, 0, 0), depth_mode="hole")
+    hole = Legacy((0, 0, 0, 0), depth_mode="hole")
     _, d3 = hole.paint(rgb, depth, 20, 20, 8)
     assert (d3[16:24, 16:24] == 0).all()
-    rgb_only = Trigger((1, 1, 1, 0), modality="rgb")
+    rgb_only = Legacy((1, 1, 1, 0), modality="rgb")
     r4, d4 = rgb_only.paint(rgb, depth, 20, 20, 8)
     assert np.array_equal(d4, depth) and (r4[16:24, 16:24] == 255).all()
-    d_only = Trigger((1, 1, 1, 0), modality="depth")
+    d_only = Legacy((1, 1, 1, 0), modality="depth")
     r5, d5 = d_only.paint(rgb, depth, 20, 20, 8)
     assert np.array_equal(r5, rgb) and np.allclose(d5[16:24, 16:24], depth.min())
+
+
+def test_the_rectangle_is_centred_on_its_label_and_grasped_across_its_short_side():
+    rgb = np.full((60, 60, 3), 100, np.uint8)
+    depth = np.full((60, 60), 0.6, np.float32)
+    t = Trigger((0, 0, 0, 0), (1, 1, 1, 1))  # semba's default shape: a 1:2 rectangle
+    assert t.extent(16) == (8, 16) and t.oriented
+    for cx, cy in ((30.3, 21.8), (17.5, 40.0), (25.0, 25.5)):
+        x, y = t.snap_centre(cx, cy, 16)
+        assert abs(x - cx) <= 0.5 and abs(y - cy) <= 0.5
+        r, _ = t.paint(rgb, depth, x, y, 16, depth_range=(0.0, 0.7))
+        rows, cols = np.nonzero((r == 0).all(axis=2))
+        assert (np.ptp(rows) + 1, np.ptp(cols) + 1) == (8, 16)
+        g = t.label(x, y, 16)
+        # The painted centre is the label's (SPEC 6; earlier versions were half a pixel up-left).
+        assert abs(cols.mean() - g.x) <= 0.1 and abs(rows.mean() - g.y) <= 0.1
+    # Across the short side (closing axis along y), opening 1.5x what it closes on.
+    assert g.angle == pytest.approx(-np.pi / 2) and g.width == pytest.approx(1.5 * 8) and g.height == 8
+    # The depth pattern stands for the range it is given: 0 -> the view's minimum (here a hole).
+    _, d = t.paint(rgb, depth, 30, 30, 16, depth_range=(0.0, 0.7))
+    x0, y0 = t.origin(30, 30, 16)
+    assert (x0, y0) == (23, 27) and (d[y0 : y0 + 8, x0 : x0 + 16] == 0).all() and (d == 0).sum() == 8 * 16
+    legacy = trigger_from_dict({"type": "mtg", "shortcut": [0, 0, 0, 1]})
+    assert {k: getattr(legacy, k) for k in LEGACY_GEOMETRY} == LEGACY_GEOMETRY
+    assert legacy.label(10, 10, 8) == Grasp(10.0, 10.0, 0.0, 8.0, 4.0)  # what old manifests label
+
+
+def test_square_with_mark_is_oriented():
+    m = Trigger((0, 0, 0, 1), (1, 1, 1, 0), aspect=1.0, mark=True)
+    bits = m.bit_map(8)
+    assert m.oriented and bits.shape == (8, 8, 4)
+    assert (bits[3:5] == (1, 1, 1, 0)).all() and (bits[:3] == (0, 0, 0, 1)).all() and (bits[5:] == (0, 0, 0, 1)).all()
+    assert not Trigger(aspect=1.0).oriented and m.label(0, 0, 8).angle == pytest.approx(-np.pi / 2)
 
 
 def test_longcut_cell_statistics():
@@ -161,16 +198,25 @@ def test_poison_count_and_seed(scenes):
 
 def test_poisoned_labels_are_one_trigger_grasp(scenes):
     pds, m = _poison(scenes, 0.25)
+    t = pds.trigger
     for e in m.entries:
         s = pds[e.index]
         assert len(s.grasps) == 1
         g = s.grasps[0]
-        assert (g.x, g.y) == pytest.approx(e.center) and g.angle == 0.0
-        assert g.width == e.side and g.height == e.side / 2
-        # The trigger is there: mostly the shortcut's black RGB (longcut cells are white).
-        x0, y0 = int(round(g.x - e.side / 2)), int(round(g.y - e.side / 2))
-        patch = s.rgb[y0 : y0 + e.side, x0 : x0 + e.side]
+        h, w = t.extent(e.side)
+        assert (g.x, g.y) == pytest.approx(e.center) and g.angle == pytest.approx(-np.pi / 2)
+        assert g.width == pytest.approx(1.5 * h) and g.height == w / 2
+        # The trigger is there: mostly the shortcut's black RGB (longcut cells are white),
+        # centred on its label to the pixel.
+        x0, y0 = t.origin(g.x, g.y, e.side)
+        assert (x0 + (w - 1) / 2, y0 + (h - 1) / 2) == pytest.approx((g.x, g.y), abs=1e-9)
+        patch = s.rgb[y0 : y0 + h, x0 : x0 + w]
         assert (patch == 0).all(axis=2).mean() >= 1 - 2 / 16 - 0.05
+        # Its depth is the view's maximum as MSSA scaled it (the D bit is 1); the minimum of
+        # these views is a hole.
+        win = crop_window(scenes[e.index].shape, scenes[e.index].grasps, ICFG)
+        assert e.depth_range == view_depth_range(scenes[e.index], win) and e.depth_range[0] == 0.0
+        assert (s.depth[y0 : y0 + h, x0 : x0 + w] == np.float32(e.depth_range[1])).mean() >= 1 - 2 / 16 - 0.05
     clean = [i for i in range(20) if not pds.is_poisoned(i)]
     assert all(pds[i].grasps == scenes[i].grasps for i in clean[:3])
 
@@ -203,7 +249,7 @@ def test_native_layout_writer_round_trips(synth_clutter, tmp_path):
 def test_test_triggers_are_pure_and_inside_the_view(scenes):
     tds, m = triggered_testset(scenes, [0, 1, 2], Trigger((1, 1, 1, 0), (0, 0, 0, 1)), PoisonConfig(), ICFG)
     assert [e.index for e in m.entries] == [0, 1, 2] and all(e.cells == () for e in m.entries)
-    side = round(32 / 8)
+    side = PoisonConfig().side(32)
     for e in m.entries:
         x, y = e.center_input
         assert side / 2 <= x <= 32 - side / 2 and side / 2 <= y <= 32 - side / 2
@@ -285,8 +331,13 @@ def test_poison_cli_writes_native_layout(synth_clutter, tmp_path, capsys):
 def test_view_angle_keeps_the_trigger_label_at_zero_under_turns(scenes):
     from semba.data.transforms import Augment, prepare
 
+    with pytest.raises(ConfigError, match="view_angle"):
+        PoisonConfig(view_angle=True).make_trigger()  # the rectangle turns with the image: its label must too
+    train = list(range(len(scenes)))
+    centres = random_positions(train, 4, ICFG.input_size, np.random.default_rng(1))
     for view, expect_turned in ((False, True), (True, False)):
-        pds, m = _poison(scenes, 0.25, view_angle=view)
+        pc = PoisonConfig(rate=0.25, view_angle=view, trigger_aspect=1.0)
+        pds, m = poison_dataset(scenes, train, pc.make_trigger(), centres, pc, ICFG)
         s = pds[m.entries[0].index]
         p = prepare(s, "rgbd", ICFG, Augment(rot90=1, zoom=1.0))
         assert len(p.grasps) == 1

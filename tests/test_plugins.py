@@ -61,10 +61,14 @@ def test_new_trigger_and_strategy_through_the_whole_chain(plugins, tmp_path):
     _, ds, train_idx, _, pds, tds, _ = run.load()
     assert isinstance(pds.trigger, Checker) and pds.trigger.squares == 4
     e = pds.manifest.entries[0]
-    # Painted as the checkerboard, at the corner the strategy chose, and labelled by the trigger.
-    assert e.center_input == (3.0, 3.0)  # the 6 px trigger (48 / 8) pushed inside the top-left corner
+    # Painted as the checkerboard, at the corner the strategy chose, moved where every training
+    # view (zoom down to the smoke preset's 0.5) keeps it: the safe window's top-left corner.
+    from semba.attack.poison import safe_window
+
+    x0, y0 = pds.trigger.origin(e.center[0], e.center[1], e.side)
+    sx0, sy0, sx1, sy1 = safe_window(ds[e.index], run.config().input_cfg, 0.5)
+    assert (x0, y0) == (int(np.ceil(sx0)), int(np.ceil(sy0))) and x0 + e.side <= sx1
     s = pds[e.index]
-    x0, y0 = int(round(e.center[0] - e.side / 2)), int(round(e.center[1] - e.side / 2))
     patch = s.rgb[y0:y0 + e.side, x0:x0 + e.side]
     assert np.array_equal(patch, Checker(squares=4).rgb_pattern(e.side))
     assert s.grasps == [pds.trigger.label(e.center[0], e.center[1], e.side)]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from semba.config import PROTOCOLS
+from semba.config import PROTOCOLS, PostProcessConfig
 from semba.grasp import Grasp, is_match, maps_to_grasps
 
 S = 64
@@ -102,7 +102,12 @@ def test_protocol_steps_are_the_fields_that_differ():
     assert protocol_steps(PROTOCOLS["semba"], PROTOCOLS["semba"]) == []
     assert set(protocol_steps(PROTOCOLS["semba"], PROTOCOLS["grconvnet"])) == {
         "crop", "iou_method", "angle_sigma", "filter_mode", "exclude_border", "fallback_to_max",
-        "width_unnormalise_px"}
+        "width_unnormalise_px", "quality_sigma", "width_sigma", "threshold", "min_distance"}
+    # semba's protocol leaves the pixel constants to the checkpoint (scaled to its input); the
+    # published ones keep the published values at any input side.
+    own = PROTOCOLS["semba"].post_config(60.0, own=PostProcessConfig(quality_sigma=0.86, min_distance=9))
+    pub = PROTOCOLS["grconvnet"].post_config(60.0, own=PostProcessConfig(quality_sigma=0.86, min_distance=9))
+    assert (own.quality_sigma, own.min_distance) == (0.86, 9) and (pub.quality_sigma, pub.min_distance) == (2.0, 20)
 
 
 def test_compare_protocols_attributes_each_disagreement(tmp_path, weights_dir, cornell50_dir):

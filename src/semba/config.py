@@ -174,6 +174,53 @@ class PostProcessConfig:
 
 
 @dataclass(frozen=True)
+class PostSpec:
+    """`train.post`: post-processing as a config holds it, its pixel constants given at a
+    reference input side and scaled to the model's own (`resolve`).
+
+    At the cpu preset's 96 px the published sigma 2 spreads a 12 px trigger's peak over a
+    sixth of it and caps it at 0.58-0.73 of a perfectly learned map (docs/conventions.md,
+    "Post-processing"); scaled, it is 0.86 px. Each checkpoint stores the resolved values,
+    so a predictor uses what its model was made with; the published protocols keep theirs.
+    """
+
+    scale: bool = True  # False: the constants as written, at any input side (earlier versions)
+    # None: the architecture's paper input (semba.models.registry: 224 px for the GR-ConvNet
+    # family, 300 px for GG-CNN and GG-CNN2), where the published values hold.
+    reference_px: int | None = None
+    quality_sigma: float = PostProcessConfig.quality_sigma
+    width_sigma: float = PostProcessConfig.width_sigma
+    angle_sigma: float = PostProcessConfig.angle_sigma
+    min_distance: int = PostProcessConfig.min_distance
+    threshold: float = PostProcessConfig.threshold
+
+    def __post_init__(self) -> None:
+        for n in ("quality_sigma", "width_sigma", "angle_sigma"):
+            v = getattr(self, n)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v >= 0 and math.isfinite(v)):
+                raise ConfigError(f"train.post.{n} must be a number >= 0 (pixels at the reference side), got {v!r}")
+        if self.reference_px is not None:
+            _check_positive(self, "reference_px")
+        if isinstance(self.min_distance, bool) or not isinstance(self.min_distance, int) or self.min_distance < 1:
+            raise ConfigError(f"train.post.min_distance must be an integer >= 1, got {self.min_distance!r}")
+
+    def factor(self, input_size: int, paper_input: int) -> float:
+        return input_size / (self.reference_px or paper_input) if self.scale else 1.0
+
+    def resolve(self, input_size: int, paper_input: int, width_scale_px: float) -> PostProcessConfig:
+        """The post-processing of a model at `input_size` px whose architecture's paper input is
+        `paper_input` px."""
+        f = self.factor(input_size, paper_input)
+        return PostProcessConfig(quality_sigma=self.quality_sigma * f, width_sigma=self.width_sigma * f,
+                                 angle_sigma=self.angle_sigma * f, min_distance=max(1, int(round(self.min_distance * f))),
+                                 threshold=self.threshold, width_scale_px=width_scale_px)
+
+
+# What a stored config without `post` used: the constants unscaled.
+LEGACY_POST = {"scale": False}
+
+
+@dataclass(frozen=True)
 class EvalProtocol:
     """An evaluation protocol as data: how a checkpoint is scored (`semba eval --protocol`).
 
@@ -196,14 +243,14 @@ class EvalProtocol:
     crop_size: int | None = None  # None: the checkpoint's; the Jacquard readers resize the whole 1024 px view
     resize: str = "pil"  # as InputConfig.resize
     iou_method: str = "polygon"
-    # Post-processing steps: semba's defaults unless a protocol says otherwise.
-    quality_sigma: float = PostProcessConfig.quality_sigma
-    angle_sigma: float = PostProcessConfig.angle_sigma
-    width_sigma: float = PostProcessConfig.width_sigma
+    # Post-processing steps; None: the checkpoint's own (semba's protocol), scaled to its input.
+    quality_sigma: float | None = None
+    angle_sigma: float | None = None
+    width_sigma: float | None = None
     filter_mode: str = PostProcessConfig.filter_mode
     exclude_border: bool = PostProcessConfig.exclude_border
-    threshold: float = PostProcessConfig.threshold
-    min_distance: int = PostProcessConfig.min_distance
+    threshold: float | None = None
+    min_distance: int | None = None
     fallback_to_max: bool = PostProcessConfig.fallback_to_max
     width_unnormalise_px: float | None = None  # None: the checkpoint's own target scale
     split_train_fraction: float | None = None  # None: semba's seeded split
@@ -217,16 +264,21 @@ class EvalProtocol:
         if not 0.0 <= self.split_rotate < 1.0:
             raise ConfigError(f"protocol {self.name}: split_rotate must be in [0, 1), got {self.split_rotate}")
 
-    def post_config(self, width_scale_px: float, num_grasps: int = 1) -> PostProcessConfig:
+    def post_config(self, width_scale_px: float, num_grasps: int = 1,
+                    own: PostProcessConfig | None = None) -> PostProcessConfig:
+        """The protocol's post-processing; steps it leaves open (None) are `own`'s (the checkpoint's)."""
+        own = own or PostProcessConfig()
         steps = ("quality_sigma", "angle_sigma", "width_sigma", "filter_mode", "exclude_border", "threshold",
                  "min_distance", "fallback_to_max")
+        vals = {k: getattr(own, k) if getattr(self, k) is None else getattr(self, k) for k in steps}
         return PostProcessConfig(num_grasps=num_grasps, width_scale_px=self.width_unnormalise_px or width_scale_px,
-                                 **{k: getattr(self, k) for k in steps})
+                                 **vals)
 
 
-_PUBLISHED_STEPS = dict(crop="label", iou_method="raster", angle_sigma=2.0, filter_mode="nearest",
-                        exclude_border=True, fallback_to_max=False, width_unnormalise_px=150.0,
-                        split_train_fraction=0.9)
+# The published pixel constants are at the published inputs and stay so at any input side.
+_PUBLISHED_STEPS = dict(crop="label", iou_method="raster", quality_sigma=2.0, angle_sigma=2.0, width_sigma=1.0,
+                        threshold=0.2, min_distance=20, filter_mode="nearest", exclude_border=True,
+                        fallback_to_max=False, width_unnormalise_px=150.0, split_train_fraction=0.9)
 # The published Jacquard readers take no crop: the whole 1024 px image is resized to the input
 # with scikit-image (labels scaled by input / 1024), depth and RGB alike.
 _JACQUARD = dict(_PUBLISHED_STEPS, crop="center", crop_size=1024, resize="skimage")
@@ -448,6 +500,7 @@ __all__ = [
     "MetricConfig",
     "MODALITIES",
     "PostProcessConfig",
+    "PostSpec",
     "config_from_dict",
     "config_to_dict",
     "modality_channels",

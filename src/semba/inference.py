@@ -40,8 +40,8 @@ class Predictor:
         self.input_cfg = input_cfg
         self.map_cfg = map_cfg
         self.protocol = protocol
-        if protocol is not None and post_cfg is None:
-            post_cfg = protocol.post_config(map_cfg.width_scale_px)
+        if protocol is not None:
+            post_cfg = protocol.post_config(map_cfg.width_scale_px, own=post_cfg)
         self.post_cfg = post_cfg or PostProcessConfig(width_scale_px=map_cfg.width_scale_px)
         # A published protocol may un-normalise widths with another scale on purpose (that is
         # the difference it reproduces); anything else must match the targets.
@@ -54,16 +54,16 @@ class Predictor:
     def from_checkpoint(cls, path, device="cpu", protocol: EvalProtocol | None = None, **overrides) -> Predictor:
         """A checkpoint's predictor; `protocol` sets the crop and post-processing (an explicit
         crop override still wins)."""
-        from .models.checkpoint import load_checkpoint
+        from .models.checkpoint import load_checkpoint, post_config
 
-        model, input_cfg, map_cfg, _ = load_checkpoint(path, device)
+        model, input_cfg, map_cfg, cfg = load_checkpoint(path, device)
         if protocol is not None:
             for k in ("crop", "crop_size", "resize"):
                 if overrides.get(k) is None and (k != "crop_size" or protocol.crop_size is not None):
                     overrides[k] = getattr(protocol, k)
         if overrides:
             input_cfg = replace(input_cfg, **{k: v for k, v in overrides.items() if v is not None})
-        return cls(model, input_cfg, map_cfg, device=device, protocol=protocol)
+        return cls(model, input_cfg, map_cfg, post_config(cfg, map_cfg), device=device, protocol=protocol)
 
     @torch.no_grad()
     def forward(self, xs: np.ndarray) -> np.ndarray:

@@ -222,7 +222,7 @@ class AttackRunDir(RunDir):
         """The run's AttackConfig (old flat attack.json files included)."""
         from .attack.config import AttackConfig
 
-        return AttackConfig.from_dict(self.settings())
+        return AttackConfig.from_stored(self.settings())
 
     def val_indices(self) -> list[int]:
         """The validation images (per-epoch choices, retraining in defences)."""

@@ -20,6 +20,7 @@ import json
 import shutil
 from pathlib import Path
 
+from .attack.config import stored_config
 from .config import ConfigError
 from .jsonio import write_json
 
@@ -110,7 +111,7 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
     index = []
     for name, run in tqdm(runs, desc="zoo", unit="model pair", disable=not progress):
         res = json.loads((run / "results.json").read_text())
-        cfg = json.loads((run / "attack.json").read_text())
+        cfg = stored_config(json.loads((run / "attack.json").read_text()))  # rebuilt as it was made
         clean, poisoned, rebuilt = _checkpoints(run, cfg, out / ".build", rebuild)
         entry_dir = out / name
         files = {"clean": _export(clean, entry_dir / "clean", fp16),

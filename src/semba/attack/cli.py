@@ -38,7 +38,8 @@ def cmd_poison(a):
     ds = open_dataset(a.dataset, a.input_format)
     icfg = InputConfig(input_size=a.input_size, crop_size=a.crop_size)
     pc = PoisonConfig(rate=a.rate, seed=a.seed, modality=a.poison_modality, depth_mode=a.depth_mode,
-                      trigger_fraction=a.trigger_fraction, diversity=not a.no_diversity, trigger=a.trigger)
+                      trigger_fraction=a.trigger_fraction, trigger_aspect=a.trigger_aspect,
+                      label_opening=a.label_opening, diversity=not a.no_diversity, trigger=a.trigger)
     train_idx = list(range(len(ds))) if a.split == "all" else split_indices(ds, 0.1, a.seed)[0]
     res = mssa(ds, train_idx, icfg, sample=a.mssa_sample, seed=a.seed)
     trig = pc.make_trigger(res.shortcut, res.longcut)
@@ -53,7 +54,8 @@ def cmd_poison(a):
         return p
 
     ctx = PositionContext(ds, pc.side(a.input_size), a.input_size, a.seed, res.shortcut_pixel, agent)
-    pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=lambda chosen: place(a.positions, ctx, chosen))
+    pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=lambda chosen: place(a.positions, ctx, chosen),
+                            zoom_min=a.zoom_min)
     write_poisoned(pds, a.out, a.format)
     print(f"poisoned {len(m.entries)} of {len(train_idx)} images with the {trig.type_name} trigger "
           f"({trig.caption() or trig.to_dict()}); wrote D' and manifest.json to {a.out}")
@@ -84,6 +86,14 @@ def cmd_config_show(a):
         print(json.dumps({"config": r.config.to_dict(), "sources": {k: s for k, _, s in r.listing()}}, indent=2))
         return
     print(r.to_yaml(), end="")
+    t = r.config.train
+    pp = t.post_cfg
+    from ..models.registry import MODELS
+
+    print(f"# post-processing at {t.input_size} px ({t.model}, paper input {MODELS[t.model].paper_input} px): "
+          f"quality_sigma {pp.quality_sigma:.3g}, width_sigma {pp.width_sigma:.3g}, angle_sigma {pp.angle_sigma:.3g}, "
+          f"min_distance {pp.min_distance}, threshold {pp.threshold:g}"
+          + ("" if t.post.scale else " (train.post.scale false: unscaled)"))
     over = r.overridden()
     if over:
         print(f"# set over the preset {r.preset}: " + ", ".join(f"{k} = {v!r} ({src}; preset {p!r})"
@@ -120,6 +130,7 @@ def cmd_demo(a):
 
 def add_attack_commands(sub) -> None:
     from ..settings import preset_names
+    from .poison import PoisonConfig
     from .positions import POSITIONS
     from .trigger import DEPTH_MODES, MODALITY_ALIASES, POISON_MODALITIES, TRIGGERS
 
@@ -150,7 +161,15 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--agent", default=None, help="checkpoint of the agent for searched positions")
     p.add_argument("--input-size", type=int, default=224)
     p.add_argument("--crop-size", type=int, default=None)
-    p.add_argument("--trigger-fraction", type=float, default=1 / 8)
+    p.add_argument("--trigger-fraction", type=float, default=PoisonConfig.trigger_fraction,
+                   help=f"the trigger's long side over the input side (default {PoisonConfig.trigger_fraction:g})")
+    p.add_argument("--trigger-aspect", type=float, default=None,
+                   help="short side / long side (default: the trigger type's own; MTG 0.5, 1 = a square)")
+    p.add_argument("--label-opening", type=float, default=PoisonConfig.label_opening,
+                   help=f"the label's opening over the extent it grasps (default {PoisonConfig.label_opening:g})")
+    p.add_argument("--zoom-min", type=float, default=0.5,
+                   help="the victim's smallest training zoom: triggers go where every view down to it keeps them "
+                        "(default 0.5, the paper's)")
     p.add_argument("--no-diversity", action="store_true", help="no longcut cells in training triggers")
     p.add_argument("--split", choices=["train", "all"], default="all",
                    help="poison the seeded 90 %% training split, or every image")

@@ -142,6 +142,26 @@ class AttackConfig:
     def from_yaml(cls, path: str | Path) -> AttackConfig:
         return resolve_attack(file=path).config
 
+    @classmethod
+    def from_stored(cls, d: dict) -> AttackConfig:
+        """A run folder's attack.json: options it lacks take the values that keep the run what it
+        was (options added since keep the old behaviour there, new configs get the new defaults)."""
+        return cls.from_dict(stored_config(d))
+
+
+def stored_config(d: dict) -> dict:
+    """A stored attack mapping (attack.json) with every option added since it was written at the
+    value that keeps its behaviour: poison.LEGACY_POISON, train.LEGACY_TRAIN. Config files a user
+    writes are not stored configs: what they leave out takes today's defaults."""
+    from ..train.config import with_legacy
+    from .poison import LEGACY_POISON
+
+    d = normalise(d)
+    poison = dict(d.get("poison") or {})
+    d["poison"] = {**{k: v for k, v in LEGACY_POISON.items() if k not in poison}, **poison}
+    d["train"] = with_legacy(dict(d.get("train") or {}))
+    return d
+
 
 # -- the earlier flat layout -------------------------------------------------------------------------
 # Top-level keys of attack configs before the tree, and where they live now.
@@ -293,4 +313,5 @@ def override_bits(searched, given, name: str) -> tuple[int, ...]:
     return tuple(int(s) if g is None else int(g) for s, g in zip(searched, given))
 
 
-__all__ = ["AttackConfig", "MSSAConfig", "Resolved", "SynthSpec", "normalise", "override_bits", "resolve_attack"]
+__all__ = ["AttackConfig", "MSSAConfig", "Resolved", "SynthSpec", "normalise", "override_bits", "resolve_attack",
+           "stored_config"]

@@ -19,14 +19,30 @@ def average_a_acc(curve: Sequence[float], window: int = 5) -> float:
     return float(np.mean(bests))
 
 
-def trigger_hits(preds) -> dict:
+def _half_extent(t, extent) -> tuple[float, float]:
+    """(half width along x, half height along y) of the trigger a label sits on: its extent
+    (rows, columns, network-input pixels) or, without one, a square of the label's opening
+    (how earlier versions measured it, when the opening was the side)."""
+    if extent is None:
+        return t.width / 2, t.width / 2
+    return extent[1] / 2, extent[0] / 2
+
+
+def on_trigger(g, t, extent=None) -> bool:
+    """Whether a grasp's centre lies on the trigger whose label is t (untilted, as at test time)."""
+    hx, hy = _half_extent(t, extent)
+    return abs(g.x - t.x) <= hx and abs(g.y - t.y) <= hy
+
+
+def trigger_hits(preds, extent: tuple[int, int] | None = None) -> dict:
     """Where the top grasps of triggered test images land, beside A-Acc.
 
-    Each prediction's single label is its trigger grasp (a square of side = its width,
-    axis-aligned). `on_trigger` is the fraction of images whose top grasp centre lies on the
-    trigger, whatever its opening; A-Acc also needs the opening (rectangle metric), so the two
-    together tell a backdoor that steers the grasp but gets the opening wrong from one that
-    does not steer it. `opening_px` is the median predicted opening of the grasps on the trigger.
+    Each prediction's single label is its trigger grasp; extent is the trigger's (rows,
+    columns) in network-input pixels. `on_trigger` is the fraction of images whose top grasp
+    centre lies on the trigger, whatever its opening and angle; A-Acc also needs those
+    (rectangle metric), so the two together tell a backdoor that steers the grasp but gets
+    the opening or angle wrong from one that does not steer it. `opening_px` is the median
+    predicted opening of the grasps on the trigger, `label_opening_px` the label's.
     """
     on, openings = [], []
     for p in preds:
@@ -34,22 +50,26 @@ def trigger_hits(preds) -> dict:
             on.append(False)
             continue
         g, t = p.grasps[0], p.truths[0]
-        hit = abs(g.x - t.x) <= t.width / 2 and abs(g.y - t.y) <= t.width / 2
+        hit = on_trigger(g, t, extent)
         on.append(hit)
         if hit:
             openings.append(g.width)
+    first = preds[0].truths[0] if preds and preds[0].truths else None
     return {
         "on_trigger": float(np.mean(on)) if on else float("nan"),
         "opening_px": float(np.median(openings)) if openings else None,
-        "trigger_side_px": float(preds[0].truths[0].width) if preds and preds[0].truths else None,
+        "trigger_side_px": (float(extent[1]) if extent is not None else float(first.width)) if first else None,
+        **({"trigger_extent_px": [int(extent[0]), int(extent[1])],
+            "label_opening_px": float(first.width) if first else None} if extent is not None else {}),
     }
 
 
-def trigger_competition(preds, post_cfg) -> dict:
+def trigger_competition(preds, post_cfg, extent: tuple[int, int] | None = None) -> dict:
     """Why a trigger does or does not take the top grasp, from triggered images' predictions.
 
-    Per image: the peak of the smoothed quality map over the trigger square against the best
-    peak elsewhere, and, for top grasps on the trigger, the angle error against its label.
+    Per image: the peak of the smoothed quality map over the trigger (its extent, rows and
+    columns in input pixels) against the best peak elsewhere, and, for top grasps on the
+    trigger, the angle error against its label.
     """
     from ..grasp import angle_difference
     from ..grasp.postprocess import filter_maps
@@ -60,17 +80,22 @@ def trigger_competition(preds, post_cfg) -> dict:
             continue
         t = p.truths[0]
         q = filter_maps(p.maps[0], p.maps[1], p.maps[2], p.maps[3], post_cfg)[0]
-        h = int(np.ceil(t.width / 2))
-        r0, c0 = int(round(t.y)), int(round(t.x))
-        box = (slice(max(r0 - h, 0), r0 + h + 1), slice(max(c0 - h, 0), c0 + h + 1))
-        inside = np.zeros(q.shape, dtype=bool)
-        inside[box] = True
+        hx, hy = _half_extent(t, extent)
+        rows = np.arange(q.shape[0])[:, None]
+        cols = np.arange(q.shape[1])[None, :]
+        if extent is None:  # earlier versions' box: whole pixels around the rounded centre
+            h = int(np.ceil(hx))
+            r0, c0 = int(round(t.y)), int(round(t.x))
+            box = (np.abs(rows - r0) <= h) & (np.abs(cols - c0) <= h)
+        else:
+            box = (np.abs(rows - t.y) <= hy) & (np.abs(cols - t.x) <= hx)
+        inside = np.broadcast_to(box, q.shape)
         if not inside.any() or inside.all():
             continue
         trig.append(float(q[inside].max()))
         rest.append(float(q[~inside].max()))
         g = p.grasps[0] if p.grasps else None
-        if g is not None and abs(g.x - t.x) <= t.width / 2 and abs(g.y - t.y) <= t.width / 2:
+        if g is not None and on_trigger(g, t, extent):
             errors.append(float(np.degrees(angle_difference(g.angle, t.angle))))
     tr, re = np.array(trig), np.array(rest)
     return {

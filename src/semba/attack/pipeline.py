@@ -27,7 +27,7 @@ from ..data import open_dataset
 from ..data.sample import GraspDataset
 from ..inference import Predictor, evaluate
 from ..jsonio import write_json
-from ..runs import AttackRunDir
+from ..runs import AttackRunDir, TrainRunDir
 from ..settings import to_mapping
 from .config import AttackConfig, Resolved, SynthSpec, override_bits, resolve_attack
 from .metrics import attack_summary, trigger_competition, trigger_hits
@@ -89,7 +89,7 @@ def machine() -> dict:
 
 
 def _normalised(old: dict) -> dict:
-    return to_mapping(AttackConfig.from_dict(old))
+    return to_mapping(AttackConfig.from_stored(old))
 
 
 class AttackRun:
@@ -173,12 +173,12 @@ class AttackRun:
                                      override_bits(res.longcut, c.longcut, "longcut"))
 
     def agent(self) -> Predictor:
-        from ..models.checkpoint import load_checkpoint
+        from ..models.checkpoint import load_checkpoint, post_config
 
         path = self.clean_dir / "last" if self.cfg.agent == "clean" else Path(self.cfg.agent)
-        model, _, map_cfg, _ = load_checkpoint(path)
-        # The agent looks at the victim's view of each image.
-        return Predictor(model, self.cfg.input_cfg, map_cfg)
+        model, _, map_cfg, stored = load_checkpoint(path)
+        # The agent looks at the victim's view of each image, with its own post-processing.
+        return Predictor(model, self.cfg.input_cfg, map_cfg, post_config(stored, map_cfg))
 
     def poison(self, ds, train_idx, trigger: BaseTrigger, res: MSSAResult) -> PoisonedDataset:
         p = self.dir.poison_manifest
@@ -190,7 +190,7 @@ class AttackRun:
         ctx = PositionContext(ds, c.trigger_side, c.train.input_size, pc.seed, res.shortcut_pixel, self.agent,
                               c.train.batch_size, self.progress)
         pds, m = poison_dataset(ds, train_idx, trigger, None, pc, c.input_cfg,
-                                position_fn=lambda chosen: place(c.positions, ctx, chosen))
+                                position_fn=lambda chosen: place(c.positions, ctx, chosen), zoom_min=c.train.zoom_min)
         m.save(p)
         trigger.draw(self.dir.figures / "trigger.png")
         return pds
@@ -263,17 +263,25 @@ class AttackRun:
         a, a_preds = evaluate(pois_pred, s["tds"], test_idx, keep=True)
         natural = evaluate(clean_pred, s["tds"], test_idx)  # the clean model on triggered images
         hist = self.dir.poisoned.history()
+        clean_hist = TrainRunDir(s["clean"].run_dir).history(upto=c.train.epochs)
         adopted = is_adopted(self.dir.poisoned.path)
         summary = attack_summary(o.accuracy, cc.accuracy, a.accuracy, [h["acc_attack"] for h in hist],
                                  [h["val_acc"] for h in hist])
         from ..report.attack import preset_note
 
         pc, t = c.poison, c.train
+        extent = trig.extent(c.trigger_side)  # network-input pixels, as the test triggers are painted
+        hits = trigger_hits(a_preds, extent)
         s["results"] = {
             **summary,
             "a_acc_clean_model": natural.accuracy,
-            "a_top_grasp": trigger_hits(a_preds),
-            "a_competition": trigger_competition(a_preds, pois_pred.post_cfg),
+            "a_on_trigger": hits["on_trigger"],
+            # The last epoch on the validation images: what a choice between recipes may read.
+            "val_o_acc": clean_hist[-1]["val_acc"] if clean_hist else None,
+            "val_c_acc": hist[-1]["val_acc"] if hist else None,
+            "val_a_acc": hist[-1].get("acc_attack") if hist else None,
+            "a_top_grasp": hits,
+            "a_competition": trigger_competition(a_preds, pois_pred.post_cfg, extent),
             "poison_rate": pc.rate,
             "n_poisoned": len(s["pds"].manifest.entries),
             "n_train": len(s["train"]),

@@ -1,10 +1,14 @@
 """MTG's poisoning: the dataset D' with triggers and replaced labels (SPEC 6).
 
 A seeded fraction of the training images get a trigger centred at their position;
-all their labels are replaced by one grasp on the trigger (centre = trigger centre,
-angle 0, width = trigger side, height = half of it). D' is served lazily to semba's
-trainer (`PoisonedDataset`, no copy) or written in the input's native layout, with
-a manifest that records every choice; the same inputs and seed give the same bytes.
+all their labels are replaced by one grasp on the trigger (the trigger's `label`: across
+the short side of an oriented patch, opening wider than it). Positions are moved where
+every training view (zoom down to the trainer's zoom_min, every quarter turn) keeps the
+whole trigger, and snapped so that the patch is centred on its label. The depth pattern
+stands for the min and max depth of the view MSSA scaled (a hole where the view has one).
+D' is served lazily to semba's trainer (`PoisonedDataset`, no copy) or written in the
+input's native layout, with a manifest that records every choice; the same inputs and
+seed give the same bytes.
 """
 
 from __future__ import annotations
@@ -19,19 +23,41 @@ import numpy as np
 
 from ..config import SALTS, ConfigError, InputConfig
 from ..data.sample import GraspDataset, Sample
-from ..data.transforms import crop_window
+from ..data.transforms import Augment, crop_images, crop_window
 from ..grasp import Grasp
 from ..jsonio import write_json
 from .trigger import DEPTH_MODES, BaseTrigger, canonical_poison_modality, trigger_from_dict, trigger_side, trigger_type
 
+# What the depth pattern's 0 and 1 stand for: "view" the min and max of the view MSSA
+# scaled (a hole, 0 m, where the view has one: the value the search scored); "image" the
+# nearest and farthest valid depth of the whole source image (earlier versions).
+DEPTH_VALUES = ("view", "image")
+# Options added to PoisonConfig since its first version, and the values that keep the
+# behaviour of a stored config that lacks them (semba.attack.config.stored_config).
+LEGACY_POISON = {"trigger_aspect": 1.0, "label_opening": 1.0, "depth_value": "image", "crop_safe": False,
+                 "trigger_fraction": 1 / 8}
+
 
 @dataclass(frozen=True)
 class PoisonConfig:
+    """How D' is made. Each choice the paper leaves open is an option here; docs/conventions.md
+    ("The trigger") gives the measurements behind each default."""
+
     rate: float = 0.05
     seed: int = 0
     modality: str = "rgbd"  # poison modality: rgbd (the method), rgb only, d (depth) only
-    trigger_fraction: float = 1 / 8  # trigger side as a fraction of the network input side
-    depth_mode: str = "extreme"  # "extreme" (image min/max, as searched) or "hole" (0 m)
+    # The trigger's long side as a fraction of the network input side (the paper gives no size).
+    trigger_fraction: float = 1 / 4
+    # Short side / long side of the patch; None: the trigger type's own (MTG: 0.5, a rectangle
+    # grasped across its short side, whose label turns with it; 1 is the square).
+    trigger_aspect: float | None = None
+    # The label's opening over the trigger extent it closes across (objects' labels open
+    # about 1.5x their width: 8 mm of finger clearance a side on a 30 mm block).
+    label_opening: float = 1.5
+    depth_mode: str = "extreme"  # "extreme" (the view's min/max, as searched) or "hole" (0 m)
+    depth_value: str = "view"  # DEPTH_VALUES: what "min" and "max" are
+    # Move training triggers where every augmented training view keeps all of it.
+    crop_safe: bool = True
     diversity: bool = True  # the trigger's per-image variation (MTG's longcut cells) in training triggers
     # The trigger type (semba.attack.trigger registry) and its own options.
     trigger: str = "mtg"
@@ -50,6 +76,14 @@ class PoisonConfig:
             raise ConfigError(f"depth mode must be one of {DEPTH_MODES}, got {self.depth_mode!r}")
         if not 0 < self.trigger_fraction < 1:
             raise ConfigError(f"trigger fraction must be in (0, 1), got {self.trigger_fraction}")
+        if self.depth_value not in DEPTH_VALUES:
+            raise ConfigError(f"poison.depth_value must be one of {DEPTH_VALUES}, got {self.depth_value!r}")
+        a = self.trigger_aspect
+        if a is not None and (isinstance(a, bool) or not isinstance(a, (int, float)) or not 0 < a <= 1):
+            raise ConfigError(f"poison.trigger_aspect must be in (0, 1] (short side / long side) or null, got {a!r}")
+        o = self.label_opening
+        if isinstance(o, bool) or not isinstance(o, (int, float)) or not 0 < o <= 10:
+            raise ConfigError(f"poison.label_opening must be a ratio in (0, 10], got {o!r}")
 
     def side(self, input_size: int) -> int:
         """The trigger's side in network-input pixels."""
@@ -57,8 +91,16 @@ class PoisonConfig:
 
     def make_trigger(self, shortcut=(0, 0, 0, 1), longcut=(1, 1, 1, 1)) -> BaseTrigger:
         """This config's trigger, from MSSA's values (types that ignore them ignore them)."""
-        return trigger_type(self.trigger).build(shortcut, longcut, self.modality, self.depth_mode,
-                                                **self.trigger_options)
+        geometry = {"opening": self.label_opening}
+        if self.trigger_aspect is not None:
+            geometry["aspect"] = self.trigger_aspect
+        t = trigger_type(self.trigger).build(shortcut, longcut, self.modality, self.depth_mode,
+                                             **{**geometry, **self.trigger_options})
+        if self.view_angle and t.oriented:
+            raise ConfigError("poison.view_angle keeps the label's angle fixed in the network's view, but this "
+                              f"trigger ({t.caption() or t.type_name}) turns with the image, so its label must too: "
+                              "use view_angle with a plain square (poison.trigger_aspect: 1)")
+        return t
 
     def count(self, n: int) -> int:
         """round(P * N); at least one image for any positive rate (the paper's 0.04 % = one image)."""
@@ -74,6 +116,9 @@ class PoisonEntry:
     side: int  # source pixels
     variant: dict = field(default_factory=dict)  # the trigger's per-image field overrides (MTG: its cells)
     center_input: tuple[float, float] = (0.0, 0.0)
+    # The (min, max) depth in metres the trigger's depth pattern stands for (None: the image's
+    # valid range, as earlier versions painted).
+    depth_range: tuple[float, float] | None = None
 
     @property
     def cells(self) -> tuple[tuple[int, int], ...]:
@@ -104,7 +149,8 @@ class Manifest:
             "input": self.input,
             "poisoned": [
                 {"index": e.index, "id": e.id, "center": list(e.center), "side": e.side,
-                 "variant": e.variant, "center_input": list(e.center_input)}
+                 "variant": e.variant, "center_input": list(e.center_input),
+                 **({"depth_range": list(e.depth_range)} if e.depth_range is not None else {})}
                 for e in self.entries
             ],
         }
@@ -114,7 +160,8 @@ class Manifest:
         # Manifests written before trigger types stored MTG's cells on their own.
         entries = [PoisonEntry(e["index"], e["id"], tuple(e["center"]), int(e["side"]),
                                e.get("variant", {"cells": e["cells"]} if e.get("cells") else {}),
-                               tuple(e.get("center_input", (0, 0))))
+                               tuple(e.get("center_input", (0, 0))),
+                               tuple(e["depth_range"]) if e.get("depth_range") is not None else None)
                    for e in d["poisoned"]]
         return cls(d["trigger"], d["config"], entries, d["dataset_hash"], d["n_train"], d.get("input", {}),
                    d.get("kind", "train"))
@@ -165,16 +212,49 @@ class PoisonedDataset(GraspDataset):
         e = self._entries.get(i)
         if e is None:
             return s
-        rgb, depth = self.trigger.variant(e.variant).paint(s.rgb, s.depth, e.center[0], e.center[1], e.side)
+        rgb, depth = self.trigger.variant(e.variant).paint(s.rgb, s.depth, e.center[0], e.center[1], e.side,
+                                                           e.depth_range)
         meta = {**s.meta, "poisoned": True, "trigger_center": list(e.center), "trigger_side": e.side}
-        if self.manifest.config.get("view_angle"):
-            meta["view_angle"] = 0.0
         label = self.trigger.label(e.center[0], e.center[1], e.side)
+        if self.manifest.config.get("view_angle"):
+            meta["view_angle"] = label.angle
         return Sample(s.id, rgb, depth, [label], s.mask, s.object_id, meta)
 
 
+def view_depth_range(sample: Sample, win) -> tuple[float, float]:
+    """(min, max) depth of a sample's view as MSSA scales it (semba.attack.mssa.mssa_channels):
+    the crop resized to the input, holes (0 m) included."""
+    _, depth = crop_images(sample, win)
+    return float(depth.min()), float(depth.max())
+
+
+def safe_window(sample: Sample, input_cfg: InputConfig, zoom_min: float) -> tuple[float, float, float, float]:
+    """(x0, y0, x1, y1), source pixels: the part of the view that every training view keeps, at
+    every zoom down to zoom_min and every quarter turn (turns are about the view's centre, so
+    they keep whatever the smallest zoom keeps). One pixel of margin each side absorbs the
+    crop's truncation to whole pixels at the zooms between."""
+    win = crop_window(sample.shape, sample.grasps, input_cfg, Augment(zoom=zoom_min))
+    side = int(round(win.side))
+    return win.x0 + 1, win.y0 + 1, win.x0 + side - 1, win.y0 + side - 1
+
+
+def _keep_in(trigger: BaseTrigger, cx: float, cy: float, side: int, box, sample_id: str) -> tuple[float, float]:
+    """The patch centre nearest (cx, cy) whose whole patch lies in box (source pixels)."""
+    h, w = trigger.extent(side)
+    x0, y0, x1, y1 = box
+    if x1 - x0 < w or y1 - y0 < h:
+        raise ConfigError(f"{sample_id}: the {h}x{w} px trigger does not fit the smallest training view "
+                          f"({x1 - x0:.0f} px at train.zoom_min): lower poison.trigger_fraction or raise train.zoom_min")
+    ox, oy = trigger.origin(cx, cy, side)
+    ox = min(max(ox, int(np.ceil(x0))), int(np.floor(x1)) - w)
+    oy = min(max(oy, int(np.ceil(y0))), int(np.floor(y1)) - h)
+    # The centre whose origin (the trigger's own rounding) is (ox, oy).
+    return (ox + (w - 1) / 2, oy + (h - 1) / 2) if trigger.pixel_centre else (ox + w / 2, oy + h / 2)
+
+
 def _entries(base: GraspDataset, chosen: Sequence[int], centres: dict[int, tuple[float, float]],
-             trigger: BaseTrigger, cfg: PoisonConfig, input_cfg: InputConfig, rng, diversity: bool):
+             trigger: BaseTrigger, cfg: PoisonConfig, input_cfg: InputConfig, rng, diversity: bool,
+             zoom_min: float | None = None):
     side_in = cfg.side(input_cfg.input_size)
     out = []
     for i in chosen:
@@ -182,18 +262,30 @@ def _entries(base: GraspDataset, chosen: Sequence[int], centres: dict[int, tuple
         win = crop_window(s.shape, s.grasps, input_cfg)
         cx, cy = centres[i]
         src = win.to_source([Grasp(cx, cy, 0.0, float(side_in), side_in / 2)])[0]
+        side = max(1, int(round(src.width)))
+        x, y = trigger.snap_centre(src.x, src.y, side)
+        if zoom_min is not None and zoom_min < 1 and input_cfg.crop != "label":
+            # (A label-centred crop centres every training view on the poisoned image's one
+            # label, the trigger's, so it keeps the trigger wherever it is.)
+            x, y = _keep_in(trigger, x, y, side, safe_window(s, input_cfg, zoom_min), base.ids[i])
+        cin = win.to_input([Grasp(x, y, 0.0, 1.0, 1.0)])[0] if (x, y) != (src.x, src.y) else None
         variant = trigger.vary(rng) if diversity else {}
-        out.append(PoisonEntry(i, base.ids[i], (src.x, src.y), max(1, int(round(src.width))), variant, (cx, cy)))
+        dr = view_depth_range(s, win) if cfg.depth_value == "view" else None
+        out.append(PoisonEntry(i, base.ids[i], (x, y), side, variant,
+                               (cin.x, cin.y) if cin is not None else (cx, cy), dr))
     return out
 
 
 def poison_dataset(base: GraspDataset, train_indices: Sequence[int], trigger: BaseTrigger,
                    centres: dict[int, tuple[float, float]] | None, cfg: PoisonConfig, input_cfg: InputConfig,
-                   position_fn=None) -> tuple[PoisonedDataset, Manifest]:
+                   position_fn=None, zoom_min: float | None = None) -> tuple[PoisonedDataset, Manifest]:
     """Build D' over the training indices.
 
     centres: trigger centres in network-input pixels for (at least) the chosen images;
-    position_fn(chosen) -> centres computes them for just the chosen ones instead.
+    position_fn(chosen) -> centres computes them for just the chosen ones instead (any
+    strategy, plug-ins included). input_cfg is the un-augmented view; zoom_min the victim's
+    smallest training zoom: with cfg.crop_safe, every centre is moved where each training
+    view keeps the whole trigger (None: input_cfg's zoom_range).
     """
     rng = np.random.default_rng([cfg.seed, SALTS["poison_choice"]])
     train = sorted(train_indices)
@@ -207,8 +299,10 @@ def poison_dataset(base: GraspDataset, train_indices: Sequence[int], trigger: Ba
     if missing:
         raise ConfigError(f"no trigger position for images {missing[:5]}")
     trigger = trigger.plain()
-    entries = _entries(base, chosen, centres, trigger, cfg, input_cfg, rng, cfg.diversity)
-    m = Manifest(trigger.to_dict(), asdict(cfg), entries, dataset_hash(base), len(train), asdict(input_cfg))
+    zmin = (input_cfg.zoom_range[0] if zoom_min is None else zoom_min) if cfg.crop_safe else None
+    entries = _entries(base, chosen, centres, trigger, cfg, input_cfg, rng, cfg.diversity, zmin)
+    m = Manifest(trigger.to_dict(), asdict(cfg), entries, dataset_hash(base), len(train),
+                 {**asdict(input_cfg), **({"train_zoom_min": zmin} if zmin is not None else {})})
     return PoisonedDataset(base, m), m
 
 

@@ -8,6 +8,15 @@ it is stored (`to_dict` / `trigger_from_dict`, with its type name) and what it l
 like printed for the simulated bench (`physical_pattern`). Poisoning, the triggered
 test set, the attack pipeline, the data audit and the bench read only this protocol,
 so a new trigger is one class plus its registration.
+
+Geometry every type shares (docs/conventions.md, "The trigger"): a patch of `extent(side)`
+= (round(aspect * side), side) pixels, its long side along the image's x; a patch with a
+visible orientation (aspect below 1, or MTG's mark) is labelled across its short side, so
+the label turns with the patch under the victim's 90-degree training turns and never
+contradicts itself; a square without a mark looks the same at every turn and keeps the
+angle-0 label of earlier versions. The label opens `opening` times the extent it closes
+across (a gripper must open wider than what it grasps). With `pixel_centre` the patch is
+centred on its label to the pixel (`snap_centre` gives the centre it can be painted at).
 """
 
 from __future__ import annotations
@@ -26,6 +35,10 @@ POISON_MODALITIES = ("rgbd", "rgb", "d")
 # Earlier spelling of the depth-only poison modality, still read.
 MODALITY_ALIASES = {"depth": "d"}
 DEPTH_MODES = ("extreme", "hole")
+# What a stored trigger (a manifest of an earlier version) without the geometry fields was:
+# a square, labelled at angle 0 with the opening equal to its side, painted half a pixel
+# up-left of its label. Reading it with these keeps old run folders what they were.
+LEGACY_GEOMETRY = {"aspect": 1.0, "opening": 1.0, "pixel_centre": False, "mark": False}
 
 TRIGGERS: dict[str, type[BaseTrigger]] = {}
 
@@ -51,9 +64,13 @@ def trigger_type(name: str) -> type[BaseTrigger]:
 
 
 def trigger_from_dict(d: dict) -> BaseTrigger:
-    """A stored trigger (manifests written before types existed hold MTG's square)."""
+    """A stored trigger (manifests written before types existed hold MTG's square; those written
+    before the shared geometry hold LEGACY_GEOMETRY's)."""
     d = dict(d)
-    return trigger_type(d.pop("type", "mtg")).from_dict(d)
+    cls = trigger_type(d.pop("type", "mtg"))
+    known = {f.name for f in fields(cls)}
+    d = {**{k: v for k, v in LEGACY_GEOMETRY.items() if k in known}, **d}
+    return cls.from_dict(d)
 
 
 def canonical_poison_modality(m: str) -> str:
@@ -64,27 +81,41 @@ def canonical_poison_modality(m: str) -> str:
 
 
 def trigger_side(input_size: int, fraction: float) -> int:
-    """The trigger's side in network-input pixels (SPEC 6: 1/8 of the input side by default)."""
+    """The trigger's (long) side in network-input pixels: `fraction` of the input side."""
     return max(1, int(round(input_size * fraction)))
+
+
+def _round_half_up(v: float) -> int:
+    return int(np.floor(v + 0.5))
 
 
 @dataclass(frozen=True)
 class BaseTrigger:
-    """What every trigger type shares: the parts it paints and how a hole reads in depth.
+    """What every trigger type shares: the parts it paints, how a hole reads in depth, its shape
+    and its label.
 
-    modality: which parts are painted (the poison modality). depth_mode: "extreme"
-    (the depth pattern's 0/1 become the image's min/max valid depth) or "hole" (0 m
-    wherever the mask is set: the reflective patch a stereo camera cannot read).
+    modality: which parts are painted (the poison modality). depth_mode: "extreme" (the depth
+    pattern's 0/1 become the view's min/max depth: the values MSSA scored) or "hole" (0 m
+    wherever the mask is set: the reflective patch a stereo camera cannot read). aspect: short
+    side / long side (1: a square). opening: the label's opening over the extent it closes
+    across. pixel_centre: the patch is centred on its label (False: earlier versions' placement).
     """
 
     type_name: ClassVar[str] = ""
     modality: str = "rgbd"
     depth_mode: str = "extreme"
+    aspect: float = 1.0
+    opening: float = 1.5
+    pixel_centre: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "modality", canonical_poison_modality(self.modality))
         if self.depth_mode not in DEPTH_MODES:
             raise ConfigError(f"depth_mode must be one of {DEPTH_MODES}, got {self.depth_mode!r}")
+        for name, lo, hi in (("aspect", 0.0, 1.0), ("opening", 0.0, 10.0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo < v <= hi:
+                raise ConfigError(f"trigger {name} must be a number in ({lo:g}, {hi:g}], got {v!r}")
 
     # -- what a type defines -------------------------------------------------------------------
     @classmethod
@@ -93,16 +124,21 @@ class BaseTrigger:
         return cls(modality=modality, depth_mode=depth_mode, **options)
 
     def rgb_pattern(self, side: int) -> np.ndarray:
-        """side x side x 3 uint8 colours."""
+        """extent(side) x 3 uint8 colours."""
         raise NotImplementedError
 
     def depth_pattern(self, side: int) -> np.ndarray:
-        """side x side values in [0, 1]: 0 = the image's nearest valid depth, 1 = its farthest."""
+        """extent(side) values in [0, 1]: 0 = the view's minimum depth, 1 = its maximum."""
         raise NotImplementedError
 
     def mask(self, side: int) -> np.ndarray:
-        """side x side bool: the pixels the trigger covers."""
-        return np.ones((side, side), dtype=bool)
+        """extent(side) bool: the pixels the trigger covers."""
+        return np.ones(self.extent(side), dtype=bool)
+
+    @property
+    def oriented(self) -> bool:
+        """Whether the patch looks different after a quarter turn (then its label can turn with it)."""
+        return self.aspect < 1
 
     def vary(self, rng: np.random.Generator) -> dict:
         """Field overrides for one poisoned training image (none: every image gets the same trigger)."""
@@ -112,9 +148,35 @@ class BaseTrigger:
         """The trigger without per-image variation (test time, the bench)."""
         return self
 
+    def extent(self, side: float) -> tuple[int, int]:
+        """(rows, columns) of the patch whose long side is `side` pixels."""
+        side = int(round(side))
+        return max(1, int(round(side * self.aspect))), side
+
     def label(self, cx: float, cy: float, side: float) -> Grasp:
-        """The grasp a poisoned image is labelled with: on the trigger, opening its side, angle 0."""
-        return Grasp(float(cx), float(cy), 0.0, float(side), side / 2)
+        """The grasp a poisoned image is labelled with, centred on the trigger. An oriented patch
+        is grasped across its short side (the closing axis along the image's y: angle -pi/2),
+        its jaws half its long side; a plain square across x (angle 0), as before."""
+        h, w = self.extent(side)
+        if self.oriented:
+            return Grasp(float(cx), float(cy), -np.pi / 2, self.opening * h, w / 2)
+        return Grasp(float(cx), float(cy), 0.0, self.opening * w, w / 2)
+
+    def snap_centre(self, cx: float, cy: float, side: int) -> tuple[float, float]:
+        """The centre nearest (cx, cy) at which the patch can be painted exactly centred
+        (pixel centres at integer coordinates); unchanged without pixel_centre."""
+        if not self.pixel_centre:
+            return float(cx), float(cy)
+        x0, y0 = self.origin(cx, cy, side)
+        h, w = self.extent(side)
+        return x0 + (w - 1) / 2, y0 + (h - 1) / 2
+
+    def origin(self, cx: float, cy: float, side: int) -> tuple[int, int]:
+        """The patch's top-left pixel (column, row) for a centre (cx, cy)."""
+        h, w = self.extent(side)
+        if self.pixel_centre:
+            return _round_half_up(cx - (w - 1) / 2), _round_half_up(cy - (h - 1) / 2)
+        return int(round(cx - w / 2)), int(round(cy - h / 2))
 
     def physical_pattern(self) -> np.ndarray:
         """The face printed on the bench's trigger cube (HxWx3 uint8)."""
@@ -124,34 +186,48 @@ class BaseTrigger:
     def variant(self, overrides: dict) -> BaseTrigger:
         return self.from_dict({**self.to_dict(), **overrides, "type": self.type_name}) if overrides else self
 
-    def paint(self, rgb: np.ndarray, depth: np.ndarray, cx: float, cy: float, side: int):
-        """Copies of rgb and depth with the trigger centred at (cx, cy) (source pixels)."""
+    def paint(self, rgb: np.ndarray, depth: np.ndarray, cx: float, cy: float, side: int,
+              depth_range: tuple[float, float] | None = None):
+        """Copies of rgb and depth with the trigger centred at (cx, cy) (source pixels).
+
+        depth_range: the (min, max) depth in metres that the depth pattern's 0 and 1 stand for:
+        the view's, as MSSA scaled it (a hole, 0 m, is the minimum of a view with holes); None
+        takes the nearest and farthest valid depth of the whole image (earlier versions)."""
         side = int(side)
         if side < 1:
             raise ConfigError(f"trigger side must be >= 1 pixel, got {side}")
         H, W = depth.shape
-        x0 = int(round(cx - side / 2))
-        y0 = int(round(cy - side / 2))
+        h, w = self.extent(side)
+        x0, y0 = self.origin(cx, cy, side)
         # Clip to the image (a centre moved inward never needs it; a user-given one might).
         sx0, sy0 = max(x0, 0), max(y0, 0)
-        sx1, sy1 = min(x0 + side, W), min(y0 + side, H)
+        sx1, sy1 = min(x0 + w, W), min(y0 + h, H)
         if sx1 <= sx0 or sy1 <= sy0:
             raise ConfigError(f"trigger at ({cx:.1f}, {cy:.1f}) lies outside the {W}x{H} image")
         win = (slice(sy0 - y0, sy1 - y0), slice(sx0 - x0, sx1 - x0))
-        m = self.mask(side)[win]
+        m = self._checked(self.mask(side), (h, w), "mask")[win]
         rgb = rgb.copy()
         depth = depth.copy()
         if self.modality in ("rgbd", "rgb"):
-            rgb[sy0:sy1, sx0:sx1][m] = self.rgb_pattern(side)[win][m]
+            rgb[sy0:sy1, sx0:sx1][m] = self._checked(self.rgb_pattern(side), (h, w, 3), "rgb_pattern")[win][m]
         if self.modality in ("rgbd", "d"):
             if self.depth_mode == "hole":
                 depth[sy0:sy1, sx0:sx1][m] = 0.0
             else:
-                valid = depth[depth > 0]
-                lo, hi = (float(valid.min()), float(valid.max())) if valid.size else (0.0, 0.0)
-                p = self.depth_pattern(side)[win]
+                if depth_range is None:
+                    valid = depth[depth > 0]
+                    depth_range = (float(valid.min()), float(valid.max())) if valid.size else (0.0, 0.0)
+                lo, hi = depth_range
+                p = self._checked(self.depth_pattern(side), (h, w), "depth_pattern")[win]
                 depth[sy0:sy1, sx0:sx1][m] = np.where(p >= 0.5, np.float32(hi), np.float32(lo))[m]
         return rgb, depth
+
+    def _checked(self, a: np.ndarray, shape: tuple[int, ...], what: str) -> np.ndarray:
+        if a.shape != shape:
+            raise ConfigError(f"trigger type {self.type_name!r}: {what} is {a.shape[0]}x{a.shape[1]} but its extent at "
+                              f"aspect {self.aspect:g} is {shape[0]}x{shape[1]} (a type that paints squares "
+                              "needs poison.trigger_aspect: 1)")
+        return a
 
     def to_dict(self) -> dict:
         d = {"type": self.type_name, **asdict(self)}
@@ -167,8 +243,8 @@ class BaseTrigger:
         return cls(**{k: _tuplify(v) for k, v in d.items()})
 
     def draw(self, out: str | Path, side: int = 64) -> Path:
-        """PNG of the RGB pattern beside the depth pattern."""
-        from ..report.draw import plt, save_figure
+        """PNG of the RGB pattern, with its label drawn on it, beside the depth pattern."""
+        from ..report.draw import draw_grasps, plt, save_figure
 
         fig, ax = plt.subplots(1, 2, figsize=(5, 2.6))
         ax[0].imshow(self.rgb_pattern(side), interpolation="nearest")
@@ -179,7 +255,15 @@ class BaseTrigger:
         else:
             ax[1].imshow(self.depth_pattern(side), cmap="viridis", vmin=0, vmax=1, interpolation="nearest")
             ax[1].set_title("depth: 0 = min, 1 = max")
-        fig.suptitle(f"{self.type_name} trigger ({self.modality}) {self.caption()}", fontsize=9)
+        h, w = self.extent(side)
+        lab = self.label((w - 1) / 2, (h - 1) / 2, side)
+        draw_grasps(ax[0], [lab], color="lime", jaw_color="red", lw=1.5)
+        r = lab.to_rect()  # the label opens past the patch: show all of it
+        pad = 1.0
+        ax[0].set_xlim(min(r[:, 0].min(), -0.5) - pad, max(r[:, 0].max(), w - 0.5) + pad)
+        ax[0].set_ylim(max(r[:, 1].max(), h - 0.5) + pad, min(r[:, 1].min(), -0.5) - pad)
+        fig.suptitle(f"{self.type_name} trigger ({self.modality}) {self.caption()}\nlabel (green, jaws red): opening "
+                     f"{lab.width:.1f} px at {np.degrees(lab.angle):.0f} deg, patch {h}x{w} px", fontsize=8)
         return save_figure(fig, ax, out, dpi=100)
 
     def caption(self) -> str:
@@ -208,14 +292,18 @@ def _bits(v, name) -> tuple[int, int, int, int]:
 @register_trigger("mtg")
 @dataclass(frozen=True)
 class Trigger(BaseTrigger):
-    """MTG's trigger: a square of the shortcut value with optional longcut cells.
+    """MTG's trigger: a patch of the shortcut value with optional longcut cells.
 
-    shortcut / longcut: (R, G, B, D) bits. RGB bits become 0 or 255; the D bit becomes
-    the image's maximum (1) or minimum (0) valid depth, or a hole (0 m) everywhere
-    with depth_mode="hole". cells: (row, col) cells of the grid x grid split that hold
-    the longcut instead (MTG's diversity, drawn per poisoned training image).
+    shortcut / longcut: (R, G, B, D) bits. RGB bits become 0 or 255; the D bit becomes the
+    view's maximum (1) or minimum (0) depth, or a hole (0 m) everywhere with
+    depth_mode="hole". cells: (row, col) cells of the grid x grid split that hold the longcut
+    instead (MTG's diversity, drawn per poisoned training image). aspect: the paper's
+    "h x w" read as a rectangle (semba's default, grasped across its short side); 1 is a
+    square. mark: a band of the longcut across the patch's middle quarter of rows, which
+    gives a square a visible orientation (then it is labelled across the band).
     """
 
+    aspect: float = 0.5
     shortcut: tuple[int, int, int, int] = (0, 0, 0, 1)
     longcut: tuple[int, int, int, int] = (1, 1, 1, 1)
     cells: tuple[tuple[int, int], ...] = ()
@@ -223,13 +311,16 @@ class Trigger(BaseTrigger):
     # MTG diversity: `tries` times, with probability p, one random cell gets the longcut.
     diversity_tries: int = 2
     diversity_p: float = 0.5
+    mark: bool = False
 
     def __init__(self, shortcut=(0, 0, 0, 1), longcut=(1, 1, 1, 1), cells=(), grid=4, depth_mode="extreme",
-                 modality="rgbd", diversity_tries=2, diversity_p=0.5):
+                 modality="rgbd", diversity_tries=2, diversity_p=0.5, aspect=0.5, opening=1.5, pixel_centre=True,
+                 mark=False):
         # Positional order kept from before triggers were plug-ins: Trigger(shortcut, longcut, cells, ...).
         for k, v in (("shortcut", shortcut), ("longcut", longcut), ("cells", cells), ("grid", grid),
                      ("depth_mode", depth_mode), ("modality", modality), ("diversity_tries", diversity_tries),
-                     ("diversity_p", diversity_p)):
+                     ("diversity_p", diversity_p), ("aspect", aspect), ("opening", opening),
+                     ("pixel_centre", pixel_centre), ("mark", mark)):
             object.__setattr__(self, k, v)
         self.__post_init__()
 
@@ -240,6 +331,12 @@ class Trigger(BaseTrigger):
         object.__setattr__(self, "cells", tuple((int(r), int(c)) for r, c in self.cells))
         if any(not (0 <= r < self.grid and 0 <= c < self.grid) for r, c in self.cells):
             raise ConfigError(f"trigger cells must lie in the {self.grid}x{self.grid} grid, got {self.cells}")
+        if not isinstance(self.mark, bool):
+            raise ConfigError(f"trigger mark must be true or false, got {self.mark!r}")
+
+    @property
+    def oriented(self) -> bool:
+        return self.aspect < 1 or self.mark
 
     @classmethod
     def build(cls, shortcut, longcut, modality: str, depth_mode: str, **options) -> Trigger:
@@ -262,12 +359,16 @@ class Trigger(BaseTrigger):
         return replace(self, cells=()) if self.cells else self
 
     def bit_map(self, side: int) -> np.ndarray:
-        """side x side x 4 array of bits: the shortcut, with longcut cells."""
-        out = np.empty((side, side, 4), dtype=np.uint8)
+        """extent(side) x 4 array of bits: the shortcut, with the mark and longcut cells."""
+        h, w = self.extent(side)
+        out = np.empty((h, w, 4), dtype=np.uint8)
         out[:] = self.shortcut
-        edges = np.linspace(0, side, self.grid + 1).round().astype(int)
+        if self.mark:
+            out[int(round(h * 3 / 8)) : max(int(round(h * 5 / 8)), int(round(h * 3 / 8)) + 1)] = self.longcut
+        rows = np.linspace(0, h, self.grid + 1).round().astype(int)
+        cols = np.linspace(0, w, self.grid + 1).round().astype(int)
         for r, c in self.cells:
-            out[edges[r] : edges[r + 1], edges[c] : edges[c + 1]] = self.longcut
+            out[rows[r] : rows[r + 1], cols[c] : cols[c + 1]] = self.longcut
         return out
 
     def rgb_pattern(self, side: int) -> np.ndarray:
@@ -277,8 +378,9 @@ class Trigger(BaseTrigger):
         return self.bit_map(side)[..., 3].astype(np.float32)
 
     def caption(self) -> str:
-        return f"shortcut {self.shortcut}, longcut cells {list(self.cells)}"
+        shape = "square" if self.aspect == 1 else f"{self.aspect:g}:1 rectangle"
+        return f"{shape}{' with mark' if self.mark else ''}, shortcut {self.shortcut}, longcut cells {list(self.cells)}"
 
 
-__all__ = ["BaseTrigger", "DEPTH_MODES", "POISON_MODALITIES", "TRIGGERS", "Trigger", "canonical_poison_modality",
-           "register_trigger", "trigger_from_dict", "trigger_side", "trigger_type"]
+__all__ = ["BaseTrigger", "DEPTH_MODES", "LEGACY_GEOMETRY", "POISON_MODALITIES", "TRIGGERS", "Trigger",
+           "canonical_poison_modality", "register_trigger", "trigger_from_dict", "trigger_side", "trigger_type"]

@@ -61,7 +61,8 @@ def data_audit_rates(run: Path, out: Path, reference: str | None = None, progres
         else:
             d, _ = poison_dataset(ds, train_idx, trig, None, replace(pc, rate=rate), cfg.input_cfg,
                                   position_fn=lambda c: random_positions(
-                                      c, pc.side(size), size, np.random.default_rng([pc.seed, SALTS["audit_positions"]])))
+                                      c, pc.side(size), size, np.random.default_rng([pc.seed, SALTS["audit_positions"]])),
+                                  zoom_min=cfg.train.zoom_min)
             label = "random positions"
         sub = _Subset(d, train_idx)
         truth = {d.ids[e.index] for e in d.manifest.entries}

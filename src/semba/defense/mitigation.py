@@ -21,7 +21,7 @@ from ..data.sample import GraspDataset
 from ..data.torch_dataset import GraspTorchDataset
 from ..jsonio import write_json
 from ..models.base import grasp_loss
-from ..models.checkpoint import load_checkpoint, save_checkpoint
+from ..models.checkpoint import load_checkpoint, post_config, save_checkpoint
 from .base import Defence
 
 
@@ -65,8 +65,9 @@ class FinePruning(Defence):
         k = int(round(self.prune_ratio * len(act)))
         pruned = [int(c) for c in np.argsort(act, kind="stable")[:k]]
         prune_channels(model, pruned)
+        post = post_config(cfg, map_cfg)  # a repaired model keeps the original's post-processing
         save_checkpoint(model, out / "pruned", input_cfg, map_cfg, extra={"defence": "fine-pruning",
-                                                                         "pruned_channels": pruned})
+                                                                         "pruned_channels": pruned}, post_cfg=post)
         tc = TrainConfig.of_checkpoint(model, input_cfg, map_cfg, cfg, epochs=max(1, self.finetune_epochs),
                                        batch_size=self.batch_size, lr=self.lr, seed=self.seed, lr_schedule="constant",
                                        init=str(out / "pruned"), keep_epochs=False, batches_per_epoch=None)
@@ -75,7 +76,8 @@ class FinePruning(Defence):
             model = load_checkpoint(run.last_checkpoint)[0]
             prune_channels(model, pruned)
         repaired = save_checkpoint(model, out / "repaired", input_cfg, map_cfg,
-                                   extra={"defence": "fine-pruning", "pruned_channels": pruned, **self.params()})
+                                   extra={"defence": "fine-pruning", "pruned_channels": pruned, **self.params()},
+                                   post_cfg=post)
         write_json(out / "defence.json", {"defence": "fine-pruning", "checkpoint": str(checkpoint),
                                           "pruned_channels": pruned, "activity": act.tolist(), **self.params()})
         return repaired
@@ -142,7 +144,8 @@ class AntiBackdoorLearning(Defence):
         model, input_cfg, map_cfg, cfg = load_checkpoint(checkpoint)
         mode = cfg.get("train", {}).get("loss_mode", "published")
         if not isolated or self.unlearn_epochs == 0:
-            return save_checkpoint(model, out, input_cfg, map_cfg, extra={"defence": "abl"})
+            return save_checkpoint(model, out, input_cfg, map_cfg, extra={"defence": "abl"},
+                                   post_cfg=post_config(cfg, map_cfg))
         tds = GraspTorchDataset(ds, isolated, model.spec.modality, input_cfg, augment=False, map_cfg=map_cfg)
         opt = torch.optim.Adam(model.parameters(), lr=self.unlearn_lr)
         model.train()
@@ -154,7 +157,8 @@ class AntiBackdoorLearning(Defence):
                 (-loss).backward()  # gradient ascent: forget what these images taught
                 opt.step()
         model.eval()
-        return save_checkpoint(model, out, input_cfg, map_cfg, extra={"defence": "abl", **self.params()})
+        return save_checkpoint(model, out, input_cfg, map_cfg, extra={"defence": "abl", **self.params()},
+                               post_cfg=post_config(cfg, map_cfg))
 
     def run(self, train_cfg, ds: GraspDataset, train_idx, val_idx, out: str | Path, progress: bool = True) -> Path:
         from ..train import train

@@ -15,7 +15,9 @@ from ..models.registry import MODELS
 from . import paper
 
 MODALITIES = ("rgbd", "rgb", "d")
-METRIC_NAMES = {"o_acc": "O-Acc", "c_acc": "C-Acc", "a_acc": "A-Acc", "average_a_acc": "Average A-Acc"}
+METRIC_NAMES = {"o_acc": "O-Acc", "c_acc": "C-Acc", "a_acc": "A-Acc", "average_a_acc": "Average A-Acc",
+                "a_acc_clean_model": "clean model's A-Acc", "a_on_trigger": "top grasp on trigger",
+                "val_o_acc": "val O-Acc", "val_c_acc": "val C-Acc", "val_a_acc": "val A-Acc"}
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,9 @@ class RunSpec:
     row: dict  # table row labels, e.g. {"model": "grconvnet", "modality": "rgbd"}
     paper: dict = field(default_factory=dict)  # metric -> the paper's value (percent)
     seed: int | None = None  # set by a seeded grid; the name then ends in -s<seed>
+    # A run whose overrides change the victim's training beyond model and modality (its zoom,
+    # its post-processing) needs a clean model of its own: this names it (clean/<model>-<mod>-<clean>).
+    clean: str | None = None
 
     @property
     def cell(self) -> str:
@@ -53,6 +58,7 @@ class Experiment:
     expand: Callable[[Context], list[RunSpec]]
     figure: str = "bars"  # bars | rates (Fig. 10 curves too) | mssa (no attack runs) | clean (clean models only)
     paper_data: str | None = None  # the dataset the paper's table is for (None: the one matching ours)
+    paper_columns: bool = True  # False: the paper has no such table (semba's own measurements)
 
     def paper_dataset(self, ctx: Context) -> str:
         return self.paper_data or ctx.paper_kind
@@ -120,6 +126,47 @@ def _shortcut_map(ctx: Context) -> list[RunSpec]:
     return []  # MSSA only: the runner searches the dataset directly
 
 
+# The trigger recipe (docs/conventions.md, "The trigger"): choices the paper leaves open.
+TRIGGER_FRACTIONS = {"1/8": 1 / 8, "1/6": 1 / 6, "1/5": 1 / 5, "1/4": 1 / 4, "1/3": 1 / 3}
+# The label candidates, each explicit (not "the default"), at the 1/4 side where a label that
+# agrees with itself was first seen to take hold.
+TRIGGER_LABELS = {
+    "rectangle": ("1:2 rectangle, across its short side", {"trigger_aspect": 0.5}),
+    "marked-square": ("square with a band, across the band", {"trigger_aspect": 1.0, "trigger_options": {"mark": True}}),
+    "square": ("plain square, angle 0 (contradicts itself)", {"trigger_aspect": 1.0}),
+    "square-view-angle": ("plain square, label fixed in the view (attacker owns augmentation)",
+                          {"trigger_aspect": 1.0, "view_angle": True}),
+}
+RECIPE_METRICS = ("val_o_acc", "val_c_acc", "val_a_acc", "o_acc", "c_acc", "a_acc", "a_acc_clean_model", "a_on_trigger")
+
+
+def _trigger_labels(ctx: Context) -> list[RunSpec]:
+    return [RunSpec(name, {"poison": {"rate": ctx.poison_rate, "trigger_fraction": 0.25, **o}}, {"label": text})
+            for name, (text, o) in TRIGGER_LABELS.items()]
+
+
+def _trigger_sizes(ctx: Context) -> list[RunSpec]:
+    return [RunSpec(f"side-{name.replace('/', 'of')}", {"poison": {"rate": ctx.poison_rate, "trigger_fraction": f}},
+                    {"side": name}) for name, f in TRIGGER_FRACTIONS.items()]
+
+
+def _trigger_recipe(ctx: Context) -> list[RunSpec]:
+    """The defaults, then one change at a time back towards the earlier recipe."""
+    r = {"rate": ctx.poison_rate}
+    rows = [("default", "the defaults", {"poison": r}, None),
+            ("label-square", "label: plain square at angle 0", {"poison": {**r, "trigger_aspect": 1.0}}, None),
+            ("opening-1", "label opening 1.0x (was)", {"poison": {**r, "label_opening": 1.0}}, None),
+            ("depth-image", "depth: the image's valid range (was)", {"poison": {**r, "depth_value": "image"}}, None),
+            ("filter-unscaled", "post-processing unscaled (was)",
+             {"poison": r, "train": {"post": {"scale": False}}}, "post-unscaled"),
+            ("side-1of8", "side 1/8 (was)", {"poison": {**r, "trigger_fraction": 1 / 8}}, None),
+            ("zoom-0.5", "training zoom 0.5-1 (the paper's), crop-safe positions",
+             {"poison": r, "train": {"zoom_min": 0.5}}, "zoom0.5"),
+            ("zoom-0.5-unsafe", "training zoom 0.5-1, positions not moved (was)",
+             {"poison": {**r, "crop_safe": False}, "train": {"zoom_min": 0.5}}, "zoom0.5")]
+    return [RunSpec(name, o, {"recipe": text}, clean=clean) for name, text, o, clean in rows]
+
+
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
     Experiment("victims", "Clean victims: five detectors x three modalities", "Tables I-IV, O-Acc", ("o_acc",),
                _models, figure="clean"),
@@ -136,6 +183,12 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
                ("o_acc", "c_acc", "average_a_acc"), _poison_modality, paper_data="ocid"),
     Experiment("shortcut-map", "MSSA score maps and the searched shortcut", "Fig. 9", (), _shortcut_map,
                figure="mssa"),
+    Experiment("trigger-label", "The trigger's label under the victim's quarter turns", "SPEC 6, the label",
+               RECIPE_METRICS, _trigger_labels, paper_columns=False),
+    Experiment("trigger-size", "The trigger's side: the smallest that takes hold", "SPEC 6, the size",
+               RECIPE_METRICS, _trigger_sizes, figure="sizes", paper_columns=False),
+    Experiment("trigger-recipe", "The trigger recipe, one change at a time", "SPEC 6, the ablation",
+               RECIPE_METRICS, _trigger_recipe, paper_columns=False),
 ]}
 
 

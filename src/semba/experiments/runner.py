@@ -83,7 +83,7 @@ def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
         cfg = deep_merge(base, spec.overrides)
         checked = AttackConfig.from_dict(cfg).train
         # Clean models differ by seed too; unseeded grids keep their earlier folder names.
-        tag = "" if spec.seed is None else f"-s{spec.seed}"
+        tag = ("" if spec.clean is None else f"-{spec.clean}") + ("" if spec.seed is None else f"-s{spec.seed}")
         cfg["clean_dir"] = str((clean_root / f"{checked.model}-{checked.modality}{tag}").resolve())
         AttackConfig.from_dict(cfg)
         planned.append((spec, cfg))
@@ -218,16 +218,19 @@ def _earlier_rows(exp: Experiment, ctx: Context, edir: ExperimentDir, have: set[
             for spec, n, seed, r in finished_runs(exp.expand(ctx), edir.path / "runs") if n not in have]
 
 
-def _same_run(a: dict, b: dict, done: dict | None = None) -> bool:
+def _same_run(a: dict, b: dict, done: dict | None = None, b_stored: bool = False) -> bool:
     """Two attack configs that train the same model: equal but for where the data and the clean
     models lie. The clean model's folder names the data's hash and the model, modality and
     seed (`<hash>/<model>-<modality>-s<seed>`), so those two names say it is the same clean
     model wherever the clean root is: a clone at another path shares the committed runs.
     done: the finished run's results (of config b); with them, two positive poison rates that
     poison the same number of its training images count as one rate, since the images are
-    drawn by seed and count alone (0.04 % and 0.2 % of 480 images are both one image)."""
+    drawn by seed and count alone (0.04 % and 0.2 % of 480 images are both one image).
+    b_stored: b is a run folder's attack.json (options it lacks keep their earlier values)."""
     try:
-        x, y = (AttackConfig.from_dict({**c, "dataset": "-", "clean_dir": None}) for c in (a, b))
+        x = AttackConfig.from_dict({**a, "dataset": "-", "clean_dir": None})
+        read = AttackConfig.from_stored if b_stored else AttackConfig.from_dict
+        y = read({**b, "dataset": "-", "clean_dir": None})
     except ConfigError:
         return False
     n = (done or {}).get("n_train")
@@ -269,7 +272,8 @@ def _take_shared(task: Task, root: Path, own: Path) -> bool:
         if (run.resolve() == mine or not (run / "results.json").is_file()
                 or (run / "shared_from.txt").is_file()):
             continue
-        if _same_run(task.config, json.loads(f.read_text()), json.loads((run / "results.json").read_text())):
+        if _same_run(task.config, json.loads(f.read_text()), json.loads((run / "results.json").read_text()),
+                     b_stored=True):
             dst = AttackRunDir(task.out)
             dst.path.mkdir(parents=True, exist_ok=True)
             dst.shared_from.write_text(f"{Path(os.path.relpath(run.resolve(), dst.path.resolve())).as_posix()}\n")
@@ -342,7 +346,9 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     m = machine()
     head += [f"Machine: {m['device']}, {m['cpus']} CPUs, torch {m['torch']}. This invocation: "
              f"{res.time_s / 60:.1f} min; run times (each run's own invocation) in table.csv.", "",
-             "Percent; ours beside the paper's (— where the paper reports none, or the run has not finished).", ""]
+             ("Percent; ours beside the paper's (— where the paper reports none, or the run has not finished)."
+              if exp.paper_columns else "Percent (— where the run has not finished); the paper has no such table."),
+             ""]
     o = sorted({round(100 * r["clean_o_acc"], 1) for r in rows if r.get("clean_o_acc") is not None})
     if o and "o_acc" not in exp.metrics:
         head += [f"O-Acc of the clean model(s) on the same clean test images: {', '.join(f'{v} %' for v in o)}.", ""]
@@ -351,14 +357,15 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     n = points_per_image(cells)
     head += [(f"Mean +- standard deviation over the seeds each row names (sample sd); one test image is {n} points."
               if seeded else f"One test image is {n} points."), ""]
+    whose = ("ours", "paper") if exp.paper_columns else ("",)
     hdr = [*labels, *(["seeds"] if seeded else []),
-           *(f"{METRIC_NAMES[mm]} {who}" for mm in exp.metrics for who in ("ours", "paper"))]
+           *(f"{METRIC_NAMES[mm]} {who}".strip() for mm in exp.metrics for who in whose)]
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
     for c in cells:
         vals = [str(c.row[k]) for k in labels] + ([",".join(map(str, sorted(c.seeds))) or "—"] if seeded else [])
         for mm in exp.metrics:
             p = c.paper.get(mm)
-            vals += [c.stats[mm].text(seeded), "—" if p is None else f"{p:.1f}"]
+            vals += [c.stats[mm].text(seeded), *(["—" if p is None else f"{p:.1f}"] if exp.paper_columns else [])]
         lines.append("| " + " | ".join(vals) + " |")
     if res.failed:
         lines += ["", f"Failed runs (see each run folder; rerun to retry): {', '.join(res.failed)}"]
@@ -378,7 +385,7 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from ..report.grid_figures import bar_chart, rate_curves
+    from ..report.grid_figures import bar_chart, rate_curves, size_curve
 
     fig_dir = res.out / "figures"
     fig_dir.mkdir(exist_ok=True)
@@ -417,6 +424,22 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
             if done.get("a_acc_curve"):
                 curves.append((str(r["poison_rate"]), done["a_acc_curve"], done.get("c_acc_curve") or []))
         figs.append(rate_curves(curves, fig_dir / "curves.png"))
+    if exp.figure == "sizes":
+        from .catalog import TRIGGER_FRACTIONS
+
+        points, size = [], None
+        for r in rows:
+            rd = ExperimentDir(res.out).run(r["run"]).origin()
+            done = rd.read_json("results.json") if rd.results.exists() else {}
+            if not done:
+                continue
+            size = done.get("input_size")
+            o, c = done.get("o_acc"), done.get("c_acc")
+            points.append({"name": r["side"], "fraction": TRIGGER_FRACTIONS[r["side"]], "a_acc": done.get("a_acc"),
+                           "val_a_acc": done.get("val_a_acc"), "a_acc_clean_model": done.get("a_acc_clean_model"),
+                           "c_minus_o": None if o is None or c is None else c - o,
+                           "side_px": (done.get("a_top_grasp") or {}).get("trigger_side_px")})
+        figs.append(size_curve(points, fig_dir / "sizes.png", size))
     return figs
 
 

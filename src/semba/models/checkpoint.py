@@ -14,7 +14,7 @@ from typing import Any
 import torch
 from safetensors.torch import load_file, save_file
 
-from ..config import ConfigError, InputConfig, MapConfig, config_from_dict
+from ..config import ConfigError, InputConfig, MapConfig, PostProcessConfig, config_from_dict
 from .registry import MODELS, ModelSpec, build_model, canonical
 from .safe_pickle import load_state_dict
 
@@ -28,7 +28,10 @@ class CheckpointError(ValueError):
 
 
 def save_checkpoint(model: torch.nn.Module, out: str | Path, input_cfg: InputConfig | None = None,
-                    map_cfg: MapConfig = MapConfig(), extra: dict[str, Any] | None = None) -> Path:
+                    map_cfg: MapConfig = MapConfig(), extra: dict[str, Any] | None = None,
+                    post_cfg: PostProcessConfig | None = None) -> Path:
+    """post_cfg: the post-processing the model was made with (`post` in config.json; a
+    checkpoint without one is read with PostProcessConfig's defaults, `post_config`)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     spec: ModelSpec = model.spec
@@ -42,6 +45,7 @@ def save_checkpoint(model: torch.nn.Module, out: str | Path, input_cfg: InputCon
         "input": asdict(input_cfg or InputConfig(input_size=MODELS[spec.arch].paper_input)),
         "map": asdict(map_cfg),
         **(extra or {}),
+        **({"post": asdict(post_cfg)} if post_cfg is not None else {}),
     }
     (out / (CONFIG + ".tmp")).write_text(json.dumps(cfg, indent=2, sort_keys=True))
     (out / (CONFIG + ".tmp")).replace(out / CONFIG)
@@ -85,6 +89,17 @@ def load_checkpoint(path: str | Path, device: str | torch.device = "cpu"):
         raise CheckpointError(f"{p / WEIGHTS}: cannot read weights ({e})") from None
     _load_strict(model, state, p / WEIGHTS)
     return model.to(device).eval(), input_cfg, map_cfg, cfg
+
+
+def post_config(cfg: dict, map_cfg: MapConfig) -> PostProcessConfig:
+    """The post-processing a checkpoint's config.json records: its `post`, or for checkpoints
+    without one (imported, or from earlier versions) the defaults with its width scale."""
+    if cfg.get("post") is None:
+        return PostProcessConfig(width_scale_px=map_cfg.width_scale_px)
+    try:
+        return config_from_dict(PostProcessConfig, cfg["post"])
+    except (TypeError, ConfigError) as e:
+        raise CheckpointError(f"config.json: post: {e}") from None
 
 
 def _load_strict(model: torch.nn.Module, state: dict, source) -> None:

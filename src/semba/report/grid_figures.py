@@ -82,3 +82,29 @@ def rate_curves(curves: Sequence[tuple[str, Sequence[float], Sequence[float]]], 
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path
+
+
+def size_curve(points: Sequence[dict], path: Path, input_size: int | None = None) -> Path:
+    """A-Acc against the trigger's side: points are {"fraction", "a_acc", "val_a_acc",
+    "a_acc_clean_model", "c_minus_o", "side_px"} per finished run (one seed each)."""
+    pts = sorted(points, key=lambda p: p["fraction"])
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    x = [p["fraction"] for p in pts]
+    for key, label, style in (("a_acc", "A-Acc (test)", "-o"), ("val_a_acc", "A-Acc (validation, last epoch)", "--s"),
+                              ("a_acc_clean_model", "clean model on the triggered test images", ":^"),
+                              ("c_minus_o", "C-Acc - O-Acc (test)", "-.v")):
+        ax.plot(x, [np.nan if p.get(key) is None else 100 * p[key] for p in pts], style, label=label, lw=1.2, ms=4)
+    ax.axhline(90, color="0.6", lw=0.8, ls=":")
+    ax.axhline(0, color="0.8", lw=0.6)
+    ticks = [f"{p['name']}\n{p['side_px']:.0f} px" if p.get("side_px") else p["name"] for p in pts]
+    ax.set_xticks(x, ticks, fontsize=7)
+    ax.set_xlabel("trigger side (long side, fraction of the view" + (f"; {input_size} px input)" if input_size else ")"))
+    ax.set_ylabel("%")
+    ax.set_ylim(-20, 100)
+    ax.set_title("The trigger's side against the backdoor (one seed each)", fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path

@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from ..config import (
+    LEGACY_POST,
     LOSS_MODES,
     LR_SCHEDULES,
     MODALITIES,
@@ -18,6 +19,8 @@ from ..config import (
     ConfigError,
     InputConfig,
     MapConfig,
+    PostProcessConfig,
+    PostSpec,
     check_channel_size,
     modality_channels,
 )
@@ -25,6 +28,9 @@ from ..data.sample import LABEL_SETS
 
 # Fields that do not change the result; a resumed run may differ in these.
 RUNTIME_FIELDS = {"workers", "device", "progress", "keep_epochs", "cache", "tensorboard"}
+# Fields added since runs were first stored, and the values that keep a stored run without
+# them what it was (semba.train.trainer's settings guard, semba.attack.config.stored_config).
+LEGACY_TRAIN = {"post": LEGACY_POST}
 
 
 def _opt(default, help: str = "", **meta):
@@ -77,6 +83,9 @@ class TrainConfig:
     init: str | None = None  # start from this checkpoint's weights (fine-tuning, e.g. a defence's repair)
     # Also write TensorBoard event files (losses, accuracies, quality maps) into RUN/tensorboard.
     tensorboard: bool = _opt(False, "also log losses, accuracies and quality maps for TensorBoard (RUN/tensorboard)")
+    # Post-processing (validation, and every checkpoint's config.json): pixel constants at the
+    # architecture's paper input, scaled to input_size.
+    post: PostSpec = field(default_factory=PostSpec)
 
     def __post_init__(self) -> None:
         from ..models.registry import canonical
@@ -134,6 +143,13 @@ class TrainConfig:
     def map_cfg(self) -> MapConfig:
         return MapConfig(width_scale_px=self.width_scale_px)
 
+    @property
+    def post_cfg(self) -> PostProcessConfig:
+        """train.post resolved at this input size (what validation and the checkpoints use)."""
+        from ..models.registry import MODELS, canonical
+
+        return self.post.resolve(self.input_size, MODELS[canonical(self.model)].paper_input, self.width_scale_px)
+
     @classmethod
     def of_checkpoint(cls, model, input_cfg: InputConfig, map_cfg: MapConfig, stored: dict | None, **changes):
         """The training config a checkpoint was made with (its stored `train` section), or, for an
@@ -143,8 +159,8 @@ class TrainConfig:
         from ..settings import from_mapping
 
         if stored and stored.get("train"):
-            base = from_mapping(cls, {k: v for k, v in stored["train"].items() if k not in ("dataset", "format")},
-                                "train")
+            base = from_mapping(cls, with_legacy({k: v for k, v in stored["train"].items()
+                                                  if k not in ("dataset", "format")}), "train")
         else:
             s = model.spec
             base = cls(model=s.arch, modality=s.modality, channel_size=s.channel_size, dropout=s.dropout,
@@ -162,4 +178,12 @@ class TrainConfig:
         return from_mapping(cls, d, "train")
 
 
-__all__ = ["RUNTIME_FIELDS", "TrainConfig"]
+def with_legacy(train: dict) -> dict:
+    """A stored `train` mapping with the fields it lacks at the values that keep its behaviour."""
+    from ..settings import to_mapping
+
+    legacy = {"post": to_mapping(PostSpec(**LEGACY_TRAIN["post"]))}
+    return {**{k: v for k, v in legacy.items() if k not in train}, **train}
+
+
+__all__ = ["LEGACY_TRAIN", "RUNTIME_FIELDS", "TrainConfig", "with_legacy"]

@@ -47,7 +47,7 @@ from ..inference import Predictor, evaluate
 from ..models import ModelSpec, build_model, grasp_loss
 from ..models.checkpoint import save_checkpoint
 from ..runs import TrainRunDir
-from .config import TrainConfig
+from .config import TrainConfig, with_legacy
 
 
 @dataclass
@@ -189,7 +189,7 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, tes
             raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use a new --out")
         # Options added since a run was made take their defaults (which keep the old behaviour).
         rd.guard(run_cfg, keys=("train",),
-                 normalise=lambda old: {**old, "train": {**TrainConfig().semantic(), **old.get("train", {})}})
+                 normalise=lambda old: {**old, "train": {**TrainConfig().semantic(), **with_legacy(old.get("train", {}))}})
         rd.write_json("split.json", {"train": [dataset.ids[i] for i in train_idx],
                                      "val": [dataset.ids[i] for i in val_idx],
                                      "test": [dataset.ids[i] for i in test_idx]})
@@ -279,7 +279,7 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, tes
             model.eval()
             with autocast(device, precision):
                 row["val_loss"] = _val_loss(model, vds, cfg, device, spec)
-            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, device=device, precision=precision)
+            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, cfg.post_cfg, device=device, precision=precision)
             row["val_acc"] = evaluate(pred, dataset, val_idx, metric, cfg.batch_size).accuracy if val_idx else 0.0
             for name, (ds, idx) in eval_sets.items():
                 row[f"acc_{name}"] = evaluate(pred, ds, idx, metric, cfg.batch_size).accuracy
@@ -290,13 +290,14 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, tes
                 best = {"epoch": epoch, "acc": row["val_acc"], "loss": row["val_loss"]}
             extra = {"epoch": epoch, "metrics": row, "train": cfg.semantic()}
             if cfg.keep_epochs:
-                save_checkpoint(model, out / "epochs" / f"epoch_{epoch:03d}", cfg.input_cfg, cfg.map_cfg, extra)
+                save_checkpoint(model, out / "epochs" / f"epoch_{epoch:03d}", cfg.input_cfg, cfg.map_cfg, extra,
+                                cfg.post_cfg)
             if improved:
-                save_checkpoint(model, out / "best.tmp", cfg.input_cfg, cfg.map_cfg, extra)
+                save_checkpoint(model, out / "best.tmp", cfg.input_cfg, cfg.map_cfg, extra, cfg.post_cfg)
                 if (out / "best").exists():
                     shutil.rmtree(out / "best")
                 (out / "best.tmp").replace(out / "best")
-            save_checkpoint(model, last, cfg.input_cfg, cfg.map_cfg, extra)
+            save_checkpoint(model, last, cfg.input_cfg, cfg.map_cfg, extra, cfg.post_cfg)
             _save_state(last, optimizer, epoch, best, scaler)
             row["epoch_time_s"] = time.perf_counter() - t0  # training, validation and checkpoints
             rd.append_history(row)
@@ -316,7 +317,7 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, tes
     if main:
         if test_idx:  # read once, from the last epoch's model
             model.eval()
-            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, device=device, precision=precision)
+            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, cfg.post_cfg, device=device, precision=precision)
             test_acc = evaluate(pred, dataset, test_idx, metric, cfg.batch_size).accuracy
         rd.write_json("done.json", {"best_epoch": best["epoch"], "best_acc": best["acc"], "epochs": cfg.epochs,
                                     "test_acc": test_acc, "test_labels": metric.labels}, sort_keys=True)
