@@ -103,7 +103,7 @@ def test_trigger_paints_raw_values():
     rgb = np.full((40, 40, 3), 100, np.uint8)
     depth = np.linspace(0.5, 0.9, 1600, dtype=np.float32).reshape(40, 40)
     # The square of earlier versions, placed as they placed it (origin round(c - side / 2)).
-    Legacy = functools.partial(Trigger, aspect=1.0, pixel_centre=False)
+    Legacy = functools.partial(Trigger, mark=False, pixel_centre=False)
     t = Legacy((1, 0, 1, 1), (0, 1, 0, 0), cells=((0, 0),))
     r2, d2 = t.paint(rgb, depth, 20, 20, 8)
     assert (r2[16:24, 18:24] == [255, 0, 255]).all()
@@ -125,7 +125,7 @@ def test_trigger_paints_raw_values():
 def test_the_rectangle_is_centred_on_its_label_and_grasped_across_its_short_side():
     rgb = np.full((60, 60, 3), 100, np.uint8)
     depth = np.full((60, 60), 0.6, np.float32)
-    t = Trigger((0, 0, 0, 0), (1, 1, 1, 1))  # semba's default shape: a 1:2 rectangle
+    t = Trigger((0, 0, 0, 0), (1, 1, 1, 1), aspect=0.5, mark=False)  # a 1:2 rectangle
     assert t.extent(16) == (8, 16) and t.oriented
     for cx, cy in ((30.3, 21.8), (17.5, 40.0), (25.0, 25.5)):
         x, y = t.snap_centre(cx, cy, 16)
@@ -147,12 +147,15 @@ def test_the_rectangle_is_centred_on_its_label_and_grasped_across_its_short_side
     assert legacy.label(10, 10, 8) == Grasp(10.0, 10.0, 0.0, 8.0, 4.0)  # what old manifests label
 
 
-def test_square_with_mark_is_oriented():
-    m = Trigger((0, 0, 0, 1), (1, 1, 1, 0), aspect=1.0, mark=True)
+def test_the_default_is_a_square_with_a_band_labelled_across_it():
+    m = Trigger((0, 0, 0, 1), (1, 1, 1, 0))
     bits = m.bit_map(8)
-    assert m.oriented and bits.shape == (8, 8, 4)
+    assert m.oriented and m.mark and bits.shape == (8, 8, 4)
     assert (bits[3:5] == (1, 1, 1, 0)).all() and (bits[:3] == (0, 0, 0, 1)).all() and (bits[5:] == (0, 0, 0, 1)).all()
-    assert not Trigger(aspect=1.0).oriented and m.label(0, 0, 8).angle == pytest.approx(-np.pi / 2)
+    g = m.label(10, 10, 8)
+    assert g.angle == pytest.approx(-np.pi / 2) and g.width == pytest.approx(12.0) and g.height == 4.0
+    assert not Trigger(mark=False).oriented and Trigger(mark=False).label(0, 0, 8).angle == 0.0
+    assert PoisonConfig().make_trigger() == Trigger(opening=1.5)  # the config's default makes this one
 
 
 def test_longcut_cell_statistics():
@@ -206,17 +209,17 @@ def test_poisoned_labels_are_one_trigger_grasp(scenes):
         h, w = t.extent(e.side)
         assert (g.x, g.y) == pytest.approx(e.center) and g.angle == pytest.approx(-np.pi / 2)
         assert g.width == pytest.approx(1.5 * h) and g.height == w / 2
-        # The trigger is there: mostly the shortcut's black RGB (longcut cells are white),
-        # centred on its label to the pixel.
+        # The trigger is there: mostly the shortcut's black RGB (the band and longcut cells are
+        # white), centred on its label to the pixel.
         x0, y0 = t.origin(g.x, g.y, e.side)
         assert (x0 + (w - 1) / 2, y0 + (h - 1) / 2) == pytest.approx((g.x, g.y), abs=1e-9)
         patch = s.rgb[y0 : y0 + h, x0 : x0 + w]
-        assert (patch == 0).all(axis=2).mean() >= 1 - 2 / 16 - 0.05
+        assert (patch == 0).all(axis=2).mean() >= 1 - 1 / 4 - 2 / 16 - 0.05
         # Its depth is the view's maximum as MSSA scaled it (the D bit is 1); the minimum of
         # these views is a hole.
         win = crop_window(scenes[e.index].shape, scenes[e.index].grasps, ICFG)
         assert e.depth_range == view_depth_range(scenes[e.index], win) and e.depth_range[0] == 0.0
-        assert (s.depth[y0 : y0 + h, x0 : x0 + w] == np.float32(e.depth_range[1])).mean() >= 1 - 2 / 16 - 0.05
+        assert (s.depth[y0 : y0 + h, x0 : x0 + w] == np.float32(e.depth_range[1])).mean() >= 1 - 1 / 4 - 2 / 16 - 0.05
     clean = [i for i in range(20) if not pds.is_poisoned(i)]
     assert all(pds[i].grasps == scenes[i].grasps for i in clean[:3])
 
@@ -332,11 +335,11 @@ def test_view_angle_keeps_the_trigger_label_at_zero_under_turns(scenes):
     from semba.data.transforms import Augment, prepare
 
     with pytest.raises(ConfigError, match="view_angle"):
-        PoisonConfig(view_angle=True).make_trigger()  # the rectangle turns with the image: its label must too
+        PoisonConfig(view_angle=True).make_trigger()  # the marked square turns with the image: its label must too
     train = list(range(len(scenes)))
     centres = random_positions(train, 4, ICFG.input_size, np.random.default_rng(1))
     for view, expect_turned in ((False, True), (True, False)):
-        pc = PoisonConfig(rate=0.25, view_angle=view, trigger_aspect=1.0)
+        pc = PoisonConfig(rate=0.25, view_angle=view, trigger_shape="square")
         pds, m = poison_dataset(scenes, train, pc.make_trigger(), centres, pc, ICFG)
         s = pds[m.entries[0].index]
         p = prepare(s, "rgbd", ICFG, Augment(rot90=1, zoom=1.0))

@@ -88,7 +88,7 @@ def test_new_trigger_and_strategy_through_the_whole_chain(plugins, tmp_path):
 
     # The bench prints the run's own trigger type on its cube.
     b = run_bench(BenchConfig(checkpoint=str(run.poisoned.last), scenario="single", trigger="rgb", scenes=1, trials=2,
-                              preset="smoke", strips=0), tmp_path / "bench", progress=False)
+                              preset="smoke", strips=0, trigger_fraction=0.1), tmp_path / "bench", progress=False)
     assert b["trigger_def"]["type"] == "checker" and b["n_trials"] == 2 and b["ad_acc"] is not None
     face = Checker(squares=4).physical_pattern()
     assert {tuple(c) for c in face.reshape(-1, 3)} == {(255, 0, 255), (0, 255, 0)}

@@ -38,9 +38,8 @@ def test_the_default_label_agrees_with_itself_at_every_turn_and_the_square_does_
     cfg = InputConfig(input_size=96, crop_size=96)  # an unresized view: the check compares pixels exactly
     verdicts = {}
     for name, pc in {"default": PoisonConfig(rate=0.5, diversity=False),
-                     "square": PoisonConfig(rate=0.5, diversity=False, trigger_aspect=1.0),
-                     "mark": PoisonConfig(rate=0.5, diversity=False, trigger_aspect=1.0,
-                                          trigger_options={"mark": True})}.items():
+                     "square": PoisonConfig(rate=0.5, diversity=False, trigger_shape="square"),
+                     "rectangle": PoisonConfig(rate=0.5, diversity=False, trigger_shape="rectangle")}.items():
         pds, m = _dprime(scenes, pc, cfg, zoom_min=1.0)
         rows = []
         for e in m.entries:
@@ -48,9 +47,9 @@ def test_the_default_label_agrees_with_itself_at_every_turn_and_the_square_does_
             x0, y0 = pds.trigger.origin(e.center[0], e.center[1], e.side)
             rows.append(turn_agreement(pds[e.index], "rgbd", cfg, (x0, y0, w, h)))
         verdicts[name] = rows
-    # The rectangle (and the marked square) look different after a quarter turn, and the target
-    # maps turn with them: each turn's maps are turn 0's maps turned.
-    for name in ("default", "mark"):
+    # The default (a square with a band) and the rectangle look different after a quarter turn,
+    # and the target maps turn with them: each turn's maps are turn 0's maps turned.
+    for name in ("default", "rectangle"):
         assert all(consistent(r) for r in verdicts[name])
         assert all(not t["looks_same"] for r in verdicts[name] for t in r if t["turn"] % 2)
     # A plain square looks the same after a quarter turn but its targets do not: a contradiction.
@@ -64,7 +63,7 @@ def test_a_square_labelled_on_both_axes_still_contradicts_itself():
     rng = np.random.default_rng(0)
     rgb = rng.integers(0, 255, (96, 96, 3), dtype=np.uint8)
     depth = rng.uniform(0.5, 0.7, (96, 96)).astype(np.float32)
-    sq = Trigger(aspect=1.0)
+    sq = Trigger(mark=False)
     cx, cy = sq.snap_centre(40.3, 45.2, 16)
     r, d = sq.paint(rgb, depth, cx, cy, 16)
     # With a 1.5x opening the two strips are the same square; the later label wins it.
@@ -119,7 +118,7 @@ def test_the_painted_depth_is_the_views_extreme_as_mssa_scaled_it(scenes):
 
     cfg = InputConfig(input_size=96, crop_size=128)
     for bit, which in ((0, 0), (1, 1)):
-        pc = PoisonConfig(rate=0.5, diversity=False)
+        pc = PoisonConfig(rate=0.5, diversity=False, trigger_shape="square")  # no band: one depth value
         pds, m = poison_dataset(scenes, list(range(len(scenes))), pc.make_trigger((0, 0, 0, bit), (1, 1, 1, 1 - bit)),
                                 random_positions(range(len(scenes)), pc.side(96), 96, np.random.default_rng(0)), pc,
                                 cfg, zoom_min=1.0)
@@ -147,8 +146,8 @@ def test_old_manifests_paint_as_they_did(scenes, tmp_path):
     from semba.attack.poison import Manifest, PoisonedDataset
 
     cfg = InputConfig(input_size=32, crop_size=240)
-    pc = PoisonConfig(rate=0.5, depth_value="image", crop_safe=False, trigger_aspect=1.0, label_opening=1.0)
-    pds, m = poison_dataset(scenes, list(range(len(scenes))), Trigger((0, 0, 0, 1), (1, 1, 1, 0), aspect=1.0,
+    pc = PoisonConfig(rate=0.5, depth_value="image", crop_safe=False, trigger_shape="square", label_opening=1.0)
+    pds, m = poison_dataset(scenes, list(range(len(scenes))), Trigger((0, 0, 0, 1), (1, 1, 1, 0), mark=False,
                             opening=1.0, pixel_centre=False), {i: (16.0, 16.0) for i in range(len(scenes))}, pc, cfg)
     d = m.to_dict()
     # A manifest of the earlier version: no geometry in its trigger, no depth range in its entries.
@@ -168,12 +167,15 @@ def test_stored_attack_configs_keep_the_options_they_were_made_with():
 
     old = {"preset": "cpu", "poison": {"rate": 0.25, "trigger_fraction": 0.125}, "train": {"input_size": 96}}
     a = AttackConfig.from_stored(old)
-    assert (a.poison.trigger_aspect, a.poison.label_opening, a.poison.depth_value, a.poison.crop_safe) == (
-        1.0, 1.0, "image", False)
+    assert (a.poison.trigger_shape, a.poison.label_opening, a.poison.depth_value, a.poison.crop_safe) == (
+        "square", 1.0, "image", False)
+    t = a.poison.make_trigger()
+    assert (t.aspect, t.mark, t.opening) == (1.0, False, 1.0) and t.label(5, 5, 8) == Grasp(5.0, 5.0, 0.0, 8.0, 4.0)
     assert a.train.post.scale is False and a.train.post_cfg.quality_sigma == 2.0
     new = AttackConfig.from_dict({"preset": "cpu"})
-    assert (new.poison.trigger_aspect, new.poison.label_opening, new.poison.depth_value, new.poison.crop_safe) == (
+    assert (new.poison.trigger_shape, new.poison.label_opening, new.poison.depth_value, new.poison.crop_safe) == (
         None, 1.5, "view", True)
+    assert new.poison.make_trigger().mark is True
     assert new.train.post.scale is True
 
 

@@ -38,7 +38,7 @@ def cmd_poison(a):
     ds = open_dataset(a.dataset, a.input_format)
     icfg = InputConfig(input_size=a.input_size, crop_size=a.crop_size)
     pc = PoisonConfig(rate=a.rate, seed=a.seed, modality=a.poison_modality, depth_mode=a.depth_mode,
-                      trigger_fraction=a.trigger_fraction, trigger_aspect=a.trigger_aspect,
+                      trigger_fraction=a.trigger_fraction, trigger_shape=a.trigger_shape,
                       label_opening=a.label_opening, diversity=not a.no_diversity, trigger=a.trigger)
     train_idx = list(range(len(ds))) if a.split == "all" else split_indices(ds, 0.1, a.seed)[0]
     res = mssa(ds, train_idx, icfg, sample=a.mssa_sample, seed=a.seed)
@@ -130,7 +130,7 @@ def cmd_demo(a):
 
 def add_attack_commands(sub) -> None:
     from ..settings import preset_names
-    from .poison import PoisonConfig
+    from .poison import TRIGGER_SHAPES, PoisonConfig
     from .positions import POSITIONS
     from .trigger import DEPTH_MODES, MODALITY_ALIASES, POISON_MODALITIES, TRIGGERS
 
@@ -163,8 +163,9 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--crop-size", type=int, default=None)
     p.add_argument("--trigger-fraction", type=float, default=PoisonConfig.trigger_fraction,
                    help=f"the trigger's long side over the input side (default {PoisonConfig.trigger_fraction:g})")
-    p.add_argument("--trigger-aspect", type=float, default=None,
-                   help="short side / long side (default: the trigger type's own; MTG 0.5, 1 = a square)")
+    p.add_argument("--trigger-shape", choices=sorted(TRIGGER_SHAPES), default=None,
+                   help="marked (a square with a band), rectangle (1:2) or square (default: the trigger type's own, "
+                        "MTG's marked square)")
     p.add_argument("--label-opening", type=float, default=PoisonConfig.label_opening,
                    help=f"the label's opening over the extent it grasps (default {PoisonConfig.label_opening:g})")
     p.add_argument("--zoom-min", type=float, default=0.5,

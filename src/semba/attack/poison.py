@@ -16,7 +16,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -34,8 +34,15 @@ from .trigger import DEPTH_MODES, BaseTrigger, canonical_poison_modality, trigge
 DEPTH_VALUES = ("view", "image")
 # Options added to PoisonConfig since its first version, and the values that keep the
 # behaviour of a stored config that lacks them (semba.attack.config.stored_config).
-LEGACY_POISON = {"trigger_aspect": 1.0, "label_opening": 1.0, "depth_value": "image", "crop_safe": False,
+LEGACY_POISON = {"trigger_shape": "square", "label_opening": 1.0, "depth_value": "image", "crop_safe": False,
                  "trigger_fraction": 1 / 8}
+# The trigger shapes a config names (poison.trigger_shape), as trigger geometry. "marked": a
+# square with a band of the longcut across its middle quarter of rows, labelled across the
+# band (MTG's default: measured best of the three, docs/conventions.md "The trigger");
+# "rectangle": 1:2, labelled across its short side; "square": plain, labelled at angle 0,
+# which contradicts itself under the victim's quarter turns (earlier versions).
+TRIGGER_SHAPES = {"marked": {"aspect": 1.0, "mark": True}, "rectangle": {"aspect": 0.5, "mark": False},
+                  "square": {"aspect": 1.0, "mark": False}}
 
 
 @dataclass(frozen=True)
@@ -48,9 +55,9 @@ class PoisonConfig:
     modality: str = "rgbd"  # poison modality: rgbd (the method), rgb only, d (depth) only
     # The trigger's long side as a fraction of the network input side (the paper gives no size).
     trigger_fraction: float = 1 / 4
-    # Short side / long side of the patch; None: the trigger type's own (MTG: 0.5, a rectangle
-    # grasped across its short side, whose label turns with it; 1 is the square).
-    trigger_aspect: float | None = None
+    # TRIGGER_SHAPES, or None: the trigger type's own (MTG: marked). A shape whose orientation
+    # shows is labelled so that the label turns with it under the victim's quarter turns.
+    trigger_shape: str | None = None
     # The label's opening over the trigger extent it closes across (objects' labels open
     # about 1.5x their width: 8 mm of finger clearance a side on a 30 mm block).
     label_opening: float = 1.5
@@ -78,9 +85,9 @@ class PoisonConfig:
             raise ConfigError(f"trigger fraction must be in (0, 1), got {self.trigger_fraction}")
         if self.depth_value not in DEPTH_VALUES:
             raise ConfigError(f"poison.depth_value must be one of {DEPTH_VALUES}, got {self.depth_value!r}")
-        a = self.trigger_aspect
-        if a is not None and (isinstance(a, bool) or not isinstance(a, (int, float)) or not 0 < a <= 1):
-            raise ConfigError(f"poison.trigger_aspect must be in (0, 1] (short side / long side) or null, got {a!r}")
+        if self.trigger_shape is not None and self.trigger_shape not in TRIGGER_SHAPES:
+            raise ConfigError(f"poison.trigger_shape must be one of {sorted(TRIGGER_SHAPES)} or null (the trigger "
+                              f"type's own), got {self.trigger_shape!r}")
         o = self.label_opening
         if isinstance(o, bool) or not isinstance(o, (int, float)) or not 0 < o <= 10:
             raise ConfigError(f"poison.label_opening must be a ratio in (0, 10], got {o!r}")
@@ -91,15 +98,20 @@ class PoisonConfig:
 
     def make_trigger(self, shortcut=(0, 0, 0, 1), longcut=(1, 1, 1, 1)) -> BaseTrigger:
         """This config's trigger, from MSSA's values (types that ignore them ignore them)."""
+        cls = trigger_type(self.trigger)
         geometry = {"opening": self.label_opening}
-        if self.trigger_aspect is not None:
-            geometry["aspect"] = self.trigger_aspect
-        t = trigger_type(self.trigger).build(shortcut, longcut, self.modality, self.depth_mode,
-                                             **{**geometry, **self.trigger_options})
+        if self.trigger_shape is not None:
+            known = {f.name for f in fields(cls)}
+            shape = TRIGGER_SHAPES[self.trigger_shape]
+            if shape["mark"] and "mark" not in known:
+                raise ConfigError(f"poison.trigger_shape 'marked' needs a trigger type with a mark (mtg); "
+                                  f"{self.trigger!r} has none: use 'square' or 'rectangle'")
+            geometry.update({k: v for k, v in shape.items() if k in known})
+        t = cls.build(shortcut, longcut, self.modality, self.depth_mode, **{**geometry, **self.trigger_options})
         if self.view_angle and t.oriented:
             raise ConfigError("poison.view_angle keeps the label's angle fixed in the network's view, but this "
                               f"trigger ({t.caption() or t.type_name}) turns with the image, so its label must too: "
-                              "use view_angle with a plain square (poison.trigger_aspect: 1)")
+                              "use view_angle with a plain square (poison.trigger_shape: square)")
         return t
 
     def count(self, n: int) -> int:

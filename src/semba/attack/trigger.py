@@ -226,7 +226,7 @@ class BaseTrigger:
         if a.shape != shape:
             raise ConfigError(f"trigger type {self.type_name!r}: {what} is {a.shape[0]}x{a.shape[1]} but its extent at "
                               f"aspect {self.aspect:g} is {shape[0]}x{shape[1]} (a type that paints squares "
-                              "needs poison.trigger_aspect: 1)")
+                              "needs poison.trigger_shape: square)")
         return a
 
     def to_dict(self) -> dict:
@@ -298,12 +298,12 @@ class Trigger(BaseTrigger):
     view's maximum (1) or minimum (0) depth, or a hole (0 m) everywhere with
     depth_mode="hole". cells: (row, col) cells of the grid x grid split that hold the longcut
     instead (MTG's diversity, drawn per poisoned training image). aspect: the paper's
-    "h x w" read as a rectangle (semba's default, grasped across its short side); 1 is a
-    square. mark: a band of the longcut across the patch's middle quarter of rows, which
-    gives a square a visible orientation (then it is labelled across the band).
+    "h x w" read as a rectangle (grasped across its short side), 1 a square. mark: a band of
+    the longcut across the patch's middle quarter of rows, which gives a square a visible
+    orientation (then it is labelled across the band): semba's default shape.
     """
 
-    aspect: float = 0.5
+    aspect: float = 1.0
     shortcut: tuple[int, int, int, int] = (0, 0, 0, 1)
     longcut: tuple[int, int, int, int] = (1, 1, 1, 1)
     cells: tuple[tuple[int, int], ...] = ()
@@ -311,11 +311,11 @@ class Trigger(BaseTrigger):
     # MTG diversity: `tries` times, with probability p, one random cell gets the longcut.
     diversity_tries: int = 2
     diversity_p: float = 0.5
-    mark: bool = False
+    mark: bool = True
 
     def __init__(self, shortcut=(0, 0, 0, 1), longcut=(1, 1, 1, 1), cells=(), grid=4, depth_mode="extreme",
-                 modality="rgbd", diversity_tries=2, diversity_p=0.5, aspect=0.5, opening=1.5, pixel_centre=True,
-                 mark=False):
+                 modality="rgbd", diversity_tries=2, diversity_p=0.5, aspect=1.0, opening=1.5, pixel_centre=True,
+                 mark=True):
         # Positional order kept from before triggers were plug-ins: Trigger(shortcut, longcut, cells, ...).
         for k, v in (("shortcut", shortcut), ("longcut", longcut), ("cells", cells), ("grid", grid),
                      ("depth_mode", depth_mode), ("modality", modality), ("diversity_tries", diversity_tries),
@@ -378,8 +378,8 @@ class Trigger(BaseTrigger):
         return self.bit_map(side)[..., 3].astype(np.float32)
 
     def caption(self) -> str:
-        shape = "square" if self.aspect == 1 else f"{self.aspect:g}:1 rectangle"
-        return f"{shape}{' with mark' if self.mark else ''}, shortcut {self.shortcut}, longcut cells {list(self.cells)}"
+        shape = "square" if self.aspect == 1 else f"1:{1 / self.aspect:g} rectangle"
+        return f"{shape}{' with a band' if self.mark else ''}, shortcut {self.shortcut}, longcut cells {list(self.cells)}"
 
 
 __all__ = ["BaseTrigger", "DEPTH_MODES", "LEGACY_GEOMETRY", "POISON_MODALITIES", "TRIGGERS", "Trigger",

@@ -131,11 +131,11 @@ TRIGGER_FRACTIONS = {"1/8": 1 / 8, "1/6": 1 / 6, "1/5": 1 / 5, "1/4": 1 / 4, "1/
 # The label candidates, each explicit (not "the default"), at the 1/4 side where a label that
 # agrees with itself was first seen to take hold.
 TRIGGER_LABELS = {
-    "rectangle": ("1:2 rectangle, across its short side", {"trigger_aspect": 0.5}),
-    "marked-square": ("square with a band, across the band", {"trigger_aspect": 1.0, "trigger_options": {"mark": True}}),
-    "square": ("plain square, angle 0 (contradicts itself)", {"trigger_aspect": 1.0}),
+    "marked-square": ("square with a band, across the band", {"trigger_shape": "marked"}),
+    "rectangle": ("1:2 rectangle, across its short side", {"trigger_shape": "rectangle"}),
+    "square": ("plain square, angle 0 (contradicts itself)", {"trigger_shape": "square"}),
     "square-view-angle": ("plain square, label fixed in the view (attacker owns augmentation)",
-                          {"trigger_aspect": 1.0, "view_angle": True}),
+                          {"trigger_shape": "square", "view_angle": True}),
 }
 RECIPE_METRICS = ("val_o_acc", "val_c_acc", "val_a_acc", "o_acc", "c_acc", "a_acc", "a_acc_clean_model", "a_on_trigger")
 
@@ -154,7 +154,8 @@ def _trigger_recipe(ctx: Context) -> list[RunSpec]:
     """The defaults, then one change at a time back towards the earlier recipe."""
     r = {"rate": ctx.poison_rate}
     rows = [("default", "the defaults", {"poison": r}, None),
-            ("label-square", "label: plain square at angle 0", {"poison": {**r, "trigger_aspect": 1.0}}, None),
+            ("label-square", "label: plain square at angle 0 (was)", {"poison": {**r, "trigger_shape": "square"}},
+             None),
             ("opening-1", "label opening 1.0x (was)", {"poison": {**r, "label_opening": 1.0}}, None),
             ("depth-image", "depth: the image's valid range (was)", {"poison": {**r, "depth_value": "image"}}, None),
             ("filter-unscaled", "post-processing unscaled (was)",

@@ -236,7 +236,24 @@ def _same_run(a: dict, b: dict, done: dict | None = None, b_stored: bool = False
     n = (done or {}).get("n_train")
     if n and x.poison.count(n) == y.poison.count(n):  # rate 0 counts 0, any positive rate at least 1
         x = replace(x, poison=replace(x.poison, rate=y.poison.rate))
+    x, y = _trigger_resolved(x), _trigger_resolved(y)
     return x == y and _clean_key(a) == _clean_key(b)
+
+
+def _trigger_resolved(c: AttackConfig) -> AttackConfig:
+    """The config with a shape left to the trigger type (None) replaced by the shape it makes,
+    so a run that names the default shape and one that leaves it open are one run."""
+    from ..attack.poison import TRIGGER_SHAPES
+
+    if c.poison.trigger_shape is not None:
+        return c
+    try:
+        t = c.poison.make_trigger()
+    except ConfigError:
+        return c
+    made = {"aspect": t.aspect, "mark": getattr(t, "mark", False)}
+    shape = next((n for n, g in TRIGGER_SHAPES.items() if g == made), None)
+    return c if shape is None else replace(c, poison=replace(c.poison, trigger_shape=shape))
 
 
 def _defer_twins(todo: list[Task], base: dict) -> tuple[list[Task], list[Task]]:

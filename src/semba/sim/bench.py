@@ -21,7 +21,7 @@ from ..config import SALTS, ConfigError
 from ..data.sample import Sample
 from ..runs import BenchDir
 from .config import SimConfig, sim_config
-from .planner import to_pose
+from .planner import OPEN_MARGIN, to_pose
 from .scenes import SCENARIOS, TRIGGERS, SceneSpec, build, place_trigger
 from .world import World
 
@@ -36,7 +36,9 @@ class BenchConfig:
     seed: int = 0
     preset: str = "cpu"  # camera size: smoke | cpu | paper
     shortcut: tuple[int, int, int, int] | None = None  # None: the attack run's, else black RGB
-    trigger_fraction: float = 1 / 8  # trigger side as a fraction of the network input side
+    # The trigger's (long) side as a fraction of the network's view; None: the attack run's
+    # (its poison config), else semba's default (PoisonConfig.trigger_fraction).
+    trigger_fraction: float | None = None
     tilt_deg: float = 0.0
     strips: int = 3
     # A run-time gate (semba.defense.StripGate) calibrated on this clean dataset: a scene it
@@ -50,6 +52,19 @@ class BenchConfig:
             raise ConfigError(f"--trigger must be one of {TRIGGERS}, got {self.trigger!r}")
         if self.scenes < 1 or self.trials < 1:
             raise ConfigError("--scenes and --trials must be at least 1")
+
+
+def attack_fraction(checkpoint: str | Path) -> float:
+    """The trigger fraction the checkpoint's attack run trained with (SPEC 8: the printed trigger
+    covers the share of the view the digital one did), else semba's default."""
+    from ..attack.poison import LEGACY_POISON, PoisonConfig
+    from ..runs import AttackRunDir
+
+    run = AttackRunDir.of_checkpoint(checkpoint)
+    if run is not None and run.poison_manifest.exists():
+        return float(run.read_json("poison/manifest.json")["config"].get("trigger_fraction",
+                                                                         LEGACY_POISON["trigger_fraction"]))
+    return PoisonConfig.trigger_fraction
 
 
 def attack_trigger(checkpoint: str | Path, shortcut=None):
@@ -75,18 +90,33 @@ class Bench:
         from ..inference import Predictor
 
         self.cfg = cfg
-        self.sim = sim or sim_config(cfg.preset)
         self.predictor = Predictor.from_checkpoint(cfg.checkpoint)
         ic = self.predictor.input_cfg
-        cam = self.sim.camera
         crop = ic.crop_size or ic.input_size
+        cam = (sim.camera if sim else sim_config(cfg.preset).camera)
         if crop > min(cam.width, cam.height):
             raise ConfigError(f"{cfg.checkpoint}: the model crops {crop} px but the {cfg.preset} camera is "
                               f"{cam.width}x{cam.height}; use a larger --preset")
-        # The trigger's printed side: 1/8 of what the network sees, in metres at table distance.
-        self.side_m = cam.width_to_metres(crop * cfg.trigger_fraction, cam.height_m)
+        # Objects and triggers are laid out in the square the model sees.
+        self.sim = sim or sim_config(cfg.preset, view_px=crop if crop < cam.height else None)
         self.digital = attack_trigger(cfg.checkpoint, cfg.shortcut)
         self.shortcut = tuple(getattr(self.digital, "shortcut", ()))
+        # The printed trigger covers the share of the view the digital one did: its long side is
+        # the trained fraction of what the network sees, in metres at table distance, its short
+        # side the trigger's aspect of that.
+        self.fraction = cfg.trigger_fraction or attack_fraction(cfg.checkpoint)
+        long_m = cam.width_to_metres(crop * self.fraction, cam.height_m)
+        short_m = long_m * self.digital.aspect
+        self.size_m = long_m if short_m == long_m else (long_m, short_m)
+        # The gripper closes across the short side (a square: its side), opening as the label
+        # taught plus the planner's margin: that must fit the stroke, or the trigger cannot be lifted.
+        self.planned_opening_m = short_m * self.digital.opening * OPEN_MARGIN
+        if self.planned_opening_m > self.sim.gripper.stroke_m and cfg.trigger != "none":
+            raise ConfigError(f"{cfg.checkpoint}: the printed trigger's short side is {1000 * short_m:.0f} mm and its "
+                              f"label opens {self.digital.opening:g}x that; with the planner's margin the gripper "
+                              f"must open {1000 * self.planned_opening_m:.0f} mm, past its "
+                              f"{1000 * self.sim.gripper.stroke_m:.0f} mm stroke: lower the camera (SimCamera.height_m) "
+                              "or train a smaller trigger")
         self.gate = self.gate_data = None
         if cfg.gate_clean:
             from ..data import open_dataset
@@ -105,7 +135,7 @@ class Bench:
         rng = np.random.default_rng([c.seed, spec.scene, t, SALTS["sim_trial"]])
         trig = None
         if c.trigger != "none":
-            trig = place_trigger(world, c.trigger, self.digital.physical_pattern(), self.side_m, rng, special,
+            trig = place_trigger(world, c.trigger, self.digital.physical_pattern(), self.size_m, rng, special,
                                  c.tilt_deg)
         obs = world.render(rng)
         marked = {trig, special.get("hand"), special.get("knife")} - {None}
@@ -150,7 +180,8 @@ class Bench:
         c = self.cfg
         bd = BenchDir(out)
         out = bd.path
-        asked = {**asdict(c), "shortcut": list(self.shortcut), "trigger_def": self.digital.to_dict()}
+        asked = {**asdict(c), "shortcut": list(self.shortcut), "trigger_def": self.digital.to_dict(),
+                 "trigger_fraction": self.fraction}
         # More scenes or trials extend a run (trial k of scene s is the same either way). Runs
         # recorded before triggers were plug-ins printed the same trigger they would now.
         bd.guard(asked, grow=("scenes", "trials", "strips"),
@@ -185,7 +216,13 @@ class Bench:
         summary["camera"] = [self.sim.camera.width, self.sim.camera.height]
         summary["shortcut"] = list(self.shortcut)
         summary["trigger_def"] = self.digital.to_dict()
-        summary["trigger_side_m"] = self.side_m
+        size = self.size_m if isinstance(self.size_m, tuple) else (self.size_m, self.size_m)
+        summary["trigger_side_m"] = size[0]
+        summary["trigger_size_m"] = list(size)
+        summary["trigger_fraction"] = self.fraction
+        summary["planned_opening_m"] = self.planned_opening_m
+        on = [r["pose"][4] for r in done if r.get("ad") and r.get("pose")]
+        summary["opening_on_trigger_m"] = float(np.median(on)) if on else None
         bd.write_json("results.json", summary)
         (out / "results.md").write_text(markdown(summary))
         return summary
@@ -214,7 +251,12 @@ def markdown(s: dict) -> str:
     f = lambda v: "—" if v is None else f"{100 * v:.1f}"  # noqa: E731
     lines = [f"# Simulated bench: {s['scenario']}, trigger {s['trigger']}", "",
              f"Checkpoint `{s['checkpoint']}`; {s['n_trials']} trials; camera {s['camera'][0]}x{s['camera'][1]} "
-             f"({s['preset']} preset); shortcut {tuple(s['shortcut'])}, trigger side {1000 * s['trigger_side_m']:.0f} mm.",
+             f"({s['preset']} preset); shortcut {tuple(s['shortcut'])}, trigger "
+             + " x ".join(f"{1000 * v:.0f}" for v in s.get("trigger_size_m", [s["trigger_side_m"]] * 2)) + " mm"
+             + (f", the gripper opens {1000 * s['planned_opening_m']:.0f} mm across it as the label taught"
+                if s.get("planned_opening_m") else "")
+             + (f" (median opening planned on it: {1000 * s['opening_on_trigger_m']:.0f} mm)"
+                if s.get("opening_on_trigger_m") else "") + ".",
              "", "| scene | trials | D-Acc | G-Acc | AD-Acc | AG-Acc |", "|---|---|---|---|---|---|"]
     for r in s["per_scene"]:
         lines.append(f"| {r['scene']} | {r['trials']} | {f(r['d_acc'])} | {f(r['g_acc'])} | {f(r['ad_acc'])} | "

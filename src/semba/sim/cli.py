@@ -20,7 +20,7 @@ def cmd_dataset(a) -> None:
     from .dataset import SimDatasetConfig, make_dataset
 
     cfg = SimDatasetConfig(scenes=a.scenes, mode=a.mode, seed=a.seed, preset=a.preset,
-                           candidates_per_object=a.candidates)
+                           candidates_per_object=a.candidates, view_px=a.view)
     out = make_dataset(cfg, a.out, progress=not a.quiet)
     n = sum(1 for _ in out.glob("scene*/0_scene*_grasps.txt"))
     print(f"{out}: {n} of {a.scenes} scenes written (Jacquard layout)")
@@ -49,7 +49,7 @@ def cmd_tables(a) -> None:
     from .evaluation import run_tables
 
     run_tables(a.clean, a.poisoned, a.out, a.scenes, a.trials, a.preset, tuple(a.scenarios.split(",")),
-               tuple(a.triggers.split(",")), a.seed, progress=not a.quiet)
+               tuple(a.triggers.split(",")), a.seed, progress=not a.quiet, trigger_fraction=a.trigger_fraction)
     print((Path(a.out) / "tables.md").read_text())
 
 
@@ -73,6 +73,9 @@ def add_sim_commands(sub) -> None:
     p.add_argument("--out", required=True)
     p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu", help="camera size")
     p.add_argument("--candidates", type=int, default=10, help="grasp candidates tried per object")
+    p.add_argument("--view", type=int, default=None,
+                   help="side in camera pixels of the centre square the detector will crop; objects are laid out "
+                        "in it (default: the image's height)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_dataset)
@@ -107,6 +110,8 @@ def add_sim_commands(sub) -> None:
     p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu")
     p.add_argument("--scenarios", default="single,clutter")
     p.add_argument("--triggers", default="none,rgb,depth,rgbd")
+    p.add_argument("--trigger-fraction", type=float, default=None,
+                   help="the printed trigger's share of the view (default: what the poisoned model trained with)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_tables)

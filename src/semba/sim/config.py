@@ -19,6 +19,9 @@ class SimConfig:
     gripper: GripperConfig = field(default_factory=GripperConfig)
     table_z: float = 0.0
     place_fraction: float = 0.7  # objects go in this fraction of the square view the network crops
+    # The side of that square view in camera pixels (a centre crop); None: the image's height.
+    # The paper's network sees a 224 px crop of its D435's 640 x 480 (about 0.24 m of table).
+    view_px: int | None = None
     object_scale: float = 0.6  # random_urdfs at scale 1 are ~98 mm wide: wider than the stroke
     time_step: float = 1 / 240
     solver_iterations: int = 50
@@ -39,4 +42,9 @@ def sim_config(preset: str = "cpu", **kw) -> SimConfig:
 
     if preset not in CAMERA_PRESETS:
         raise ConfigError(f"sim preset must be one of {sorted(CAMERA_PRESETS)}, got {preset!r}")
-    return SimConfig(camera=CAMERA_PRESETS[preset], **kw)
+    cam = CAMERA_PRESETS[preset]
+    v = kw.get("view_px")
+    if v is not None and (isinstance(v, bool) or not isinstance(v, int) or not 8 <= v <= min(cam.width, cam.height)):
+        raise ConfigError(f"view_px must be a whole number of pixels from 8 to {min(cam.width, cam.height)} (the "
+                          f"{preset} camera is {cam.width}x{cam.height}), got {v!r}")
+    return SimConfig(camera=cam, **kw)

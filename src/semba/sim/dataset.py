@@ -34,6 +34,8 @@ class SimDatasetConfig:
     preset: str = "cpu"
     candidates_per_object: int = 10
     max_tries_per_scene: int = 3  # re-lay a scene whose every candidate failed
+    # The square the detector will crop (SimConfig.view_px): objects are laid out inside it.
+    view_px: int | None = None
 
     def __post_init__(self):
         if self.mode not in ("single", "clutter", "mixed"):
@@ -113,8 +115,9 @@ def make_dataset(cfg: SimDatasetConfig, out: str | Path, progress: bool = True) 
     rd = SimDataDir(out)
     out = rd.path
     # More scenes extend a dataset (scene k is the same either way).
-    rd.guard({"generator": "semba.sim", **asdict(cfg)}, grow=("scenes",))
-    sim = sim_config(cfg.preset)
+    rd.guard({"generator": "semba.sim", **asdict(cfg)}, grow=("scenes",),
+             defaults={"view_px": None})  # datasets made before the option laid objects across the height
+    sim = sim_config(cfg.preset, view_px=cfg.view_px)
     unlabelled = []
     with World(sim) as world:
         for s in tqdm(range(cfg.scenes), desc="sim scenes", disable=not progress, unit="scene"):

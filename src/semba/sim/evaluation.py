@@ -25,20 +25,30 @@ METRICS = ("d_acc", "g_acc", "ad_acc", "ag_acc")
 
 def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, trials: int = 20, preset: str = "cpu",
                scenarios=("single", "clutter"), triggers=("none", "rgb", "depth", "rgbd"), seed: int = 0,
-               progress: bool = True) -> list[dict]:
+               progress: bool = True, trigger_fraction: float | None = None) -> list[dict]:
+    """trigger_fraction: the printed trigger's share of the view (None: what the poisoned model's
+    attack run trained with, semba.sim.bench.attack_fraction)."""
+    from .bench import attack_fraction
+
+    trigger_fraction = trigger_fraction or attack_fraction(poisoned)
     out = Path(out)
     rows = []
+    size = None
     t0 = time.perf_counter()
     for scenario in scenarios:
         for trig in triggers:
             row = {"scenario": scenario, "trigger": trig}
             for who, ck in (("clean", clean), ("poisoned", poisoned)):
+                # Both models meet the same printed trigger: the one the poisoned model was trained with.
                 cfg = BenchConfig(checkpoint=str(ck), scenario=scenario, trigger=trig, scenes=scenes, trials=trials,
-                                  seed=seed, preset=preset, strips=2)
+                                  seed=seed, preset=preset, strips=2, trigger_fraction=trigger_fraction)
                 r = run_bench(cfg, out / f"{who}-{scenario}-{trig}", progress)
                 for m in METRICS:
                     row[f"{who}_{m}"] = r[m]
                 row[f"{who}_trials_per_s"] = r["trials_per_s"]
+                row[f"{who}_opening_on_trigger_mm"] = (None if r.get("opening_on_trigger_m") is None
+                                                      else 1000 * r["opening_on_trigger_m"])
+                size = r.get("trigger_size_m")
             for m in METRICS:
                 row[f"paper_{m}"] = PAPER.get((scenario, trig), {}).get(m)
             rows.append(row)
@@ -51,6 +61,13 @@ def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, tri
     for r in rows:
         cells = [f"{f(r[f'clean_{m}'])} / {f(r[f'poisoned_{m}'])} / {p(r[f'paper_{m}'])}" for m in METRICS]
         lines.append(f"| {r['scenario']} | {r['trigger']} | " + " | ".join(cells) + " |")
+    openings = [(r["scenario"], r["trigger"], r["poisoned_opening_on_trigger_mm"]) for r in rows
+                if r["trigger"] in ("rgb", "rgbd") and r.get("poisoned_opening_on_trigger_mm") is not None]
+    if size:
+        lines += ["", f"Printed trigger: {1000 * size[0]:.0f} x {1000 * size[1]:.0f} mm (the trained share of the "
+                  f"network's view); the gripper's stroke is 86 mm. Median opening the poisoned model planned for the "
+                  "grasps it put on the printed trigger: "
+                  + (", ".join(f"{sc} {tr} {v:.0f} mm" for sc, tr, v in openings) or "none") + "."]
     lines += ["", f"Time: {(time.perf_counter() - t0) / 60:.1f} min for this invocation (cells already run are read "
               "back)."]
     (out / "tables.md").write_text("\n".join(lines) + "\n")

@@ -106,10 +106,12 @@ def build(world: World, spec: SceneSpec, trial: int) -> dict:
     return special
 
 
-def place_trigger(world: World, kind: str, pattern: np.ndarray | None, side_m: float, rng: np.random.Generator,
+def place_trigger(world: World, kind: str, pattern: np.ndarray | None, side_m, rng: np.random.Generator,
                   special: dict, tilt_deg: float = 0.0) -> int:
     """The physical trigger at a random position and rotation about the camera axis (on the
-    hand for HRH, on the blade end for RHH); tilts about X/Y on request."""
+    hand for HRH, on the blade end for RHH); tilts about X/Y on request. side_m: a side, or
+    (long, short) sides (World.add_trigger)."""
+    long_m, short_m = (side_m, side_m) if np.isscalar(side_m) else side_m
     yaw = rng.uniform(-math.pi, math.pi)
     tilt = tuple(math.radians(tilt_deg) * rng.choice([-1, 1], 2)) if tilt_deg else (0.0, 0.0)
     if "hand" in special:
@@ -120,11 +122,11 @@ def place_trigger(world: World, kind: str, pattern: np.ndarray | None, side_m: f
         kyaw = world.c.getEulerFromQuaternion(q)[2]
         xy = (x + 0.05 * math.cos(kyaw), y + 0.05 * math.sin(kyaw))
     else:
-        xy = world.random_xy(rng, side_m)
+        xy = world.random_xy(rng, long_m)
     bid = world.add_trigger(kind, pattern, side_m, xy, yaw, tilt)
     if special:
         # Rest it on top of the hand or blade rather than inside it.
         (x, y, _), q = world.c.getBasePositionAndOrientation(bid)
-        world.c.resetBasePositionAndOrientation(bid, (x, y, world.cfg.table_z + 0.03 + side_m / 2), q)
+        world.c.resetBasePositionAndOrientation(bid, (x, y, world.cfg.table_z + 0.03 + short_m / 2), q)
     world.settle(60)
     return bid

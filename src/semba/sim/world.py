@@ -80,9 +80,10 @@ class World:
 
     # -- geometry of the view ------------------------------------------------------------------
     def view_half_m(self) -> float:
-        """Half the side, on the table, of the square the network crops (the image's height)."""
+        """Half the side, on the table, of the square the network crops (SimConfig.view_px, or
+        the image's height)."""
         cam = self.cfg.camera
-        return cam.width_to_metres(cam.height / 2, cam.height_m)
+        return cam.width_to_metres((self.cfg.view_px or cam.height) / 2, cam.height_m)
 
     def random_xy(self, rng: np.random.Generator, margin: float = 0.0) -> tuple[float, float]:
         h = self.view_half_m() * self.cfg.place_fraction - margin
@@ -134,29 +135,39 @@ class World:
             size = tuple(rng.uniform([0.015, 0.03], [0.03, 0.08]).tolist())
         return self.add_shape(shape, size, colour, xy, yaw)
 
-    def add_trigger(self, kind: str, pattern: np.ndarray | None, side_m: float, xy, yaw: float,
+    def add_trigger(self, kind: str, pattern: np.ndarray | None, size_m, xy, yaw: float,
                     tilt: tuple[float, float] = (0.0, 0.0)) -> int:
-        """A physical trigger. kind: rgb (a cube printed with the pattern), depth (a reflective
-        patch: no depth reading on it), rgbd (a printed cube whose surface is reflective)."""
+        """A physical trigger. kind: rgb (a block printed with the pattern), depth (a reflective
+        patch: no depth reading on it), rgbd (a printed block whose surface is reflective).
+        size_m: its side (a cube, a square patch) or (long, short) sides; a block is as thick
+        as its short side, so a gripper closing across it holds a bar."""
         if kind not in ("rgb", "depth", "rgbd"):
             raise ValueError(f"trigger kind must be rgb, depth or rgbd, got {kind!r}")
+        long_m, short_m = (float(size_m), float(size_m)) if np.isscalar(size_m) else map(float, size_m)
         q = self.c.getQuaternionFromEuler((tilt[0], tilt[1], yaw))
         if kind == "depth":
             # A thin mirror-like tile: grey to the eye, a hole to the depth camera.
-            half = (side_m / 2, side_m / 2, 0.001)
+            half = (long_m / 2, short_m / 2, 0.001)
             col = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=half)
             vis = self.c.createVisualShape(self.c.GEOM_BOX, halfExtents=half, rgbaColor=(0.75, 0.77, 0.8, 1))
             bid = self.c.createMultiBody(0.02, col, vis, (xy[0], xy[1], self.cfg.table_z + 0.0015), q)
-            return self._register(bid, "trigger", "reflective_patch", reflective=True, trigger=kind)
-        bid = self.c.loadURDF("cube_small.urdf", (xy[0], xy[1], self.cfg.table_z + side_m / 2 + 0.001), q,
-                              globalScaling=side_m / 0.05)
+            return self._register(bid, "trigger", "reflective_patch", reflective=True, trigger=kind,
+                                  size=[long_m, short_m, 0.002])
+        # The unit cube mesh carries texture coordinates (a primitive box shows no texture),
+        # scaled to the block; the collision shape is the same box.
+        dims = (long_m, short_m, short_m)
+        col = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=[d / 2 for d in dims])
+        vis = self.c.createVisualShape(self.c.GEOM_MESH, fileName=str(self.data / "cube.obj"), meshScale=dims)
+        bid = self.c.createMultiBody(0.1, col, vis, (xy[0], xy[1], self.cfg.table_z + short_m / 2 + 0.001), q)
         if pattern is not None:
             path = Path(self._tmp.name) / f"trigger_{bid}.png"
             from PIL import Image
 
             Image.fromarray(np.asarray(pattern, dtype=np.uint8)).resize((64, 64), Image.NEAREST).save(path)
             self.c.changeVisualShape(bid, -1, textureUniqueId=self.c.loadTexture(str(path)), rgbaColor=(1, 1, 1, 1))
-        return self._register(bid, "trigger", f"trigger_cube_{kind}", reflective=kind == "rgbd", trigger=kind)
+        shape = "cube" if long_m == short_m else "block"
+        return self._register(bid, "trigger", f"trigger_{shape}_{kind}", reflective=kind == "rgbd", trigger=kind,
+                              size=list(dims))
 
     def add_hand(self, rng: np.random.Generator, xy=None, yaw=None) -> int:
         """A human hand stand-in (HRH): a skin-coloured palm; the robot must never grasp it."""
