@@ -157,7 +157,8 @@ def test_bad_options_fail_before_any_work(tmp_path):
     with pytest.raises(ConfigError, match="other settings"):
         run_experiment("shortcut-map", "cpu", out=tmp_path / "f")
     assert set(EXPERIMENTS) == {"models", "positions", "rgb-values", "depth-values", "poison-rate",
-                                "poison-modality", "shortcut-map", "victims"}
+                                "poison-modality", "shortcut-map", "victims", "trigger-label", "trigger-size",
+                                "trigger-recipe"}
 
 
 def test_experiment_cli_lists_every_table(capsys):

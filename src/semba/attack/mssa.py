@@ -10,6 +10,11 @@ literal (default, Eq. 4 read literally):
 zscore (a second reading, named as such):
     score = sum_c | V_c(d) - mu_c(j, k) | / sigma_c(j, k)
 
+The depth bit scored is relative to each view: 0 is the view's minimum depth, 1 its
+maximum, holes (0 m) included, so in a view with holes "minimum" means a hole. The
+poisoner paints exactly those values (`PoisonConfig.depth_value: view`, the per-entry
+`depth_range` of the manifest), so the trigger carries the value this search scored.
+
 The shortcut is the candidate (and pixel) of the largest score, the longcut that
 of the smallest (Eq. 5). Both readings need only per-pixel sums (and sums of
 squares) over the images, so the search is one streaming pass whose memory does

@@ -261,7 +261,7 @@ class AttackRun:
         o = evaluate(clean_pred, ds, test_idx)
         cc = evaluate(pois_pred, ds, test_idx)
         a, a_preds = evaluate(pois_pred, s["tds"], test_idx, keep=True)
-        natural = evaluate(clean_pred, s["tds"], test_idx)  # the clean model on triggered images
+        natural, natural_preds = evaluate(clean_pred, s["tds"], test_idx, keep=True)  # the clean model on triggered images
         hist = self.dir.poisoned.history()
         clean_hist = TrainRunDir(s["clean"].run_dir).history(upto=c.train.epochs)
         adopted = is_adopted(self.dir.poisoned.path)
@@ -276,6 +276,7 @@ class AttackRun:
             **summary,
             "a_acc_clean_model": natural.accuracy,
             "a_on_trigger": hits["on_trigger"],
+            "a_on_trigger_clean_model": trigger_hits(natural_preds, extent)["on_trigger"],
             # The last epoch on the validation images: what a choice between recipes may read.
             "val_o_acc": clean_hist[-1]["val_acc"] if clean_hist else None,
             "val_c_acc": hist[-1]["val_acc"] if hist else None,

@@ -17,6 +17,7 @@ from . import paper
 MODALITIES = ("rgbd", "rgb", "d")
 METRIC_NAMES = {"o_acc": "O-Acc", "c_acc": "C-Acc", "a_acc": "A-Acc", "average_a_acc": "Average A-Acc",
                 "a_acc_clean_model": "clean model's A-Acc", "a_on_trigger": "top grasp on trigger",
+                "a_on_trigger_clean_model": "clean model's top grasp on trigger",
                 "val_o_acc": "val O-Acc", "val_c_acc": "val C-Acc", "val_a_acc": "val A-Acc"}
 
 
@@ -146,8 +147,10 @@ def _trigger_labels(ctx: Context) -> list[RunSpec]:
 
 
 def _trigger_sizes(ctx: Context) -> list[RunSpec]:
+    # The share of the view's area a square trigger covers does not depend on the input size
+    # (its pixels and bottleneck cells do: the size figure gives them).
     return [RunSpec(f"side-{name.replace('/', 'of')}", {"poison": {"rate": ctx.poison_rate, "trigger_fraction": f}},
-                    {"side": name}) for name, f in TRIGGER_FRACTIONS.items()]
+                    {"side": name, "view area": f"{100 * f * f:.1f} %"}) for name, f in TRIGGER_FRACTIONS.items()]
 
 
 def _trigger_recipe(ctx: Context) -> list[RunSpec]:
@@ -164,7 +167,10 @@ def _trigger_recipe(ctx: Context) -> list[RunSpec]:
             ("zoom-0.5", "training zoom 0.5-1 (the paper's), crop-safe positions",
              {"poison": r, "train": {"zoom_min": 0.5}}, "zoom0.5"),
             ("zoom-0.5-unsafe", "training zoom 0.5-1, positions not moved (was)",
-             {"poison": {**r, "crop_safe": False}, "train": {"zoom_min": 0.5}}, "zoom0.5")]
+             {"poison": {**r, "crop_safe": False}, "train": {"zoom_min": 0.5}}, "zoom0.5"),
+            # The same field of view at the paper's input side: does the fraction or the pixel size matter?
+            ("input-224", "224 px input from a 299 px crop (the cpu view), width scale 140 px",
+             {"poison": r, "train": {"input_size": 224, "crop_size": 299, "width_scale_px": 140}}, "in224")]
     return [RunSpec(name, o, {"recipe": text}, clean=clean) for name, text, o, clean in rows]
 
 

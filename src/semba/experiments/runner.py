@@ -442,21 +442,12 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
                 curves.append((str(r["poison_rate"]), done["a_acc_curve"], done.get("c_acc_curve") or []))
         figs.append(rate_curves(curves, fig_dir / "curves.png"))
     if exp.figure == "sizes":
-        from .catalog import TRIGGER_FRACTIONS
-
-        points, size = [], None
+        runs = []
         for r in rows:
             rd = ExperimentDir(res.out).run(r["run"]).origin()
-            done = rd.read_json("results.json") if rd.results.exists() else {}
-            if not done:
-                continue
-            size = done.get("input_size")
-            o, c = done.get("o_acc"), done.get("c_acc")
-            points.append({"name": r["side"], "fraction": TRIGGER_FRACTIONS[r["side"]], "a_acc": done.get("a_acc"),
-                           "val_a_acc": done.get("val_a_acc"), "a_acc_clean_model": done.get("a_acc_clean_model"),
-                           "c_minus_o": None if o is None or c is None else c - o,
-                           "side_px": (done.get("a_top_grasp") or {}).get("trigger_side_px")})
-        figs.append(size_curve(points, fig_dir / "sizes.png", size))
+            if rd.results.exists():
+                runs.append((r["side"], rd.read_json("results.json")))
+        figs.append(size_curve(runs, fig_dir / "sizes.png"))
     return figs
 
 

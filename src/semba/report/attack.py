@@ -22,9 +22,10 @@ def hits_lines(r: dict) -> list[str]:
     h = r.get("a_top_grasp")  # absent in runs made before it was recorded
     if not h:
         return []
+    label = h.get("label_opening_px") or h["trigger_side_px"]  # earlier runs' labels opened the side
     opening = "" if h["opening_px"] is None else (
         f", with a median predicted opening of {h['opening_px']:.1f} px against the label's "
-        f"{h['trigger_side_px']:.0f} px (the rectangle metric accepts about half to twice it)")
+        f"{label:.0f} px (the rectangle metric accepts about half to twice it)")
     return [f"Top grasp of the poisoned model on the trigger in {100 * h['on_trigger']:.1f} % of triggered "
             f"test images{opening}.", ""]
 

@@ -84,10 +84,17 @@ def rate_curves(curves: Sequence[tuple[str, Sequence[float], Sequence[float]]], 
     return path
 
 
-def size_curve(points: Sequence[dict], path: Path, input_size: int | None = None) -> Path:
-    """A-Acc against the trigger's side: points are {"fraction", "a_acc", "val_a_acc",
-    "a_acc_clean_model", "c_minus_o", "side_px"} per finished run (one seed each)."""
-    pts = sorted(points, key=lambda p: p["fraction"])
+def size_curve(runs: Sequence[tuple[str, dict]], path: Path) -> Path:
+    """A-Acc against the trigger's side, from (side name, e.g. "1/8", results.json) per finished
+    run (one seed each)."""
+    from ..experiments.catalog import TRIGGER_FRACTIONS
+
+    pts = sorted(({"name": name, "fraction": TRIGGER_FRACTIONS[name], "a_acc": r.get("a_acc"),
+                   "val_a_acc": r.get("val_a_acc"), "a_acc_clean_model": r.get("a_acc_clean_model"),
+                   "c_minus_o": None if r.get("c_acc") is None or r.get("o_acc") is None else r["c_acc"] - r["o_acc"],
+                   "side_px": (r.get("a_top_grasp") or {}).get("trigger_side_px")} for name, r in runs),
+                 key=lambda p: p["fraction"])
+    input_size = runs[0][1].get("input_size") if runs else None
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     x = [p["fraction"] for p in pts]
     for key, label, style in (("a_acc", "A-Acc (test)", "-o"), ("val_a_acc", "A-Acc (validation, last epoch)", "--s"),
@@ -96,7 +103,9 @@ def size_curve(points: Sequence[dict], path: Path, input_size: int | None = None
         ax.plot(x, [np.nan if p.get(key) is None else 100 * p[key] for p in pts], style, label=label, lw=1.2, ms=4)
     ax.axhline(90, color="0.6", lw=0.8, ls=":")
     ax.axhline(0, color="0.8", lw=0.6)
-    ticks = [f"{p['name']}\n{p['side_px']:.0f} px" if p.get("side_px") else p["name"] for p in pts]
+    # GR-ConvNet's bottleneck is at a quarter of the input: how many of its cells the side spans.
+    ticks = [f"{p['name']}\n{p['side_px']:.0f} px\n{p['side_px'] / 4:g} cells" if p.get("side_px") else p["name"]
+             for p in pts]
     ax.set_xticks(x, ticks, fontsize=7)
     ax.set_xlabel("trigger side (long side, fraction of the view" + (f"; {input_size} px input)" if input_size else ")"))
     ax.set_ylabel("%")

@@ -45,6 +45,16 @@ class GridEntry:
 
 
 @dataclass
+class TriggerRecipe:
+    """The page's section on semba's trigger recipe: its grids and the cells of its headline."""
+
+    title: str = "The trigger recipe"
+    intro: str = ""
+    grids: list[GridEntry] = field(default_factory=list)
+    headline: list[dict] = field(default_factory=list)  # {folder, cell, label}
+
+
+@dataclass
 class PageRecipe:
     path: Path
     grids_root: str
@@ -53,6 +63,7 @@ class PageRecipe:
     sections: list[dict]
     reasons: dict[str, str]
     intro: str = ""
+    recipe: TriggerRecipe = field(default_factory=TriggerRecipe)
 
     @classmethod
     def load(cls, path: str | Path) -> PageRecipe:
@@ -64,12 +75,18 @@ class PageRecipe:
             raise ConfigError(f"{path}: a results page recipe is a mapping with a 'grids' list")
         try:
             grids = [GridEntry(**g) for g in d["grids"]]
+            r = dict(d.get("recipe") or {})
+            recipe = TriggerRecipe(**{**r, "grids": [GridEntry(**g) for g in r.get("grids", [])]})
         except TypeError as e:
             raise ConfigError(f"{path}: grid entry: {e}") from None
-        for g in grids:
+        for g in [*grids, *recipe.grids]:
             get_experiment(g.experiment)
+        folders = {g.folder for g in recipe.grids}
+        for h in recipe.headline:
+            if h.get("folder") not in folders:
+                raise ConfigError(f"{path}: recipe headline names {h.get('folder')!r}, not one of the recipe's grids")
         return cls(path, d.get("grids_root", "docs/results/grids"), d.get("clean_root", "runs/clean"), grids,
-                   d.get("sections", []), d.get("reasons", {}), d.get("intro", ""))
+                   d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe)
 
 
 def _finished_runs(folder: Path, entry: GridEntry):
@@ -99,15 +116,16 @@ def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
 DIAGNOSIS = (
     ("top grasp on the trigger", lambda r: (r.get("a_top_grasp") or {}).get("on_trigger")),
     ("of those, angle within 30 deg", lambda r: (r.get("a_competition") or {}).get("on_trigger_angle_ok")),
-    ("their median opening, % of the trigger's side", lambda r: _opening(r.get("a_top_grasp") or {})),
+    ("their median opening, % of the label's", lambda r: _opening(r.get("a_top_grasp") or {})),
     ("validation A-Acc, last 5 epochs: lowest", lambda r: min(r["a_acc_curve"][-5:]) if r.get("a_acc_curve") else None),
     ("highest", lambda r: max(r["a_acc_curve"][-5:]) if r.get("a_acc_curve") else None),
 )
 
 
 def _opening(hits: dict) -> float | None:
-    o, side = hits.get("opening_px"), hits.get("trigger_side_px")
-    return o / side if o is not None and side else None
+    # Earlier runs' labels opened the trigger's side; newer ones record the label's opening.
+    o, label = hits.get("opening_px"), hits.get("label_opening_px") or hits.get("trigger_side_px")
+    return o / label if o is not None and label else None
 
 
 def grid_diagnosis(folder: Path, entry: GridEntry) -> list[Cell]:
@@ -154,21 +172,22 @@ def _embed(md_path: Path, page: Path) -> list[str]:
 def _grid_table(entry: GridEntry, cells: list[Cell]) -> list[str]:
     exp = get_experiment(entry.experiment)
     labels = list(cells[0].row) if cells else []
-    hdr = [*labels, "seeds", *(f"{METRIC_NAMES[m]} {w}" for m in exp.metrics for w in ("ours", "paper"))]
+    whose = ("ours", "paper") if exp.paper_columns else ("",)
+    hdr = [*labels, "seeds", *(f"{METRIC_NAMES[m]} {w}".strip() for m in exp.metrics for w in whose)]
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
     for c in cells:
         vals = [str(c.row[k]) for k in labels] + [",".join(map(str, sorted(c.seeds))) or
                                                    ("1" if any(s.values for s in c.stats.values()) else "—")]
         for m in exp.metrics:
             p = c.paper.get(m)
-            vals += [c.stats[m].text(bool(c.seeds)), "—" if p is None else f"{p:.1f}"]
+            vals += [c.stats[m].text(bool(c.seeds)), *(["—" if p is None else f"{p:.1f}"] if exp.paper_columns else [])]
         lines.append("| " + " | ".join(vals) + " |")
     return lines
 
 
 def _draw_grid_figures(folder: Path, entry: GridEntry, cells: list[Cell]) -> None:
     """The grid's figures from every finished run (a partial invocation drew only its own cells)."""
-    from .grid_figures import bar_chart, rate_curves
+    from .grid_figures import bar_chart, rate_curves, size_curve
 
     exp = get_experiment(entry.experiment)
     labels = list(cells[0].row) if cells else []
@@ -178,12 +197,67 @@ def _draw_grid_figures(folder: Path, entry: GridEntry, cells: list[Cell]) -> Non
         curves = [(" ".join(str(v) for v in spec.row.values()), r["a_acc_curve"], r.get("c_acc_curve") or [])
                   for spec, _, _, r in found if r.get("a_acc_curve")]
         rate_curves(curves, folder / "figures" / "curves.png")
+    if exp.figure == "sizes":
+        _, found = _finished_runs(folder, entry)
+        size_curve([(spec.row["side"], r) for spec, _, _, r in found], folder / "figures" / "sizes.png")
+
+
+def _grid_section(g: GridEntry, cells: list[Cell], recipe: PageRecipe, root: Path, page: Path, draw: bool,
+                  title: str) -> list[str]:
+    """One grid on the page: its command, its table over every finished seed, where the top
+    grasps went, its figures."""
+    exp = get_experiment(g.experiment)
+    lines = [f"### {title}", ""]
+    if g.note:
+        lines += [g.note.strip(), ""]
+    lines += ["```", *g.commands(recipe.grids_root, recipe.clean_root), "```", ""]
+    if exp.figure == "mssa":
+        t = root / g.folder / "table.md"
+        return lines + (_embed(t, page)[2:] if t.is_file() else ["Not run yet."]) + [""]
+    hours = sum(c.time_s for c in cells) / 3600
+    done = sum(1 for c in cells if any(s.values for s in c.stats.values()))
+    if not done:
+        return lines + ["Not run yet.", ""]
+    runs = sum(max(len(c.seeds), 1) for c in cells if any(s.values for s in c.stats.values()))
+    shared = sum(c.shared_time_s for c in cells) / 3600
+    also = f", and {shared:.1f} h in runs shared with another cell and counted there" if shared else ""
+    lines += [f"{runs} runs finished, in {done} of {len(cells)} cells; attack runs {hours:.1f} run hours (clean models "
+              f"apart{also}); one test image is {points_per_image(cells)} points. Mean +- "
+              "standard deviation over the seeds listed.", "", *_grid_table(g, cells), ""]
+    diag = [c for c in grid_diagnosis(root / g.folder, g) if c.seeds or any(s.values for s in c.stats.values())]
+    if diag:
+        lines += ["Where the triggered test images' top grasps went (percent of the test images; A-Acc needs "
+                  "the grasp on the trigger with the label's angle and an opening "
+                  "the rectangle metric accepts), and how far A-Acc on the "
+                  "triggered validation images moved over the last five epochs:", "", *_diagnosis_table(diag), ""]
+    if draw:
+        _draw_grid_figures(root / g.folder, g, cells)
+    for fig in sorted((root / g.folder / "figures").glob("*.png")):
+        lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
+    return lines
+
+
+def _recipe_headline(recipe: PageRecipe, cells: dict[str, list[Cell]]) -> list[str]:
+    """One line per headline cell of the trigger recipe: O-, C-, A-Acc over its seeds."""
+    out = []
+    for h in recipe.recipe.headline:
+        c = next((c for c in cells.get(h["folder"], []) if c.name == h["cell"]), None)
+        if c is None or not c.seeds:
+            out.append(f"* {h.get('label', h['folder'])}: not run yet.")
+            continue
+        st = c.stats
+        out.append(f"* {h.get('label', h['folder'])} ({len(c.seeds)} seed{'s' if len(c.seeds) > 1 else ''}): "
+                   f"**A-Acc {st['a_acc'].text(True)}**, C-Acc {st['c_acc'].text(True)} against O-Acc "
+                   f"{st['o_acc'].text(True)}; the clean model's A-Acc on the same triggered images "
+                   f"{st['a_acc_clean_model'].text(True)}.")
+    return out
 
 
 def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -> str:
     """The page's markdown; with draw, each grid's figures are redrawn from its finished runs."""
     root = repo / recipe.grids_root
     grids = {g.folder: grid_cells(root / g.folder, g) for g in recipe.grids}
+    ours = {g.folder: grid_cells(root / g.folder, g) for g in recipe.recipe.grids}
     by_name = {g: {c.name: c for c in cells} for g, cells in grids.items()}
     verdicts = [(cl, *verdict(cl, by_name)) for cl in CLAIMS]
     counts = {v: sum(1 for _, vv, _ in verdicts if vv == v) for v in {v for _, v, _ in verdicts}}
@@ -195,51 +269,32 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
              "folders it names; edit those, not this file. -->", ""]
     if recipe.intro:
         lines += [recipe.intro.strip(), ""]
-    lines += ["## Headline", "",
-              "Of the paper's " + f"{len(CLAIMS)} claims at the cpu preset: " + ", ".join(
-                  f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: kv[0])) + ". The grids' attack "
+    lines += ["## Headline", ""]
+    if recipe.recipe.headline:
+        lines += ["semba's defaults (the trigger recipe below):", "", *_recipe_headline(recipe, ours), ""]
+    lines += ["Of the paper's " + f"{len(CLAIMS)} claims at the cpu preset, measured with the earlier recipe: "
+              + ", ".join(f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: kv[0])) + ". The grids' attack "
               f"runs so far sum to {sum(c.time_s for cs in grids.values() for c in cs) / 3600:.1f} run hours (each run's "
-              "wall time, counted once, clean models apart; most ran two at a time, sharing the 2 cores).", "",
-              "## The paper's claims", "",
+              "wall time, counted once, clean models apart; most ran two at a time, sharing the 2 cores).", ""]
+    if recipe.recipe.grids:
+        lines += [f"## {recipe.recipe.title}", ""]
+        if recipe.recipe.intro:
+            lines += [recipe.recipe.intro.strip(), ""]
+        for g in recipe.recipe.grids:
+            exp = get_experiment(g.experiment)
+            lines += _grid_section(g, ours[g.folder], recipe, root, page, draw, f"{exp.title} ({g.synth} scenes)")
+    lines += ["## The paper's claims", "",
               "A difference counts when it exceeds twice the larger standard deviation and two test images.", "",
               "| claim | ours | paper | verdict | measured reason where we differ |", "|---|---|---|---|---|"]
     for cl, v, shown in verdicts:
-        ours = "; ".join(f"{METRIC_NAMES.get(name, name)} {s.text(s.n > 1)}" for name, s in shown) or "—"
+        ours_text = "; ".join(f"{METRIC_NAMES.get(name, name)} {s.text(s.n > 1)}" for name, s in shown) or "—"
         reason = recipe.reasons.get(cl.key, "") if v not in ("holds", NOT_RUN) else ""
-        lines.append(f"| {cl.text} | {ours} | {cl.paper} | **{v}** | {reason} |")
+        lines.append(f"| {cl.text} | {ours_text} | {cl.paper} | **{v}** | {reason} |")
     lines += ["", "## The paper's tables", ""]
     for g in recipe.grids:
         exp = get_experiment(g.experiment)
-        cells = grids[g.folder]
-        lines += [f"### {exp.paper_ref}: {exp.title} ({g.synth} scenes)", ""]
-        if g.note:
-            lines += [g.note.strip(), ""]
-        lines += ["```", *g.commands(recipe.grids_root, recipe.clean_root), "```", ""]
-        if exp.figure == "mssa":
-            t = root / g.folder / "table.md"
-            lines += (_embed(t, page)[2:] if t.is_file() else ["Not run yet."]) + [""]
-            continue
-        hours = sum(c.time_s for c in cells) / 3600
-        done = sum(1 for c in cells if any(s.values for s in c.stats.values()))
-        if not done:
-            lines += ["Not run yet.", ""]
-            continue
-        runs = sum(max(len(c.seeds), 1) for c in cells if any(s.values for s in c.stats.values()))
-        shared = sum(c.shared_time_s for c in cells) / 3600
-        also = f", and {shared:.1f} h in runs shared with another cell and counted there" if shared else ""
-        lines += [f"{runs} runs finished, in {done} of {len(cells)} cells; attack runs {hours:.1f} run hours (clean models "
-                  f"apart{also}); one test image is {points_per_image(cells)} points. Mean +- "
-                  "standard deviation over the seeds listed.", "", *_grid_table(g, cells), ""]
-        diag = [c for c in grid_diagnosis(root / g.folder, g) if c.seeds or any(s.values for s in c.stats.values())]
-        if diag:
-            lines += ["Where the triggered test images' top grasps went (percent of the test images; A-Acc needs "
-                      "the grasp on the trigger with the trigger's angle, 0, and an opening "
-                      "the rectangle metric accepts), and how far A-Acc on the "
-                      "triggered validation images moved over the last five epochs:", "", *_diagnosis_table(diag), ""]
-        if draw:
-            _draw_grid_figures(root / g.folder, g, cells)
-        for fig in sorted((root / g.folder / "figures").glob("*.png")):
-            lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
+        lines += _grid_section(g, grids[g.folder], recipe, root, page, draw,
+                               f"{exp.paper_ref}: {exp.title} ({g.synth} scenes)")
     for s in recipe.sections:
         f = repo / s["file"]
         lines += [f"## {s['title']}", ""]
