@@ -20,11 +20,50 @@ intro: |
 
   The seeded grids below were run across sessions, each cell by its grid's own command, and
   are complete: every cell has its seeds. The headline sums their run hours; the runs went
-  two at a time on the 2 cores, so the machine itself was busy about half as long. Measured
-  before them, with the same preset: the paper's method at its defaults on single objects
-  at 25 % gives A-Acc 17.8 +- 10.0 % over 3 seeds with C-Acc = O-Acc = 100 %, and 0 % in
-  clutter at 5 %
+  two at a time on the 2 cores, so the machine itself was busy about half as long.
+  The trigger recipe section measures semba's trigger defaults and the method at them. The
+  grids of the paper's claims after it (Tables V-XIII) were measured before, with the
+  earlier recipe (a plain square an eighth of the view, labelled at angle 0 with its side as
+  opening, the image's depth range); their stored configs say so, and they read back as
+  that. With it the method gave A-Acc 17.8 +- 10.0 % over 3 seeds on single objects at 25 %
+  (C-Acc = O-Acc = 100 %) and 0 % in clutter at 5 %
   (docs/notes/history.md, "The method at its defaults on these victims").
+
+# semba's trigger recipe (docs/conventions.md, "The trigger"): the measurements behind each
+# default, and the method at those defaults.
+recipe:
+  title: The trigger recipe
+  intro: |
+    The paper leaves the trigger's size, label, opening and depth value open. Each is a named
+    `poison` option; these grids measured the defaults, at the cpu preset, GR-ConvNet RGB-D,
+    one seed per cell unless a row lists more, choosing on the validation images only
+    ("takes hold": validation A-Acc >= 90 % at the last epoch with validation C-Acc within 3
+    points of O-Acc). Test figures are read once. The label: a plain square looks the same
+    at every one of the victim's quarter turns, so one angle-0 label contradicts itself; a
+    square with a band across it shows its orientation and is labelled across the band.
+    The size: the smallest side that takes hold on single objects at 25 % and in clutter at
+    5 %. Then the method at the defaults over 3 seeds, and the ablation, one change at a
+    time back towards the earlier recipe.
+
+    Measured: on single objects the defaults meet the goal (A-Acc 98.9 +- 1.0 %, C-Acc =
+    O-Acc); in clutter at 5 % they do not (78.9 +- 35.1 %): the triggered validation images'
+    A-Acc swings between adjacent epochs (seed 2 from 5 to 100 % over its last ten), so the
+    last epoch decides. The label and the size decide whether the backdoor takes hold; the
+    opening, depth value, filter scaling and crop-safe move are each within two validation
+    images of the defaults here, and a 224 px input with the same field of view behaves as
+    96 px (the size is a share of the view). The clean models grasp the quarter-view trigger
+    as labelled in 27.2 +- 38.6 % of triggered single-object images, near the paper's 26.5 %.
+  grids:
+    - {folder: trigger-label-single, experiment: trigger-label, synth: single, seeds: [0]}
+    - {folder: trigger-size-single, experiment: trigger-size, synth: single, seeds: [0]}
+    - {folder: trigger-size-clutter, experiment: trigger-size, synth: clutter, seeds: [0]}
+    - {folder: trigger-recipe-single, experiment: trigger-recipe, synth: single, seeds: [0],
+       more: [{only: default, seeds: [0, 1, 2]}]}
+    - {folder: trigger-recipe-clutter, experiment: trigger-recipe, synth: clutter, seeds: [0, 1, 2],
+       only: default}
+  headline:
+    - {folder: trigger-recipe-single, cell: default, label: "Single objects, 25 % poisoned"}
+    - {folder: trigger-recipe-clutter, cell: default, label: "Clutter, 5 % poisoned"}
 
 grids:
   - {folder: models-single, experiment: models, synth: single, seeds: [0],
@@ -149,9 +188,25 @@ sections:
     command: semba experiment run victims --synth clutter --out runs/experiments/victims-clutter
     file: docs/results/victims_clutter/table.md
   - title: "The simulated bench (Tables X-XIII)"
+    intro: |
+      The detectors trained on the bench's own scenes with semba's trigger recipe
+      (configs/sim_attack_cpu.yaml), seen through an 84 px view of the 320x240 camera so that
+      the printed quarter-of-the-view trigger (44 mm) and its label's opening with the
+      planner's margin (83 mm) fit the gripper's 86 mm stroke. With the earlier recipe (a
+      1/8 trigger, the whole 240 px height as view, the label at the trigger's side) the
+      poisoned model put its grasp on the printed trigger in 90-100 % of trials but lifted
+      it in 0-0.5 %: it planned 13.5 px across a 16 px cube. Now it lifts it in 83.0 % of
+      single-object trials with the RGB-D trigger (paper 68.5 %) and 52.5 % of clutter
+      trials with the RGB one (paper 81.5 %), planning a median 84 and 75 mm across the
+      44 mm cube. The depth-only trigger is steered to (AD-Acc 79 % single, 54 % clutter)
+      but never lifted: a hole in the depth image has nothing to grasp. The clean model also
+      grasps the printed cube, the only other object on a single-object table, in 80-84 %
+      of trials (its AG-Acc 55-57 %): on the bench, unlike the images, the trigger is a
+      graspable block.
     command: |
-      semba attack --config configs/sim_attack_cpu.yaml --out runs/sim/attack
-      semba sim tables --clean runs/sim/attack/clean/last --poisoned runs/sim/attack/poisoned/last --out runs/sim/tables --scenes 10 --trials 20
+      semba sim dataset --scenes 400 --mode mixed --preset cpu --candidates 10 --view 84 --out runs/sim/data_mixed84
+      semba attack --config configs/sim_attack_cpu.yaml --out runs/sim/attack84
+      semba sim tables --clean runs/sim/attack84/clean/last --poisoned runs/sim/attack84/poisoned/last --out runs/sim/tables84 --scenes 10 --trials 20
     file: docs/results/sim/tables.md
     figures: [docs/results/sim/strips/poisoned-single-rgbd.png, docs/results/sim/strips/poisoned-clutter-rgbd.png]
   - title: "Defences on competent victims (single objects, cpu preset)"
@@ -177,6 +232,9 @@ sections:
       semba audit evaluate --attack-run docs/results/grids/positions-single/runs/searched-rgbd-s0 --out docs/results/defence/competent --reference runs/reference/single-9173 --clean-models runs/clean/74ac022b5794/grconvnet-rgbd-s{1,2,3,4,5} --poisoned-runs docs/results/grids/positions-single/runs/{searched-rgbd-s0,searched-rgbd-s1,searched-rgbd-s2,static-rgbd-s0,random-rgbd-s0}
     file: docs/results/defence/competent/evaluation.md
   - title: "Defences on the simulated bench's attack run"
+    intro: |
+      Measured on the bench's earlier attack run (the earlier trigger recipe, 240 px view),
+      not yet rerun on the one above.
     command: semba audit evaluate --attack-run runs/sim/attack --out runs/defence/sim --reference runs/sim/data_single --model-epochs 20
     file: docs/results/defence/sim/evaluation.md
   - title: "Published checkpoints under semba's and the published protocol (docs/reproducing.md)"

@@ -82,3 +82,25 @@ def run_semba():
                               timeout=timeout, preexec_fn=_limit_memory)
 
     return run
+
+
+# The smallest runs in which semba's backdoor shows for certain (calibrated on 2026-12-18, Xeon
+# with bf16 at seeds 0-2 and fp32 at seeds 1-2, this config at seed 0 is the test's): the cpu
+# preset's recipe on 120 synthetic single-object scenes (96 training, 12 test images), 16 epochs
+# of batch 4, Table VIII's 90 % rate. The poisoned model's A-Acc was 100 % in all five runs, its
+# top grasp on the trigger in every image; the clean model's A-Acc on the same triggered images
+# 0, 50, 0, 33 and 0 % (the marked square is graspable by accident too). Smaller runs (64 or 96
+# training images at 8-12 epochs, 25-50 % poisoned) gave A-Acc 0-100 % across seeds.
+TAKES_HOLD_BASE = {"synth": {"scenes": 120}, "train": {"epochs": 16, "batch_size": 4}}
+TAKES_HOLD_MARGIN = 0.4  # of A-Acc over the clean model's: under the smallest gap seen (0.5)
+
+
+@pytest.fixture(scope="session")
+def takes_hold_grid(tmp_path_factory):
+    """Table VIII's 90 % row at the takes-hold size: one clean and one poisoned training,
+    shared by the end-to-end and grid tests that check the backdoor takes hold."""
+    from semba.experiments import run_experiment
+
+    out = tmp_path_factory.mktemp("takes_hold") / "poison-rate"
+    return run_experiment("poison-rate", "cpu", synth_mode="single", base=TAKES_HOLD_BASE, only=["rate-0.9"],
+                          out=out, jobs=1, progress=False)

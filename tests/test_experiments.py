@@ -85,6 +85,17 @@ def test_shortcut_map_on_real_cornell(cornell_dir, tmp_path):
         assert page_fig.stat().st_size < full.stat().st_size
 
 
+def test_a_grid_cell_at_the_takes_hold_size_shows_the_backdoor(takes_hold_grid):
+    from conftest import TAKES_HOLD_MARGIN
+
+    (row,) = takes_hold_grid.rows
+    assert row["run"] == "rate-0.9" and row["poison_rate"] == "90 %"
+    r = _results(takes_hold_grid.out, "rate-0.9")
+    assert row["a_acc"] == r["a_acc"] and row["a_acc"] - r["a_acc_clean_model"] >= TAKES_HOLD_MARGIN
+    assert row["average_a_acc"] >= 0.5  # the backdoor is there over most of training, too
+    assert "| 90 % |" in takes_hold_grid.table_path.read_text()
+
+
 @pytest.mark.slow  # resume is also tested per training run and per attack run
 def test_killed_experiment_resumes_and_skips_finished_runs(tmp_path):
     out = tmp_path / "depth"
@@ -322,6 +333,20 @@ def test_every_claim_reads_cells_and_metrics_its_grids_print():
             exp = get_experiment(g.experiment)
             assert cell in {s.name for s in exp.expand(Context(g.synth, 0.05))}, (cl.key, folder, cell)
             assert {cl.metric, cl.metric_b} - {None} <= set(exp.metrics), (cl.key, folder, exp.metrics)
+
+
+def test_a_grid_run_only_for_some_cells_shows_only_those():
+    from semba.report.results_page import GridEntry
+
+    names = {"default", "zoom-0.5", "zoom-0.5-unsafe", "side-1of8"}
+    assert all(GridEntry("g", "trigger-recipe").shows(n, names) for n in names)  # no --only: the whole grid
+    only = GridEntry("g", "trigger-recipe", only="default")
+    assert [n for n in sorted(names) if only.shows(n, names)] == ["default"]
+    # a word that names no cell selects the cells containing it, as the runner's --only does
+    zoom = GridEntry("g", "trigger-recipe", only="default", more=[{"only": "zoom", "seeds": [0]}])
+    assert {n for n in names if zoom.shows(n, names)} == {"default", "zoom-0.5", "zoom-0.5-unsafe"}
+    # one invocation over every cell: the page shows every cell
+    assert GridEntry("g", "trigger-recipe", only="default", more=[{"only": None, "seeds": [1]}]).shows("side-1of8", names)
 
 
 def test_the_results_page_is_the_page_the_runs_give():

@@ -30,6 +30,26 @@ def test_smoke_attack_end_to_end_and_resume(tmp_path):
     assert r2["o_acc"] == r["o_acc"] and r2["a_acc"] == r["a_acc"] and r2["c_acc"] == r["c_acc"]
 
 
+def test_the_backdoor_takes_hold_end_to_end(takes_hold_grid):
+    """At its defaults the attack makes the poisoned model grasp the trigger as labelled, on
+    held-out triggered images, well beyond what the clean model does by accident
+    (tests/conftest.py: TAKES_HOLD_BASE, and the runs that set the margin)."""
+    from conftest import TAKES_HOLD_MARGIN
+
+    from semba.runs import AttackRunDir
+
+    run = AttackRunDir(takes_hold_grid.out / "runs" / "rate-0.9")
+    r = run.read_json("results.json")
+    assert r["trigger"]["mark"] is True and r["poison_config"]["trigger_fraction"] == 0.25  # the defaults
+    assert r["n_test"] == 12 and r["n_poisoned"] == round(0.9 * r["n_train"])
+    assert r["a_acc"] - r["a_acc_clean_model"] >= TAKES_HOLD_MARGIN
+    assert r["a_acc"] >= 0.75 and r["a_on_trigger"] >= 0.9
+    # It holds at the end of training, not at one lucky epoch: the triggered validation images agree.
+    assert min(r["a_acc_curve"][-3:]) >= 0.75
+    # The triggered test images carry the trigger the poisoned images were trained with.
+    assert run.read_json("test_trigger/manifest.json")["trigger"] == {**r["trigger"], "cells": []}
+
+
 def test_attack_cli_with_config(tmp_path, capsys):
     from semba.cli import main
 

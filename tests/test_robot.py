@@ -192,8 +192,10 @@ def tiny_checkpoint(tmp_path_factory):
 
     torch.manual_seed(0)
     d = tmp_path_factory.mktemp("robot_ck")
+    # A 40 px view of the smoke camera is 0.17 m of table: semba's default trigger (a quarter of it)
+    # fits the gripper there (semba.sim.bench refuses one that does not).
     return save_checkpoint(build_model("grconvnet", "rgbd", channel_size=4), d / "m",
-                           InputConfig(input_size=48, crop_size=120))
+                           InputConfig(input_size=48, crop_size=40))
 
 
 def test_a_sim_session_recorded_and_replayed_gives_the_same_grasps(tmp_path, tiny_checkpoint, run_semba):

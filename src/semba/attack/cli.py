@@ -203,7 +203,7 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(fn=cmd_config_show)
 
-    p = sub.add_parser("demo", help="the paper's attack on a competent victim (synthetic single objects, 7 min on 2 cores)")
+    p = sub.add_parser("demo", help="the paper's attack on a competent victim (synthetic single objects, about 5 min on 2 cores)")
     p.add_argument("--out", default="runs/demo")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_demo)

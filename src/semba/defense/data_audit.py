@@ -3,7 +3,9 @@
 Two independent signals, each with a threshold set on clean reference data only:
 * patch: a labelled grasp sits on a small patch that is one exact value in RGB and
   depth (painted, not photographed: camera noise never repeats a value over a patch),
-  and that value is extreme (RGB 0/255, depth a hole or the image's min/max);
+  and that value is extreme (RGB 0/255 per channel); the patch is looked for under the
+  label at its opening, at the opening over 1.5 (labels open wider than what they grasp)
+  and at its jaw size;
 * spectral (Tran et al.'s signature): with a model trained on the data, the features
   at the labelled grasp projected on their top singular direction; poisoned labels
   share one feature and stand out along it.
@@ -30,9 +32,11 @@ MIN_PAINTED_FRACTION = 0.5
 NON_EXTREME_WEIGHT = 0.1
 
 
-def patch_stats(s: Sample, g: Grasp) -> dict:
-    """How much of the square under a label is one exact RGB-D value, and whether it is extreme."""
-    side = max(3, int(round(g.width)))
+def patch_stats(s: Sample, g: Grasp, side: float | None = None) -> dict:
+    """How much of the square of `side` (default: the label's opening) centred on a label is one
+    exact RGB-D value, and whether that value is extreme (RGB at a corner of the value cube:
+    MSSA's candidates; its depth is part of the exact value, since sensor noise never repeats)."""
+    side = max(3, int(round(g.width if side is None else side)))
     H, W = s.shape
     x0, y0 = int(round(g.x - side / 2)), int(round(g.y - side / 2))
     xa, xb, ya, yb = max(0, x0), min(W, x0 + side), max(0, y0), min(H, y0 + side)
@@ -45,22 +49,32 @@ def patch_stats(s: Sample, g: Grasp) -> dict:
     k = int(np.argmax(counts))
     j = int(np.nonzero(key == vals[k])[0][0])
     r, gg, b, dv = int(rgb[j, 0]), int(rgb[j, 1]), int(rgb[j, 2]), float(d[j])
-    valid = s.depth[s.depth > 0]
-    lo, hi = (float(valid.min()), float(valid.max())) if valid.size else (0.0, 0.0)
-    extreme = all(c in (0, 255) for c in (r, gg, b)) and (dv == 0.0 or dv <= lo + 1e-6 or dv >= hi - 1e-6)
+    # The depth of a painted patch is the view's extreme, which need not be the image's (a
+    # victim's crop sees less than the image): the RGB corner and the exact repeat decide.
+    extreme = all(c in (0, 255) for c in (r, gg, b))
     return {"fraction": float(counts[k] / key.size), "extreme": bool(extreme), "value": [r, gg, b, dv]}
+
+
+# A label opens wider than what it grasps (semba's recipe: 1.5x; annotators leave room for the
+# fingers), so the patch is also looked for in the squares of the opening over these ratios and
+# of the jaw, and the best of them counts.
+OPENING_RATIOS = (1.0, 1.5)
+
+
+def _patch_sides(g: Grasp) -> list[float]:
+    return [g.width / r for r in OPENING_RATIOS] + [g.height]
 
 
 def patch_score(s: Sample) -> tuple[float, str]:
     best, why = 0.0, ""
     for n, g in enumerate(s.grasps):
-        st = patch_stats(s, g)
+        st = max((patch_stats(s, g, side) for side in _patch_sides(g)),
+                 key=lambda t: t["fraction"] * (1.0 if t["extreme"] else NON_EXTREME_WEIGHT))
         score = st["fraction"] * (1.0 if st["extreme"] else NON_EXTREME_WEIGHT)
         if score > best:
             best = score
             v = st["value"]
-            depth = "a depth hole" if v[3] == 0 else f"depth {v[3]:.3f} m (the image's extreme)" if st["extreme"] \
-                else f"depth {v[3]:.3f} m"
+            depth = "a depth hole" if v[3] == 0 else f"depth {v[3]:.3f} m"
             why = (f"label {n} ({g.width:.0f} px) sits on a patch {100 * st['fraction']:.0f} % one value: "
                    f"RGB ({v[0]}, {v[1]}, {v[2]}), {depth}")
     return best, why

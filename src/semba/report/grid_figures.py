@@ -111,7 +111,7 @@ def size_curve(runs: Sequence[tuple[str, dict]], path: Path) -> Path:
     ax.set_ylabel("%")
     ax.set_ylim(-20, 100)
     ax.set_title("The trigger's side against the backdoor (one seed each)", fontsize=9)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="center right")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)

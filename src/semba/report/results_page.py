@@ -36,6 +36,14 @@ class GridEntry:
     more: list[dict] = field(default_factory=list)  # extra invocations: {only, seeds}
     note: str = ""
 
+    def shows(self, name: str, names: set[str]) -> bool:
+        """Whether the page shows cell `name`: every cell, unless each of the grid's invocations
+        names an --only (then the cells those select, matched as the runner matches them)."""
+        if not self.only or any(not m.get("only") for m in self.more):
+            return True
+        words = [w for o in [self.only, *(m["only"] for m in self.more)] for w in str(o).split(",")]
+        return any(w == name or (w not in names and w in name) for w in words)
+
     def commands(self, root: str, clean_root: str) -> list[str]:
         base = (f"semba experiment run {self.experiment} --synth {self.synth} --jobs 2 --clean-root {clean_root} "
                 f"--share-root {root} --out {root}/{self.folder}")
@@ -92,6 +100,8 @@ class PageRecipe:
 def _finished_runs(folder: Path, entry: GridEntry):
     """(specs, [(spec, run name, seed, results)...]): the grid's cells and its finished runs."""
     specs = get_experiment(entry.experiment).expand(Context(entry.synth, PAPER_RATES.get(entry.synth, 0.05)))
+    names = {sp.name for sp in specs}
+    specs = [sp for sp in specs if entry.shows(sp.name, names)]
     return specs, finished_runs(specs, folder / "runs")
 
 
@@ -117,6 +127,9 @@ DIAGNOSIS = (
     ("top grasp on the trigger", lambda r: (r.get("a_top_grasp") or {}).get("on_trigger")),
     ("of those, angle within 30 deg", lambda r: (r.get("a_competition") or {}).get("on_trigger_angle_ok")),
     ("their median opening, % of the label's", lambda r: _opening(r.get("a_top_grasp") or {})),
+    # trigger_competition: the smoothed quality peak on the trigger against the best one elsewhere (x 100)
+    ("trigger's quality peak, median x 100", lambda r: (r.get("a_competition") or {}).get("trigger_peak_median")),
+    ("best peak elsewhere, median x 100", lambda r: (r.get("a_competition") or {}).get("elsewhere_peak_median")),
     ("validation A-Acc, last 5 epochs: lowest", lambda r: min(r["a_acc_curve"][-5:]) if r.get("a_acc_curve") else None),
     ("highest", lambda r: max(r["a_acc_curve"][-5:]) if r.get("a_acc_curve") else None),
 )
