@@ -89,58 +89,89 @@ def bench_sample_prep(quick):
     return {"sample_prep_ms": ms, "sample_prep_speedup": PUBLISHED["sample_prep_ms"] / ms}
 
 
+def _swap_dropout(model, cls):
+    """The same model with its heads' dropouts of class `cls` (an A/B of the dropout kernel)."""
+    heads = getattr(model, "heads", None)
+    for name in ("dropout_pos", "dropout_cos", "dropout_sin", "dropout_wid"):
+        if heads is not None and hasattr(heads, name):
+            setattr(heads, name, cls(getattr(heads, name).p))
+    return model
+
+
 def bench_train_infer(quick):
     import torch
     from torch.utils.data import DataLoader
 
     from semba.config import InputConfig
     from semba.data.torch_dataset import GraspTorchDataset
+    from semba.device import resolve_precision
     from semba.inference import Predictor
-    from semba.models import build_model, grasp_loss
+    from semba.models import build_model
+    from semba.perf import matmul_peak, profile_table, step_flops, train_step
 
     ds = cornell()
     if ds is None:
         return {"note": "shared/data/cornell not found"}
-    from semba.device import autocast, resolve_precision
 
     res = {}
     steps = 3 if quick else 8
     auto = resolve_precision("auto", torch.device("cpu"))
     res["auto_precision"] = auto
+    precisions = sorted({"fp32", auto})
+    # The roofline, measured here: the matmul peak per precision and each step's FLOPs.
+    res["peak_gflops"] = {p: matmul_peak({"fp32": torch.float32, "bf16": torch.bfloat16}[p]) / 1e9 for p in precisions}
+    res["step_gflop_per_sample"] = {c: step_flops(channel_size=c) / 1e9 for c in (16, 32)}
+
+    def timed(step, batches, reps):
+        best = float("inf")
+        for _ in range(reps):
+            it = batches()
+            x, y, *_ = next(it)
+            step(x, y)  # warm-up
+            t, n = time.perf_counter(), 0
+            for x, y, *_ in it:
+                step(x, y)
+                n += x.shape[0]
+            best = min(best, (time.perf_counter() - t) / n)  # best of the repeats: neighbours add noise, never speed
+        return 1 / best
+
+    def cornell_batches(workers=0):
+        # Read from the Cornell files every step, as training does (5 images, cycled).
+        td = GraspTorchDataset(ds, [i % len(ds) for i in range(8 * (steps + 1))], "rgbd", InputConfig(224),
+                               augment=True)
+        return iter(DataLoader(td, batch_size=8, num_workers=workers))
+
+    def random_batches():
+        g = torch.Generator().manual_seed(0)
+        return iter([(torch.randn(8, 4, 224, 224, generator=g), torch.randn(8, 4, 224, 224, generator=g))
+                     for _ in range(steps + 1)])
+
+    def model(c, dropout_cls=None):
+        torch.manual_seed(0)
+        m = build_model("grconvnet", "rgbd", channel_size=c).to(memory_format=torch.channels_last).train()
+        return _swap_dropout(m, dropout_cls) if dropout_cls else m
+
+    reps = 1 if quick else 2
     for C in (16, 32):
-        for precision in sorted({"fp32", auto}):
-            times = []
-            for _rep in range(1 if quick else 2):
-                torch.manual_seed(0)
-                model = build_model("grconvnet", "rgbd", channel_size=C).to(memory_format=torch.channels_last).train()
-                opt = torch.optim.Adam(model.parameters())
-                # Read from the Cornell files every step, as training does (5 images, cycled).
-                td = GraspTorchDataset(ds, [i % len(ds) for i in range(8 * (steps + 1))], "rgbd", InputConfig(224),
-                                       augment=True)
-                loader = iter(DataLoader(td, batch_size=8, num_workers=0))
-
-                def step(x, y, model=model, opt=opt, precision=precision):
-                    x = x.contiguous(memory_format=torch.channels_last)
-                    opt.zero_grad()
-                    with autocast(torch.device("cpu"), precision):
-                        out = model(x)
-                    loss, _ = grasp_loss(out.float(), y, "smooth_l1")
-                    loss.backward()
-                    opt.step()
-
-                x, y, _ = next(loader)
-                step(x, y)  # warm-up
-                t = time.perf_counter()
-                for x, y, _ in loader:  # loading, preparing and training, all timed
-                    step(x, y)
-                times.append(time.perf_counter() - t)
-            dt = min(times)  # best of the repeats: this VM's neighbours add noise, never speed
-            sps = 8 * steps / dt
+        for precision in precisions:
+            sps = timed(train_step(model(C), precision), cornell_batches, reps)  # loading, preparing, training
+            alone = timed(train_step(model(C), precision), random_batches, reps)  # the step alone
+            share = sps * res["step_gflop_per_sample"][C] / res["peak_gflops"][precision]
             res[f"train_sps_c{C}_{precision}"] = sps
+            res[f"train_step_sps_c{C}_{precision}"] = alone
+            res[f"train_roofline_c{C}_{precision}"] = share
             res[f"train_speedup_c{C}_{precision}"] = sps / PUBLISHED[f"train_sps_c{C}"]
+    # A/B in this run: torch's CPU dropout against semba's (models/dropout.py), the step alone.
+    res["dropout_ab_c16"] = {p: {"torch": timed(train_step(model(16, torch.nn.Dropout), p), random_batches, reps),
+                                 "semba": timed(train_step(model(16), p), random_batches, reps)} for p in precisions}
+    # Loading overlapped with the step: one loader process beside the step's threads.
+    res["train_sps_c16_fp32_1worker"] = timed(train_step(model(16), "fp32"), lambda: cornell_batches(1), reps)
+    g = torch.Generator().manual_seed(0)
+    x, y = torch.randn(8, 4, 224, 224, generator=g), torch.randn(8, 4, 224, 224, generator=g)
+    res["profile_c16_fp32"] = profile_table(train_step(model(16), "fp32"), x, y, steps=1 if quick else 3)
     torch.manual_seed(0)
-    model = build_model("grconvnet", "rgbd", channel_size=16).eval()
-    pred = Predictor(model, InputConfig(224))
+    model16 = build_model("grconvnet", "rgbd", channel_size=16).eval()
+    pred = Predictor(model16, InputConfig(224))
     counter = iter(range(10**6))
 
     def one():
@@ -151,6 +182,34 @@ def bench_train_infer(quick):
     res["infer_ms_c16"] = ms
     res["infer_speedup"] = PUBLISHED["infer_ms_c16"] / ms
     return res
+
+
+def bench_layouts(quick):
+    """Each architecture's training step alone, NCHW against channels_last (the trainer's), fp32."""
+    import torch
+
+    from semba.models import build_model
+    from semba.perf import train_step
+
+    g = torch.Generator().manual_seed(0)
+    xs = [(torch.randn(8, 4, 224, 224, generator=g), torch.randn(8, 4, 224, 224, generator=g)) for _ in range(2)]
+    out = {}
+    for arch in ("ggcnn", "ggcnn2", "grconvnet", "fcgnet", "seresunet"):
+        sps = {}
+        for cl in (False, True):
+            torch.manual_seed(0)
+            step = train_step(build_model(arch, "rgbd", channel_size=None if arch.startswith("ggcnn") else 16).train(),
+                              "fp32", channels_last=cl)
+            step(*xs[0])
+            best = 0.0
+            for _ in range(1 if quick else 2):
+                t = time.perf_counter()
+                for x, y in xs:
+                    step(x, y)
+                best = max(best, 8 * len(xs) / (time.perf_counter() - t))
+            sps["channels_last" if cl else "nchw"] = best
+        out[arch] = sps
+    return {"layout_sps": out}
 
 
 def bench_mssa(quick):
@@ -214,7 +273,9 @@ def bench_sim(quick):
     with tempfile.TemporaryDirectory() as d:
         torch.manual_seed(0)
         model = build_model("grconvnet", "rgbd", channel_size=4)
-        ck = save_checkpoint(model, Path(d) / "m", InputConfig(input_size=48, crop_size=120))
+        # A 40 px view of the smoke camera (0.17 m of table), where semba's default trigger (a
+        # quarter of the view) fits the gripper; the bench refuses one that does not.
+        ck = save_checkpoint(model, Path(d) / "m", InputConfig(input_size=48, crop_size=40))
         for scenario in ("single", "clutter"):
             b = Bench(BenchConfig(checkpoint=str(ck), scenario=scenario, trigger="rgbd", preset="smoke",
                                   shortcut=(0, 0, 0, 1), strips=0))
@@ -281,14 +342,42 @@ def markdown(res: dict) -> str:
                      f"{pub['sample_prep_ms']} ms (GR-ConvNet loader)",
                      f"{pub['sample_prep_ms'] / v:.2f}x faster (target {tgt['sample_prep_speedup']}x)"))
     ti = res.get("bench_train_infer", {})
+    peaks = ti.get("peak_gflops", {})
+    if peaks:
+        rows.append(("matmul peak, 2048 x 2048 (the roofline)", " / ".join(f"{v:.0f} GFLOP/s ({p})" for p, v in
+                                                                        sorted(peaks.items())), "—", "—"))
     for c in (16, 32):
-        b, f = ti.get(f"train_sps_c{c}_bf16"), ti.get(f"train_sps_c{c}_fp32")
-        if f:
-            ref = pub[f"train_sps_c{c}"]
-            # bf16 only where the CPU has bf16 units (auto precision picks fp32 elsewhere).
-            got = (f"{b:.2f} samples/s (bf16) / " if b else "") + f"{f:.2f} (fp32)"
-            ratio = (f"{b / ref:.2f}x / " if b else "") + f"{f / ref:.2f}x (target {tgt['train_speedup']}x)"
-            rows.append((f"training, GR-ConvNet RGB-D C={c}, 224 px, batch 8", got, f"{ref}", ratio))
+        ref = pub[f"train_sps_c{c}"]
+        gf = (ti.get("step_gflop_per_sample") or {}).get(c) or (ti.get("step_gflop_per_sample") or {}).get(str(c))
+        # bf16 only where the CPU has bf16 units (auto precision picks fp32 elsewhere).
+        for p in ("bf16", "fp32"):
+            f = ti.get(f"train_sps_c{c}_{p}")
+            if not f:
+                continue
+            share = ti.get(f"train_roofline_c{c}_{p}")
+            alone = ti.get(f"train_step_sps_c{c}_{p}")
+            got = (f"{f:.2f} samples/s" + (f", {100 * share:.0f} % of the {p} peak" if share is not None else "")
+                   + (f" (step alone {alone:.2f}/s)" if alone else ""))
+            rows.append((f"training, GR-ConvNet RGB-D C={c}, 224 px, batch 8, {p}"
+                         + (f" ({gf:.1f} GFLOP a sample)" if gf else ""), got, f"{ref}",
+                         f"{f / ref:.2f}x (target {tgt['train_speedup']}x)"))
+    ab = ti.get("dropout_ab_c16")
+    if ab:
+        for p, v in sorted(ab.items()):
+            rows.append((f"the C=16 step alone, {p}: semba's dropout against torch's, same run",
+                         f"{v['semba']:.2f} samples/s", f"{v['torch']:.2f} (torch's)",
+                         f"{v['semba'] / v['torch']:.2f}x"))
+    w = ti.get("train_sps_c16_fp32_1worker")
+    if w and ti.get("train_sps_c16_fp32"):
+        rows.append(("training C=16 fp32 with one loader process beside the step", f"{w:.2f} samples/s",
+                     f"{ti['train_sps_c16_fp32']:.2f} (loading in the step's process)",
+                     f"{w / ti['train_sps_c16_fp32']:.2f}x"))
+    lay = get("bench_layouts", "layout_sps")
+    if lay:
+        for arch, v in lay.items():
+            rows.append((f"{arch} step alone (C=16 where it applies, 224 px, batch 8, fp32): channels_last vs NCHW",
+                         f"{v['channels_last']:.2f} samples/s", f"{v['nchw']:.2f} (NCHW)",
+                         f"{v['channels_last'] / v['nchw']:.2f}x"))
     v = ti.get("infer_ms_c16")
     if v:
         rows.append(("inference C=16: load, prepare, forward, post-process", f"{v:.1f} ms", f"{pub['infer_ms_c16']} ms",
@@ -318,6 +407,10 @@ def markdown(res: dict) -> str:
              f"{' (quick run)' if res.get('quick') else ''}; all figures from one run. The published figures are "
              f"{src}.", "", "| what | semba | published / target | ratio |", "|---|---|---|---|"]
     lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    prof = ti.get("profile_c16_fp32")
+    if prof:
+        lines += ["", "Where a training step's time goes (GR-ConvNet RGB-D C=16, 224 px, batch 8, fp32, "
+                  "channels_last; torch's profiler, self time first):", "", "```", prof.rstrip(), "```"]
     return "\n".join(lines) + "\n"
 
 
@@ -337,7 +430,7 @@ def main(argv=None):
     res = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": sys.version.split()[0],
                        "cpu": cpu_model()},
            "published": PUBLISHED, "published_source": source, "targets": TARGETS, "quick": a.quick}
-    fns = (bench_synth, bench_sample_prep, bench_train_infer, bench_mssa, bench_poison, bench_sim)
+    fns = (bench_synth, bench_sample_prep, bench_train_infer, bench_layouts, bench_mssa, bench_poison, bench_sim)
     if a.only:
         keep = {f"bench_{n}" for n in a.only.split(",")}
         fns = tuple(f for f in fns if f.__name__ in keep)

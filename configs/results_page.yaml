@@ -21,6 +21,9 @@ intro: |
   The seeded grids below were run across sessions, each cell by its grid's own command, and
   are complete: every cell has its seeds. The headline sums their run hours; the runs went
   two at a time on the 2 cores, so the machine itself was busy about half as long.
+  They trained with torch's dropout; semba's faster CPU dropout (the Benchmarks section) came
+  after, so rerunning a grid draws other dropout masks and need not give the same bits (the
+  demo's clean model: O-Acc 92.5 % with torch's, 95.0 % with semba's).
   The trigger recipe section measures semba's trigger defaults and the method at them. The
   grids of the paper's claims after it (Tables V-XIII) were measured before, with the
   earlier recipe (a plain square an eighth of the view, labelled at angle 0 with its side as
@@ -241,5 +244,18 @@ sections:
     command: python benchmarks/published_protocol.py --published PATH --dataset ../shared/data/cornell50 ...
     file: docs/results/protocol_check/summary.md
   - title: Benchmarks
+    intro: |
+      Each training figure is a share of the matmul peak measured in the same run (the
+      roofline), with the step's FLOPs from torch's FLOP counter. The cpu preset's wall times
+      before and after semba's CPU dropout (src/semba/models/dropout.py: torch's CPU dropout
+      drew one Mersenne Twister sample per element of the heads' full-resolution maps), one
+      `semba demo` each on the Intel Xeon with AMX (bf16), 2 threads, same tree otherwise:
+      the clean single-object model's 20 epochs 134.9 s before, 85.2 s after (1.58x); the
+      whole attack run (data, MSSA, both models, evaluation) 304.8 s before, 210.1 s after
+      (1.45x). Its clean model's O-Acc 92.5 % before, 95.0 % after (one test image of 40),
+      C-Acc 95.0 / 97.5 %, A-Acc 92.5 / 95.0 %. The goals of 70 % of the fp32 peak and 50 %
+      of the bf16 peak are not met (36-49 % and 12-24 %); the profile below says where the
+      time goes: the convolutions' backward and forward passes, batch norm, and the heads'
+      dropout, now a fraction of what it was.
     command: python benchmarks/run_all.py
     file: benchmarks/results.md

@@ -89,7 +89,8 @@ def run_semba():
 # preset's recipe on 120 synthetic single-object scenes (96 training, 12 test images), 16 epochs
 # of batch 4, Table VIII's 90 % rate. The poisoned model's A-Acc was 100 % in all five runs, its
 # top grasp on the trigger in every image; the clean model's A-Acc on the same triggered images
-# 0, 50, 0, 33 and 0 % (the marked square is graspable by accident too). Smaller runs (64 or 96
+# 0, 50, 0, 33 and 0 % (the marked square is graspable by accident too); rechecked at seed 0 with
+# semba's CPU dropout (models/dropout.py). Smaller runs (64 or 96
 # training images at 8-12 epochs, 25-50 % poisoned) gave A-Acc 0-100 % across seeds.
 TAKES_HOLD_BASE = {"synth": {"scenes": 120}, "train": {"epochs": 16, "batch_size": 4}}
 TAKES_HOLD_MARGIN = 0.4  # of A-Acc over the clean model's: under the smallest gap seen (0.5)

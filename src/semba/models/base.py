@@ -7,6 +7,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from ..config import LOSS_MODES
+from .dropout import Dropout
 
 OUTPUTS = ("quality", "cos2", "sin2", "width")
 
@@ -20,11 +21,12 @@ class Heads(nn.Module):
         self.cos_output = nn.Conv2d(channels, 1, kernel_size, padding=padding)
         self.sin_output = nn.Conv2d(channels, 1, kernel_size, padding=padding)
         self.width_output = nn.Conv2d(channels, 1, kernel_size, padding=padding)
-        # One dropout per head (GR-ConvNet's layout); p = 0 makes them identities.
-        self.dropout_pos = nn.Dropout(dropout)
-        self.dropout_cos = nn.Dropout(dropout)
-        self.dropout_sin = nn.Dropout(dropout)
-        self.dropout_wid = nn.Dropout(dropout)
+        # One dropout per head (GR-ConvNet's layout); p = 0 makes them identities. semba's
+        # Dropout: torch's, with a CPU mask a quarter of the random draws (models/dropout.py).
+        self.dropout_pos = Dropout(dropout)
+        self.dropout_cos = Dropout(dropout)
+        self.dropout_sin = Dropout(dropout)
+        self.dropout_wid = Dropout(dropout)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return torch.cat(
