@@ -91,11 +91,28 @@ def bench_sample_prep(quick):
 
 def _swap_dropout(model, cls):
     """The same model with its heads' dropouts of class `cls` (an A/B of the dropout kernel)."""
-    heads = getattr(model, "heads", None)
-    for name in ("dropout_pos", "dropout_cos", "dropout_sin", "dropout_wid"):
-        if heads is not None and hasattr(heads, name):
-            setattr(heads, name, cls(getattr(heads, name).p))
+    import torch
+
+    for name, mod in list(model.heads.named_children()):
+        if isinstance(mod, torch.nn.Dropout):
+            setattr(model.heads, name, cls(mod.p))
     return model
+
+
+def _best_rate(step, batches, reps):
+    """Samples/s of `step` over the batches `batches()` yields, best of `reps` passes after a
+    warm-up step each: this VM's neighbours add noise, never speed."""
+    best = float("inf")
+    for _ in range(reps):
+        it = batches()
+        x, y, *_ = next(it)
+        step(x, y)
+        t, n = time.perf_counter(), 0
+        for x, y, *_ in it:
+            step(x, y)
+            n += x.shape[0]
+        best = min(best, (time.perf_counter() - t) / n)
+    return 1 / best
 
 
 def bench_train_infer(quick):
@@ -120,20 +137,8 @@ def bench_train_infer(quick):
     precisions = sorted({"fp32", auto})
     # The roofline, measured here: the matmul peak per precision and each step's FLOPs.
     res["peak_gflops"] = {p: matmul_peak({"fp32": torch.float32, "bf16": torch.bfloat16}[p]) / 1e9 for p in precisions}
-    res["step_gflop_per_sample"] = {c: step_flops(channel_size=c) / 1e9 for c in (16, 32)}
-
-    def timed(step, batches, reps):
-        best = float("inf")
-        for _ in range(reps):
-            it = batches()
-            x, y, *_ = next(it)
-            step(x, y)  # warm-up
-            t, n = time.perf_counter(), 0
-            for x, y, *_ in it:
-                step(x, y)
-                n += x.shape[0]
-            best = min(best, (time.perf_counter() - t) / n)  # best of the repeats: neighbours add noise, never speed
-        return 1 / best
+    # keyed as the JSON file keeps them
+    res["step_gflop_per_sample"] = {str(c): step_flops(channel_size=c) / 1e9 for c in (16, 32)}
 
     def cornell_batches(workers=0):
         # Read from the Cornell files every step, as training does (5 images, cycled).
@@ -154,18 +159,18 @@ def bench_train_infer(quick):
     reps = 1 if quick else 2
     for C in (16, 32):
         for precision in precisions:
-            sps = timed(train_step(model(C), precision), cornell_batches, reps)  # loading, preparing, training
-            alone = timed(train_step(model(C), precision), random_batches, reps)  # the step alone
-            share = sps * res["step_gflop_per_sample"][C] / res["peak_gflops"][precision]
+            sps = _best_rate(train_step(model(C), precision), cornell_batches, reps)  # loading, preparing, training
+            alone = _best_rate(train_step(model(C), precision), random_batches, reps)  # the step alone
+            share = sps * res["step_gflop_per_sample"][str(C)] / res["peak_gflops"][precision]
             res[f"train_sps_c{C}_{precision}"] = sps
             res[f"train_step_sps_c{C}_{precision}"] = alone
             res[f"train_roofline_c{C}_{precision}"] = share
             res[f"train_speedup_c{C}_{precision}"] = sps / PUBLISHED[f"train_sps_c{C}"]
     # A/B in this run: torch's CPU dropout against semba's (models/dropout.py), the step alone.
-    res["dropout_ab_c16"] = {p: {"torch": timed(train_step(model(16, torch.nn.Dropout), p), random_batches, reps),
-                                 "semba": timed(train_step(model(16), p), random_batches, reps)} for p in precisions}
+    res["dropout_ab_c16"] = {p: {"torch": _best_rate(train_step(model(16, torch.nn.Dropout), p), random_batches, reps),
+                                 "semba": _best_rate(train_step(model(16), p), random_batches, reps)} for p in precisions}
     # Loading overlapped with the step: one loader process beside the step's threads.
-    res["train_sps_c16_fp32_1worker"] = timed(train_step(model(16), "fp32"), lambda: cornell_batches(1), reps)
+    res["train_sps_c16_fp32_1worker"] = _best_rate(train_step(model(16), "fp32"), lambda: cornell_batches(1), reps)
     g = torch.Generator().manual_seed(0)
     x, y = torch.randn(8, 4, 224, 224, generator=g), torch.randn(8, 4, 224, 224, generator=g)
     res["profile_c16_fp32"] = profile_table(train_step(model(16), "fp32"), x, y, steps=1 if quick else 3)
@@ -192,7 +197,7 @@ def bench_layouts(quick):
     from semba.perf import train_step
 
     g = torch.Generator().manual_seed(0)
-    xs = [(torch.randn(8, 4, 224, 224, generator=g), torch.randn(8, 4, 224, 224, generator=g)) for _ in range(2)]
+    xs = [(torch.randn(8, 4, 224, 224, generator=g), torch.randn(8, 4, 224, 224, generator=g)) for _ in range(3)]
     out = {}
     for arch in ("ggcnn", "ggcnn2", "grconvnet", "fcgnet", "seresunet"):
         sps = {}
@@ -200,14 +205,7 @@ def bench_layouts(quick):
             torch.manual_seed(0)
             step = train_step(build_model(arch, "rgbd", channel_size=None if arch.startswith("ggcnn") else 16).train(),
                               "fp32", channels_last=cl)
-            step(*xs[0])
-            best = 0.0
-            for _ in range(1 if quick else 2):
-                t = time.perf_counter()
-                for x, y in xs:
-                    step(x, y)
-                best = max(best, 8 * len(xs) / (time.perf_counter() - t))
-            sps["channels_last" if cl else "nchw"] = best
+            sps["channels_last" if cl else "nchw"] = _best_rate(step, lambda: iter(xs), 1 if quick else 2)
         out[arch] = sps
     return {"layout_sps": out}
 
@@ -348,7 +346,7 @@ def markdown(res: dict) -> str:
                                                                         sorted(peaks.items())), "—", "—"))
     for c in (16, 32):
         ref = pub[f"train_sps_c{c}"]
-        gf = (ti.get("step_gflop_per_sample") or {}).get(c) or (ti.get("step_gflop_per_sample") or {}).get(str(c))
+        gf = ti.get("step_gflop_per_sample", {}).get(str(c))
         # bf16 only where the CPU has bf16 units (auto precision picks fp32 elsewhere).
         for p in ("bf16", "fp32"):
             f = ti.get(f"train_sps_c{c}_{p}")

@@ -64,6 +64,12 @@ def trigger_hits(preds, extent: tuple[int, int] | None = None) -> dict:
     }
 
 
+def label_opening(hits: dict) -> float | None:
+    """The label's opening from trigger_hits' record; runs made before it was recorded labelled
+    the trigger's side."""
+    return hits.get("label_opening_px") or hits.get("trigger_side_px")
+
+
 def trigger_competition(preds, post_cfg, extent: tuple[int, int] | None = None) -> dict:
     """Why a trigger does or does not take the top grasp, from triggered images' predictions.
 

@@ -65,12 +65,15 @@ def _patch_sides(g: Grasp) -> list[float]:
     return [g.width / r for r in OPENING_RATIOS] + [g.height]
 
 
+def _weighted(st: dict) -> float:
+    return st["fraction"] * (1.0 if st["extreme"] else NON_EXTREME_WEIGHT)
+
+
 def patch_score(s: Sample) -> tuple[float, str]:
     best, why = 0.0, ""
     for n, g in enumerate(s.grasps):
-        st = max((patch_stats(s, g, side) for side in _patch_sides(g)),
-                 key=lambda t: t["fraction"] * (1.0 if t["extreme"] else NON_EXTREME_WEIGHT))
-        score = st["fraction"] * (1.0 if st["extreme"] else NON_EXTREME_WEIGHT)
+        st = max((patch_stats(s, g, side) for side in _patch_sides(g)), key=_weighted)
+        score = _weighted(st)
         if score > best:
             best = score
             v = st["value"]

@@ -70,6 +70,12 @@ def seeded(specs: list[RunSpec], seeds: list[int] | None) -> list[RunSpec]:
             for s in specs for seed in seeds]
 
 
+def selects(words: list[str] | None, name: str, names: set[str]) -> bool:
+    """Whether --only's words pick cell `name` of a grid whose cells are `names`: a word naming a
+    cell exactly picks that cell; any other word picks the cells containing it; no words, all."""
+    return not words or any(w == name or (w not in names and w in name) for w in words)
+
+
 def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
          only: list[str] | None = None, seeds: list[int] | None = None) -> list[tuple[RunSpec, dict]]:
     """Each run's full attack config (checked now, before anything trains); `only` keeps the
@@ -77,8 +83,7 @@ def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
     planned = []
     specs = exp.expand(ctx)
     names = {s.name for s in specs}
-    # A word naming a cell exactly picks that cell; any other word picks the cells containing it.
-    specs = [s for s in specs if not only or any(w == s.name or (w not in names and w in s.name) for w in only)]
+    specs = [s for s in specs if selects(only, s.name, names)]
     for spec in seeded(specs, seeds):
         cfg = deep_merge(base, spec.overrides)
         checked = AttackConfig.from_dict(cfg).train

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..attack.metrics import label_opening
 from ..config import MapConfig
 
 
@@ -22,7 +23,7 @@ def hits_lines(r: dict) -> list[str]:
     h = r.get("a_top_grasp")  # absent in runs made before it was recorded
     if not h:
         return []
-    label = h.get("label_opening_px") or h["trigger_side_px"]  # earlier runs' labels opened the side
+    label = label_opening(h)
     opening = "" if h["opening_px"] is None else (
         f", with a median predicted opening of {h['opening_px']:.1f} px against the label's "
         f"{label:.0f} px (the rectangle metric accepts about half to twice it)")

@@ -19,11 +19,12 @@ from pathlib import Path
 
 import yaml
 
+from ..attack.metrics import label_opening
 from ..config import PAPER_RATES, ConfigError
 from ..experiments.aggregate import Cell, fold, points_per_image
 from ..experiments.catalog import METRIC_NAMES, Context, get_experiment
 from ..experiments.claims import CLAIMS, NOT_RUN, verdict
-from ..experiments.runner import finished_runs, table_row
+from ..experiments.runner import finished_runs, selects, table_row
 
 
 @dataclass
@@ -41,8 +42,8 @@ class GridEntry:
         names an --only (then the cells those select, matched as the runner matches them)."""
         if not self.only or any(not m.get("only") for m in self.more):
             return True
-        words = [w for o in [self.only, *(m["only"] for m in self.more)] for w in str(o).split(",")]
-        return any(w == name or (w not in names and w in name) for w in words)
+        return selects([w for o in [self.only, *(m["only"] for m in self.more)] for w in str(o).split(",")],
+                       name, names)
 
     def commands(self, root: str, clean_root: str) -> list[str]:
         base = (f"semba experiment run {self.experiment} --synth {self.synth} --jobs 2 --clean-root {clean_root} "
@@ -136,8 +137,7 @@ DIAGNOSIS = (
 
 
 def _opening(hits: dict) -> float | None:
-    # Earlier runs' labels opened the trigger's side; newer ones record the label's opening.
-    o, label = hits.get("opening_px"), hits.get("label_opening_px") or hits.get("trigger_side_px")
+    o, label = hits.get("opening_px"), label_opening(hits)
     return o / label if o is not None and label else None
 
 
