@@ -213,3 +213,16 @@ def test_config_show_names_the_resolved_post_processing(capsys):
     out = capsys.readouterr().out
     assert "post:" in out and "quality_sigma: 2.0" in out
     assert "# post-processing at 96 px (grconvnet, paper input 224 px): quality_sigma 0.857" in out
+
+
+def test_config_show_names_the_trigger_the_config_makes(capsys):
+    from semba.attack.poison import PoisonConfig
+    from semba.cli import main
+
+    assert PoisonConfig().made_shape() == "marked" and PoisonConfig(trigger_shape="square").made_shape() == "square"
+    assert main(["config", "show", "--preset", "cpu"]) == 0
+    assert ("# trigger at 96 px: marked (poison.trigger_shape null: the trigger type's own), 24 x 24 px, "
+            "labelled at -90 deg with an opening of 36 px") in capsys.readouterr().out
+    assert main(["config", "show", "--preset", "cpu", "--set", "poison.trigger_shape=rectangle"]) == 0
+    assert "# trigger at 96 px: rectangle, 12 x 24 px, labelled at -90 deg with an opening of 18 px" in \
+        capsys.readouterr().out

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from ..config import ConfigError, InputConfig
 
 
@@ -94,6 +96,18 @@ def cmd_config_show(a):
           f"quality_sigma {pp.quality_sigma:.3g}, width_sigma {pp.width_sigma:.3g}, angle_sigma {pp.angle_sigma:.3g}, "
           f"min_distance {pp.min_distance}, threshold {pp.threshold:g}"
           + ("" if t.post.scale else " (train.post.scale false: unscaled)"))
+    po = r.config.poison
+    try:
+        trig = po.make_trigger()
+    except ConfigError as e:
+        print(f"# trigger: {e}")
+    else:
+        side = po.trigger_fraction * t.input_size
+        h, w = trig.extent(side)
+        g = trig.label(0.0, 0.0, side)
+        print(f"# trigger at {t.input_size} px: {po.made_shape() or trig.type_name}"
+              + (" (poison.trigger_shape null: the trigger type's own)" if po.trigger_shape is None else "")
+              + f", {h} x {w} px, labelled at {np.degrees(g.angle):.0f} deg with an opening of {g.width:.0f} px")
     over = r.overridden()
     if over:
         print(f"# set over the preset {r.preset}: " + ", ".join(f"{k} = {v!r} ({src}; preset {p!r})"

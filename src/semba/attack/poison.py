@@ -114,6 +114,15 @@ class PoisonConfig:
                               "use view_angle with a plain square (poison.trigger_shape: square)")
         return t
 
+    def made_shape(self) -> str | None:
+        """The TRIGGER_SHAPES name of the trigger this config makes (the named shape, or the one
+        the trigger type makes when none is named); None for a shape outside them."""
+        if self.trigger_shape is not None:
+            return self.trigger_shape
+        t = self.make_trigger()
+        made = {"aspect": t.aspect, "mark": getattr(t, "mark", False)}
+        return next((n for n, g in TRIGGER_SHAPES.items() if g == made), None)
+
     def count(self, n: int) -> int:
         """round(P * N); at least one image for any positive rate (the paper's 0.04 % = one image)."""
         k = int(round(self.rate * n))

@@ -248,16 +248,12 @@ def _same_run(a: dict, b: dict, done: dict | None = None, b_stored: bool = False
 def _trigger_resolved(c: AttackConfig) -> AttackConfig:
     """The config with a shape left to the trigger type (None) replaced by the shape it makes,
     so a run that names the default shape and one that leaves it open are one run."""
-    from ..attack.poison import TRIGGER_SHAPES
-
     if c.poison.trigger_shape is not None:
         return c
     try:
-        t = c.poison.make_trigger()
+        shape = c.poison.made_shape()
     except ConfigError:
         return c
-    made = {"aspect": t.aspect, "mark": getattr(t, "mark", False)}
-    shape = next((n for n, g in TRIGGER_SHAPES.items() if g == made), None)
     return c if shape is None else replace(c, poison=replace(c.poison, trigger_shape=shape))
 
 
