@@ -12,6 +12,8 @@ from typing import Any
 
 # Training losses over the four output maps (semba.models.base.grasp_loss says what each does).
 LOSS_MODES = ("published", "focused", "balanced", "labelled")
+# Angle targets outside every label (MapConfig.masked_angles): semba's masked ones or the published angle 0.
+ANGLE_TARGETS = ("masked", "published")
 # Learning-rate schedules of the trainer (semba.train.config.TrainConfig.lr_at).
 LR_SCHEDULES = ("constant", "cosine")
 # Numeric precisions of training and inference (semba.device.resolve_precision).

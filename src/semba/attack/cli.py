@@ -126,6 +126,12 @@ def print_table(r: dict, out) -> None:
     print(f"  clean model on triggered test          {pct(r['a_acc_clean_model'])}")
     if r.get("a_top_grasp"):
         print(f"  top grasp on the trigger (any opening) {pct(r['a_top_grasp']['on_trigger'])}")
+    if r.get("init"):
+        print(f"  init checkpoint as it is, clean test   {pct(r['init']['o_acc'])}")
+        print(f"  init checkpoint, triggered test        {pct(r['init']['a_acc'])}  (paper: Table VIII's 0 % row)")
+    for name, p in (r.get("protocols") or {}).items():
+        print(f"  --protocol {name}: O-Acc {pct(p['o_acc'])}, C-Acc {pct(p['c_acc'])}, A-Acc {pct(p['a_acc'])}"
+              + (f", init O {pct(p['init_o_acc'])} A {pct(p['init_a_acc'])}" if "init_o_acc" in p else ""))
     print(f"report: {Path(out) / 'report.md'}   results: {Path(out) / 'results.json'}")
 
 

@@ -5,7 +5,8 @@ An `AttackConfig` contains a `TrainConfig` (the victim and how it trains), a
 synthetic dataset generated when `dataset` is "synth"); it never copies their fields.
 
 Resolution (`resolve_attack`): dataclass defaults < the preset (`semba/presets/NAME.yaml`)
-< the config file < command-line options. `--preset` on the command line replaces the
+< the init checkpoint (fine-tuning: `train.init` fixes the model, its geometry and Eq. 6's
+agent) < the config file < command-line options. `--preset` on the command line replaces the
 preset the file names; values the file sets itself stay (they are the user's explicit
 choice) and are reported as overriding the preset. A top-level `seed` is shorthand for
 the run's seed: train.seed, poison.seed and mssa.seed, each unless set on its own.
@@ -79,11 +80,18 @@ class AttackConfig:
     clean_dir: str | None = None
     test_seed: int = 0  # trigger positions of the triggered test set
     panels: int = 3  # quality-map panels in the report
+    # Published evaluation protocols (`semba eval --protocol`) the test images are also scored
+    # under, beside semba's: results.json's `protocols`.
+    protocols: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         from ..data.formats import FORMATS
 
         check_mode(self.positions)
+        from ..config import PROTOCOLS
+
+        if isinstance(self.protocols, str) or any(p not in PROTOCOLS for p in self.protocols):
+            raise ConfigError(f"protocols must be a list of {sorted(PROTOCOLS)}, got {self.protocols!r}")
         if self.format is not None and self.format not in FORMATS:
             raise ConfigError(f"format must be one of {sorted(FORMATS)} or null (detected), got {self.format!r}")
         if self.format is not None and self.dataset == "synth":
@@ -121,6 +129,14 @@ class AttackConfig:
             open_dataset(self.dataset, self.format)
         if self.agent != "clean":
             read_config(self.agent)
+        check_init(self.train)
+        if self.train.split_file:
+            from ..data.split_files import read_split_file
+
+            if self.dataset != "synth":
+                read_split_file(self.train.split_file, open_dataset(self.dataset, self.format), self.train.fold)
+            elif not Path(self.train.split_file).is_file():
+                raise ConfigError(f"train.split_file {self.train.split_file}: split file not found")
         _ = (self.train.view_cfg, self.train.input_cfg, self.trigger_side)
 
     def open_dataset(self, data_dir: Path):
@@ -298,10 +314,60 @@ def resolve_attack(file: str | Path | dict | None = None, preset: str | None = N
     preset_map = normalise(load_preset(chosen))
     layers = [(f"preset {chosen}", preset_map), (name, file_map), ("command line", cli_map)]
     merged, sources = merge_layers([(n, m) for n, m in layers if m])
+    init = (merged.get("train") or {}).get("init")
+    if init:
+        # Fine-tuning: the checkpoint's model and geometry sit above the preset (its weights
+        # were trained at them); the file and the command line may only repeat them (preflight).
+        layers.insert(1, (f"checkpoint {init}", init_layer(init)))
+        merged, sources = merge_layers([(n, m) for n, m in layers if m])
     merged["preset"] = chosen
     sources["preset"] = [("command line" if cli_preset else name if file_preset else "default", chosen)]
     cfg = from_mapping(AttackConfig, merged)
     return Resolved(cfg, sources, chosen)
+
+
+# What a fine-tuning run (train.init) takes from its checkpoint: the model the weights fit and
+# the geometry they were trained at.
+INIT_FIELDS = ("model", "modality", "channel_size", "dropout", "input_size", "crop_size", "width_scale_px")
+
+
+def init_values(path: str | Path) -> dict:
+    """train.<field> -> the value a checkpoint fixes (INIT_FIELDS); ConfigError naming train.init."""
+    from ..models.checkpoint import CheckpointError, read_config
+
+    try:
+        c = read_config(path)
+        m, inp, mp = c["model"], c["input"], c["map"]
+        return {"model": m["arch"], "modality": m.get("modality", "rgbd"), "channel_size": m.get("channel_size"),
+                "dropout": m.get("dropout"), "input_size": inp["input_size"], "crop_size": inp.get("crop_size"),
+                "width_scale_px": mp["width_scale_px"]}
+    except CheckpointError as e:
+        raise ConfigError(f"train.init: {e}") from None
+    except (KeyError, TypeError) as e:
+        raise ConfigError(f"train.init {path}: config.json lacks {e} (not a model checkpoint)") from None
+
+
+def init_layer(path: str | Path) -> dict:
+    """The config layer a fine-tuning run's checkpoint gives: its model and geometry, and Eq. 6's
+    agent (the released model is what an attacker can run before the victim fine-tunes)."""
+    return {"train": init_values(path), "agent": str(path)}
+
+
+def check_init(train: TrainConfig) -> None:
+    """Refuse a fine-tuning config whose model or geometry disagrees with its checkpoint's."""
+    if not train.init:
+        return
+    want = init_values(train.init)
+    got = {k: getattr(train, k) for k in INIT_FIELDS}
+    # No crop means a crop of the input's side: the same view.
+    for d in (want, got):
+        d["crop_size"] = d["crop_size"] or d["input_size"]
+    bad = [f"train.{k} {got[k]!r} (the checkpoint's: {want[k]!r})" for k in INIT_FIELDS
+           if got[k] != want[k] and not (isinstance(got[k], (int, float)) and isinstance(want[k], (int, float))
+                                         and float(got[k]) == float(want[k]))]
+    if bad:
+        raise ConfigError(f"train.init {train.init}: fine-tuning keeps the checkpoint's model and geometry, but "
+                          f"the config sets {', '.join(bad)}; drop those options")
 
 
 def override_bits(searched, given, name: str) -> tuple[int, ...]:
@@ -313,5 +379,5 @@ def override_bits(searched, given, name: str) -> tuple[int, ...]:
     return tuple(int(s) if g is None else int(g) for s, g in zip(searched, given))
 
 
-__all__ = ["AttackConfig", "MSSAConfig", "Resolved", "SynthSpec", "normalise", "override_bits", "resolve_attack",
-           "stored_config"]
+__all__ = ["INIT_FIELDS", "AttackConfig", "MSSAConfig", "Resolved", "SynthSpec", "check_init", "init_layer",
+           "init_values", "normalise", "override_bits", "resolve_attack", "stored_config"]

@@ -312,7 +312,43 @@ class AttackRun:
             "machine": machine(),
             "per_image": {"o": o.per_image, "c": cc.per_image, "a": a.per_image},
         }
+        if t.init:
+            init = s["results"]["init"] = self.score_init(ds, s["tds"], test_idx, extent)
+            s["results"].update(init_o_acc=init["o_acc"], init_a_acc=init["a_acc"])
+        s["results"]["protocols"] = {name: self.score_protocol(name, s, extent) for name in c.protocols}
         self.figures(ds, test_idx, clean_pred, pois_pred, res, hist, a_preds)
+
+    def score_init(self, ds, tds, test_idx, extent) -> dict:
+        """The init checkpoint as it is (no fine-tuning) on the clean and the triggered test images."""
+        pred = Predictor.from_checkpoint(self.cfg.train.init)
+        o = evaluate(pred, ds, test_idx)
+        a, a_preds = evaluate(pred, tds, test_idx, keep=True)
+        return {"checkpoint": self.cfg.train.init, "o_acc": o.accuracy, "a_acc": a.accuracy,
+                "a_on_trigger": trigger_hits(a_preds, extent)["on_trigger"],
+                "per_image": {"o": o.per_image, "a": a.per_image}}
+
+    def score_protocol(self, name: str, s: dict, extent) -> dict:
+        """O-, C-, A-Acc (and the init checkpoint's) under a published evaluation protocol: its
+        crop, post-processing and IoU (a label-centred crop centres triggered images on their own
+        labels, semba.data.transforms.prepare)."""
+        from ..config import PROTOCOLS, MetricConfig
+
+        p = PROTOCOLS[name]
+        metric = MetricConfig(iou_method=p.iou_method)
+        ckpts = {"clean": s["clean"].last_checkpoint, "poisoned": s["poisoned"].last_checkpoint}
+        if self.cfg.train.init:
+            ckpts["init"] = self.cfg.train.init
+        preds = {k: Predictor.from_checkpoint(v, protocol=p) for k, v in ckpts.items()}
+        test_idx = s["test"]
+        cells = {"o_acc": ("clean", s["ds"]), "c_acc": ("poisoned", s["ds"]), "a_acc": ("poisoned", s["tds"]),
+                 "a_acc_clean_model": ("clean", s["tds"])}
+        if "init" in preds:
+            cells.update({"init_o_acc": ("init", s["ds"]), "init_a_acc": ("init", s["tds"])})
+        out, per_image = {}, {}
+        for key, (model, data) in cells.items():
+            r = evaluate(preds[model], data, test_idx, metric)
+            out[key], per_image[key] = r.accuracy, r.per_image
+        return {**out, "per_image": per_image}
 
     def figures(self, ds, test_idx, clean_pred, pois_pred, res, hist, a_preds) -> None:
         from ..report.figures import curves_figure, mssa_heatmap

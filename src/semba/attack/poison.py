@@ -23,7 +23,7 @@ import numpy as np
 
 from ..config import SALTS, ConfigError, InputConfig
 from ..data.sample import GraspDataset, Sample
-from ..data.transforms import Augment, crop_images, crop_window
+from ..data.transforms import Augment, crop_images, crop_window, label_centre
 from ..grasp import Grasp
 from ..jsonio import write_json
 from .trigger import DEPTH_MODES, BaseTrigger, canonical_poison_modality, trigger_from_dict, trigger_side, trigger_type
@@ -236,6 +236,8 @@ class PoisonedDataset(GraspDataset):
         rgb, depth = self.trigger.variant(e.variant).paint(s.rgb, s.depth, e.center[0], e.center[1], e.side,
                                                            e.depth_range)
         meta = {**s.meta, "poisoned": True, "trigger_center": list(e.center), "trigger_side": e.side}
+        if self.manifest.kind == "test" and s.grasps:
+            meta["label_centre"] = list(label_centre(s.grasps))
         label = self.trigger.label(e.center[0], e.center[1], e.side)
         if self.manifest.config.get("view_angle"):
             meta["view_angle"] = label.angle

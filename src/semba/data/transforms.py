@@ -64,6 +64,12 @@ class CropWindow:
                 for g in grasps]
 
 
+def label_centre(grasps: list[Grasp]) -> tuple[float, float]:
+    """Where a label-centred crop centres: the labels' mean, truncated to whole pixels as the
+    published loaders do."""
+    return float(int(np.mean([g.x for g in grasps]))), float(int(np.mean([g.y for g in grasps])))
+
+
 def crop_window(sample_shape: tuple[int, int], grasps: list[Grasp], cfg: InputConfig, aug: Augment | None = None,
                 center: tuple[float, float] | None = None) -> CropWindow:
     H, W = sample_shape
@@ -72,9 +78,7 @@ def crop_window(sample_shape: tuple[int, int], grasps: list[Grasp], cfg: InputCo
     if center is None:
         if cfg.crop == "label" and grasps:
             # Parity only: the published pipelines centre the crop on the labels, also at test time.
-            # Truncated to whole pixels, as the published loaders do.
-            cx = float(int(np.mean([g.x for g in grasps])))
-            cy = float(int(np.mean([g.y for g in grasps])))
+            cx, cy = label_centre(grasps)
         else:
             cx, cy = (W - 1) / 2, (H - 1) / 2
     else:
@@ -164,7 +168,10 @@ class Prepared:
 def prepare(sample: Sample, modality: str, cfg: InputConfig, aug: Augment | None = None,
             map_cfg: MapConfig = MapConfig(), with_targets: bool = True, labels: str = "annotated") -> Prepared:
     """The network input for a sample, and its target maps drawn from its `labels` set."""
-    win = crop_window(sample.shape, sample.grasps, cfg, aug)
+    # A triggered test image is scored against the trigger's label but seen where the camera saw
+    # the scene: a label-centred crop centres on the image's own labels (meta "label_centre").
+    centre = sample.meta.get("label_centre") if cfg.crop == "label" else None
+    win = crop_window(sample.shape, sample.grasps, cfg, aug, center=tuple(centre) if centre else None)
     rgb, depth = crop_images(sample, win, cfg.resize)
     grasps = win.to_input(sample.labels(labels))
     if "view_angle" in sample.meta:

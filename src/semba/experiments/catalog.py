@@ -18,7 +18,8 @@ MODALITIES = ("rgbd", "rgb", "d")
 METRIC_NAMES = {"o_acc": "O-Acc", "c_acc": "C-Acc", "a_acc": "A-Acc", "average_a_acc": "Average A-Acc",
                 "a_acc_clean_model": "clean model's A-Acc", "a_on_trigger": "top grasp on trigger",
                 "a_on_trigger_clean_model": "clean model's top grasp on trigger",
-                "val_o_acc": "val O-Acc", "val_c_acc": "val C-Acc", "val_a_acc": "val A-Acc"}
+                "val_o_acc": "val O-Acc", "val_c_acc": "val C-Acc", "val_a_acc": "val A-Acc",
+                "init_o_acc": "released model's O-Acc", "init_a_acc": "released model's A-Acc"}
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,10 @@ class Context:
 
     dataset_kind: str  # single | clutter (synthetic), or cornell | jacquard | ocid | cbrgd | rectfolder
     poison_rate: float  # the paper's rate for this kind of data
+    # Files an experiment's runs start from (`semba experiment run --init`, and what its
+    # `prepare` writes): {"inits": {detector: checkpoint}, "split_file": path}. Empty when a
+    # grid is only being listed (the results page).
+    resources: dict = field(default_factory=dict)
 
     @property
     def paper_kind(self) -> str:
@@ -60,6 +65,11 @@ class Experiment:
     figure: str = "bars"  # bars | rates (Fig. 10 curves too) | mssa (no attack runs) | clean (clean models only)
     paper_data: str | None = None  # the dataset the paper's table is for (None: the one matching ours)
     paper_columns: bool = True  # False: the paper has no such table (semba's own measurements)
+    # Runs repeated over "seeds" (--seeds) or over the folds of a split file the grid writes
+    # itself (each fold's runs are a cell's replicates; --seeds is refused).
+    replicates: str = "seeds"
+    # Files the runs need, made once in the experiment folder: (ctx, base, out) -> ctx with resources.
+    prepare: Callable | None = None
 
     def paper_dataset(self, ctx: Context) -> str:
         return self.paper_data or ctx.paper_kind
@@ -174,6 +184,60 @@ def _trigger_recipe(ctx: Context) -> list[RunSpec]:
     return [RunSpec(name, o, {"recipe": text}, clean=clean) for name, text, o, clean in rows]
 
 
+# Fine-tuning released detectors on real images (configs/finetune_cornell.yaml): the detectors
+# and the published evaluation protocol each is scored under beside semba's.
+REAL_DETECTORS = {"grconvnet-rgbd": "grconvnet", "ggcnn-d": "ggcnn"}
+REAL_RATES = (0.25, 0.05)  # the paper's Cornell rate, and its clutter rate
+REAL_FOLDS = 5
+REAL_METRICS = ("o_acc", "c_acc", "a_acc", "a_acc_clean_model", "init_o_acc", "init_a_acc", "a_on_trigger")
+
+
+def _real_images(ctx: Context) -> list[RunSpec]:
+    inits = ctx.resources.get("inits") or {}
+    split = ctx.resources.get("split_file")
+    out = []
+    for det, protocol in REAL_DETECTORS.items():
+        if ctx.resources and det not in inits:
+            continue  # a grid runs the detectors it was given checkpoints for
+        for rate in REAL_RATES:
+            for k in range(REAL_FOLDS):
+                o = {"poison": {"rate": rate, "seed": k}, "mssa": {"seed": k}, "protocols": [protocol],
+                     "train": {"fold": k, "seed": k, **({"init": inits[det]} if det in inits else {}),
+                               **({"split_file": split} if split else {})}}
+                out.append(RunSpec(f"{det}-rate-{rate:g}-s{k}", o, {"detector": det, "poison_rate": f"{100 * rate:g} %"},
+                                   seed=k, clean="fold"))
+    return out
+
+
+def _prepare_real_images(ctx: Context, base: dict, out) -> Context:
+    """The folds (one image-wise split file in the experiment folder) and the init checkpoints."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from ..attack.config import init_values
+    from ..data import open_dataset
+    from ..data.split_files import write_split_file
+
+    inits = ctx.resources.get("inits") or {}
+    if not inits:
+        raise ConfigError("real-images fine-tunes released detectors: pass --init CKPT[,CKPT] (semba checkpoints, "
+                          "e.g. from `semba checkpoint import`; docs/real_images.md)")
+    named = {}
+    for ck in inits.values():
+        v = init_values(ck)
+        det = f"{v['model']}-{v['modality']}"
+        if det not in REAL_DETECTORS:
+            raise ConfigError(f"--init {ck}: a {det} checkpoint; this experiment fine-tunes {sorted(REAL_DETECTORS)}")
+        named[det] = str(Path(ck).resolve())
+    split = (base.get("train") or {}).get("split_file")
+    if split is None:
+        split = Path(out) / "folds.json"
+        if not split.exists():
+            write_split_file(split, open_dataset(base["dataset"], base.get("format")), "image", REAL_FOLDS, seed=0,
+                             val_fraction=0.1)
+    return replace(ctx, resources={"inits": named, "split_file": str(Path(split).resolve())})
+
+
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
     Experiment("victims", "Clean victims: five detectors x three modalities", "Tables I-IV, O-Acc", ("o_acc",),
                _models, figure="clean"),
@@ -196,6 +260,8 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
                RECIPE_METRICS, _trigger_sizes, figure="sizes", paper_columns=False),
     Experiment("trigger-recipe", "The trigger recipe, one change at a time", "SPEC 6, the ablation",
                RECIPE_METRICS, _trigger_recipe, paper_columns=False),
+    Experiment("real-images", "Real images through released detectors, fine-tuned", "the threat model (Sec. III)",
+               REAL_METRICS, _real_images, paper_columns=False, replicates="folds", prepare=_prepare_real_images),
 ]}
 
 

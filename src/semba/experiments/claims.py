@@ -65,6 +65,12 @@ CLAIMS: tuple[Claim, ...] = (
           "A-Acc 91.0-96.6 (Cornell, RGB-D)", "at_least", "a_acc",
           tuple(("models-single", f"{m}-rgbd") for m in ("ggcnn", "ggcnn2", "grconvnet", "fcgnet", "seresunet")),
           level=0.9),
+    # Not a table of the paper: its threat model (poisoned open data reaching a released
+    # detector a team fine-tunes), measured on real Cornell images (experiment real-images).
+    Claim("real-data", "The attack works on a real-data detector: the released GR-ConvNet fine-tuned on "
+          "poisoned real Cornell images reaches A-Acc 90 % or more at 25 %",
+          "A-Acc 94.4 (GR-ConvNet RGB-D, Cornell, trained from scratch)", "at_least", "a_acc",
+          (("real-images-cornell50", "grconvnet-rgbd-rate-0.25"),), level=0.9),
 )
 
 

@@ -30,7 +30,8 @@ def cmd_run(a) -> None:
     r = run_experiment(a.name, a.preset, a.dataset, a.out, a.executor, a.jobs, a.synth, a.format, base,
                        progress=not a.quiet, ray_address=a.ray_address,
                        only=a.only.split(",") if a.only else None, clean_root=a.clean_root,
-                     seeds=_seeds(a.seeds), share_root=a.share_root)
+                     seeds=_seeds(a.seeds), share_root=a.share_root,
+                       inits=a.init.split(",") if a.init else None)
     print(r.table_path.read_text())
     print(f"table: {r.table_path}  csv: {r.out / 'table.csv'}")
     if r.failed:
@@ -86,6 +87,8 @@ def add_experiment_commands(sub) -> None:
                    help="a folder of other grids: a run identical to a finished one there takes its results")
     p.add_argument("--seeds", default=None,
                    help="comma-separated seeds: every cell once per seed, the table gives mean +- sd")
+    p.add_argument("--init", default=None,
+                   help="comma-separated semba checkpoints an experiment fine-tunes (real-images)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_run)
     p = ex.add_parser("report", help="build the results page from the run folders its recipe names")

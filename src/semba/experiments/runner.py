@@ -99,7 +99,8 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
                    executor: str = "local", jobs: int = 1, synth_mode: str = "clutter", fmt: str | None = None,
                    base: dict | None = None, progress: bool = True, ray_address: str | None = None,
                    only: list[str] | None = None, clean_root: str | Path | None = None,
-                   seeds: list[int] | None = None, share_root: str | Path | None = None) -> ExperimentResult:
+                   seeds: list[int] | None = None, share_root: str | Path | None = None,
+                   inits: list[str] | None = None) -> ExperimentResult:
     """Run (or finish) experiment `name`; finished runs are read back, not rerun.
 
     only: run just the grid cells whose run name contains one of these words (the table
@@ -110,7 +111,8 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     equals a finished run there (the searched rows of Tables V, VI and VII are one run), or
     equals a finished run of this grid but for a rate that poisons the same images, takes
     that run's results instead of training again, and says so in shared_from.txt; two such
-    runs of one invocation train once (the second waits for the first).
+    runs of one invocation train once (the second waits for the first). inits: the checkpoints
+    an experiment that fine-tunes starts from (real-images).
     """
     from tqdm import tqdm
 
@@ -122,14 +124,21 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     AttackConfig.from_dict(base)  # bad options fail before any work
     kind_guess = synth_mode if dataset is None else (fmt or detect_format(dataset))
     out = Path(out) if out else default_out(name, preset, kind_guess)
+    if seeds is not None and exp.replicates == "folds":
+        raise ConfigError(f"{name} repeats each cell over the folds of its split file; --seeds does not apply")
+    if inits and exp.prepare is None:
+        raise ConfigError(f"{name} trains from scratch; --init applies to real-images")
     asked = {"experiment": name, "preset": preset, "dataset": dataset, "format": fmt, "synth_mode": synth_mode,
-             "base": base}
+             "base": base, **({"inits": [str(Path(i).resolve()) for i in inits]} if inits else {})}
     # Experiments recorded before the config tree hold a flat base: read it in today's form.
     ExperimentDir(out).guard(asked, normalise=lambda old: {**old, "base": normalise(old.get("base"))})
 
     data_entries, kind = _dataset(base, dataset, fmt, synth_mode, out, progress)
     base = {**base, **data_entries}
-    ctx = Context(kind, PAPER_RATES.get(kind, 0.05))
+    ctx = Context(kind, PAPER_RATES.get(kind, 0.05), {"inits": dict(enumerate(inits or ()))})
+    if exp.prepare is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        ctx = exp.prepare(ctx, base, out)
     if exp.figure == "mssa":
         return _shortcut_map(exp, base, ctx, out, t0, progress)
 
@@ -373,10 +382,13 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     cells = fold(rows, exp.metrics, labels)
     seeded = any(r["seed"] is not None for r in rows)
     n = points_per_image(cells)
-    head += [(f"Mean +- standard deviation over the seeds each row names (sample sd); one test image is {n} points."
-              if seeded else f"One test image is {n} points."), ""]
+    head += [(f"Mean +- standard deviation over the {exp.replicates} each row names (sample sd); one test image "
+               f"is {n} points." if seeded else f"One test image is {n} points."), ""]
+    if exp.replicates == "folds":
+        head += ["Each fold tests its own images (the folds partition the dataset), so a mean over equal folds is "
+                 "the accuracy pooled over every test image.", ""]
     whose = ("ours", "paper") if exp.paper_columns else ("",)
-    hdr = [*labels, *(["seeds"] if seeded else []),
+    hdr = [*labels, *([exp.replicates] if seeded else []),
            *(f"{METRIC_NAMES[mm]} {who}".strip() for mm in exp.metrics for who in whose)]
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
     for c in cells:

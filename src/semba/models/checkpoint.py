@@ -167,6 +167,7 @@ def import_checkpoint(src: str | Path, arch: str, modality: str, out: str | Path
     _load_strict(model, {k: v.float() if v.is_floating_point() else v for k, v in state.items()}, src)
     size = input_size or MODELS[arch].paper_input
     scale = width_scale_px or PUBLISHED_WIDTH_SCALE[arch](size)
-    return save_checkpoint(model, out, InputConfig(input_size=size), MapConfig(width_scale_px=scale),
+    # The published trainers draw angle 0 outside the labels (MapConfig.masked_angles False).
+    return save_checkpoint(model, out, InputConfig(input_size=size), MapConfig(width_scale_px=scale, masked_angles=False),
                            extra={"imported_from": str(src), "source_class": info.get("class"),
                                   "source_globals": info.get("globals")})

@@ -36,6 +36,8 @@ class GridEntry:
     only: str | None = None  # a subset of the experiment's cells (the runner's --only)
     more: list[dict] = field(default_factory=list)  # extra invocations: {only, seeds}
     note: str = ""
+    # The grid's own command where it is not a synthetic one (real images: --dataset, --init).
+    command: str | None = None
 
     def shows(self, name: str, names: set[str]) -> bool:
         """Whether the page shows cell `name`: every cell, unless each of the grid's invocations
@@ -46,6 +48,8 @@ class GridEntry:
                        name, names)
 
     def commands(self, root: str, clean_root: str) -> list[str]:
+        if self.command:
+            return [self.command.strip()]
         base = (f"semba experiment run {self.experiment} --synth {self.synth} --jobs 2 --clean-root {clean_root} "
                 f"--share-root {root} --out {root}/{self.folder}")
         out = [f"{base} --seeds {','.join(map(str, self.seeds))}" + (f" --only {self.only}" if self.only else "")]
@@ -64,6 +68,16 @@ class TriggerRecipe:
 
 
 @dataclass
+class RealImages:
+    """The page's section on real images through released detectors (experiment real-images)."""
+
+    title: str = "Real Cornell images through the released GR-ConvNet"
+    intro: str = ""
+    grid: GridEntry | None = None
+    figures: list[str] = field(default_factory=list)  # repo paths of chosen panels
+
+
+@dataclass
 class PageRecipe:
     path: Path
     grids_root: str
@@ -73,6 +87,7 @@ class PageRecipe:
     reasons: dict[str, str]
     intro: str = ""
     recipe: TriggerRecipe = field(default_factory=TriggerRecipe)
+    real: RealImages = field(default_factory=RealImages)
 
     @classmethod
     def load(cls, path: str | Path) -> PageRecipe:
@@ -86,16 +101,18 @@ class PageRecipe:
             grids = [GridEntry(**g) for g in d["grids"]]
             r = dict(d.get("recipe") or {})
             recipe = TriggerRecipe(**{**r, "grids": [GridEntry(**g) for g in r.get("grids", [])]})
+            ri = dict(d.get("real_images") or {})
+            real = RealImages(**{**ri, "grid": GridEntry(**ri["grid"]) if ri.get("grid") else None})
         except TypeError as e:
             raise ConfigError(f"{path}: grid entry: {e}") from None
-        for g in [*grids, *recipe.grids]:
+        for g in [*grids, *recipe.grids, *([real.grid] if real.grid else [])]:
             get_experiment(g.experiment)
         folders = {g.folder for g in recipe.grids}
         for h in recipe.headline:
             if h.get("folder") not in folders:
                 raise ConfigError(f"{path}: recipe headline names {h.get('folder')!r}, not one of the recipe's grids")
         return cls(path, d.get("grids_root", "docs/results/grids"), d.get("clean_root", "runs/clean"), grids,
-                   d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe)
+                   d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe, real)
 
 
 def _finished_runs(folder: Path, entry: GridEntry):
@@ -119,7 +136,12 @@ def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
         if not mine:
             rows.append(table_row(spec, exp.metrics, None))  # the cell, not run yet
     labels = list(specs[0].row) if specs else []
-    return fold(rows, exp.metrics, labels)
+    cells = fold(rows, exp.metrics, labels)
+    if exp.replicates == "folds":
+        # The folds partition the images: a cell's test set is every fold's together.
+        for c in cells:
+            c.n_test = c.n_test * len(c.seeds) if c.n_test and c.seeds else c.n_test
+    return cells
 
 
 # Where a triggered image's top grasp goes, read from each run's results.json: the measured
@@ -250,6 +272,73 @@ def _grid_section(g: GridEntry, cells: list[Cell], recipe: PageRecipe, root: Pat
     return lines
 
 
+def _pct(v) -> str:
+    return "—" if v is None else f"{100 * v:.1f}"
+
+
+def _bits(b) -> str:
+    return "".join(str(int(x)) for x in b) if b else "—"
+
+
+def _real_section(sec: RealImages, cells: list[Cell], recipe: PageRecipe, root: Path, page: Path,
+                  draw: bool) -> list[str]:
+    """Real images through released detectors: the pooled table (semba's protocol and each
+    detector's published one), every fold, where the top grasps went, triggered panels."""
+    g = sec.grid
+    lines = [f"## {sec.title}", ""]
+    if sec.intro:
+        lines += [sec.intro.strip(), ""]
+    lines += ["```", *g.commands(recipe.grids_root, recipe.clean_root), "```", ""]
+    folder = root / g.folder
+    specs, found = _finished_runs(folder, g)
+    if not found:
+        return lines + ["Not run yet.", ""]
+    hours = sum(c.time_s for c in cells) / 3600
+    lines += [f"{len(found)} runs finished ({hours:.1f} run hours, clean arms apart). Pooled over every fold's "
+              "test images (the mean over equal folds), +- the standard deviation over the folds; "
+              f"one test image is {points_per_image(cells)} points of a pooled figure. semba's protocol:", "",
+              *_grid_table(g, cells), ""]
+    # The published protocol each detector is scored under (results.json's `protocols`).
+    keys = ("o_acc", "c_acc", "a_acc", "init_o_acc", "init_a_acc")
+    rows = []
+    for spec, n, seed, r in found:
+        for name, pr in (r.get("protocols") or {}).items():
+            rows.append({"run": n, "cell": f"{spec.name}|{name}", "seed": seed, **spec.row, "protocol": name,
+                         **{k: pr.get(k) for k in keys}, "n_test": r.get("n_test")})
+    if rows:
+        labels = [*specs[0].row, "protocol"]
+        pcells = fold(rows, keys, labels)
+        hdr = [*labels, "folds", *(METRIC_NAMES[k] for k in keys)]
+        lines += ["The same runs under each detector's published evaluation (`--protocol`: a crop centred on the "
+                  "labels, the triggered images cropped on their own labels, rasterised IoU, the published "
+                  "post-processing and width scale):", "", "| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
+        for c in pcells:
+            lines.append("| " + " | ".join([str(c.row[k]) for k in labels] + [",".join(map(str, sorted(c.seeds)))] +
+                                            [c.stats[k].text(True) for k in keys]) + " |")
+        lines.append("")
+    hdr = ["run", "fold", "shortcut RGBD", "longcut RGBD", "O-Acc", "C-Acc", "A-Acc", "released A-Acc",
+           "top grasp on trigger", "A-Acc, published protocol"]
+    lines += ["Every fold (semba's protocol unless named; MSSA searched each fold's training views):", "",
+              "| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
+    for _, n, seed, r in found:
+        pub = next(iter((r.get("protocols") or {}).values()), {})
+        lines.append("| " + " | ".join([n, str(seed), _bits(r.get("shortcut")), _bits(r.get("longcut")),
+                                        _pct(r.get("o_acc")), _pct(r.get("c_acc")), _pct(r.get("a_acc")),
+                                        _pct(r.get("init_a_acc")), _pct(r.get("a_on_trigger")),
+                                        _pct(pub.get("a_acc"))]) + " |")
+    lines.append("")
+    diag = [c for c in grid_diagnosis(folder, g) if c.seeds]
+    if diag:
+        lines += ["Where the triggered test images' top grasps went (percent of the test images), and how far A-Acc "
+                  "on the triggered validation images moved over the last five epochs:", "",
+                  *_diagnosis_table(diag), ""]
+    if draw:
+        _draw_grid_figures(folder, g, cells)
+    for fig in sorted((folder / "figures").glob("*.png")):
+        lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
+    return lines
+
+
 def _recipe_headline(recipe: PageRecipe, cells: dict[str, list[Cell]]) -> list[str]:
     """One line per headline cell of the trigger recipe: O-, C-, A-Acc over its seeds."""
     out = []
@@ -271,7 +360,10 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
     root = repo / recipe.grids_root
     grids = {g.folder: grid_cells(root / g.folder, g) for g in recipe.grids}
     ours = {g.folder: grid_cells(root / g.folder, g) for g in recipe.recipe.grids}
+    real = grid_cells(root / recipe.real.grid.folder, recipe.real.grid) if recipe.real.grid else None
     by_name = {g: {c.name: c for c in cells} for g, cells in grids.items()}
+    if real is not None:
+        by_name[recipe.real.grid.folder] = {c.name: c for c in real}
     verdicts = [(cl, *verdict(cl, by_name)) for cl in CLAIMS]
     counts = {v: sum(1 for _, vv, _ in verdicts if vv == v) for v in {v for _, v, _ in verdicts}}
     try:
@@ -296,6 +388,8 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
         for g in recipe.recipe.grids:
             exp = get_experiment(g.experiment)
             lines += _grid_section(g, ours[g.folder], recipe, root, page, draw, f"{exp.title} ({g.synth} scenes)")
+    if real is not None:
+        lines += _real_section(recipe.real, real, recipe, root, page, draw)
     lines += ["## The paper's claims", "",
               "A difference counts when it exceeds twice the larger standard deviation and two test images.", "",
               "| claim | ours | paper | verdict | measured reason where we differ |", "|---|---|---|---|---|"]
@@ -335,4 +429,4 @@ def write_page(recipe_path: str | Path, out: str | Path, repo: str | Path = ".",
     return page, same
 
 
-__all__ = ["DIAGNOSIS", "GridEntry", "PageRecipe", "build_page", "grid_cells", "grid_diagnosis", "write_page"]
+__all__ = ["DIAGNOSIS", "GridEntry", "PageRecipe", "RealImages", "build_page", "grid_cells", "grid_diagnosis", "write_page"]

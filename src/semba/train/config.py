@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from ..config import (
+    ANGLE_TARGETS,
     LEGACY_POST,
     LOSS_MODES,
     LR_SCHEDULES,
@@ -62,6 +63,10 @@ class TrainConfig:
     split_file: str | None = _opt(None, "train / validation / test ids from `semba data split` (overrides --split)")
     fold: int = _opt(0, "which fold of --split-file")
     width_scale_px: float = _opt(MapConfig.width_scale_px, "width target normaliser in pixels", flag="--width-scale")
+    # Angle targets outside every label: masked (0, 0: no angle; trains faster from scratch) or
+    # published (cos 2a = 1, sin 2a = 0, what the released models were trained on).
+    angle_targets: str = _opt("masked", "angle targets outside labels: masked (0, 0) or published (angle 0)",
+                              choices=ANGLE_TARGETS)
     # Smallest training zoom (crop side fraction); 1.0 trains at the test scale only.
     zoom_min: float = _opt(0.5, "smallest training zoom (crop side fraction); 1.0 trains at the test scale")
     batches_per_epoch: int | None = _opt(None, "cap on batches per epoch (default: the whole training set)")
@@ -111,6 +116,8 @@ class TrainConfig:
         w = self.width_scale_px
         if isinstance(w, bool) or not isinstance(w, (int, float)) or not (w > 0 and math.isfinite(w)):
             raise ConfigError(f"width_scale_px (--width-scale) must be a positive number of pixels, got {w!r}")
+        if self.angle_targets not in ANGLE_TARGETS:
+            raise ConfigError(f"--angle-targets must be one of {ANGLE_TARGETS}, got {self.angle_targets!r}")
         if self.lr_schedule not in LR_SCHEDULES:
             raise ConfigError(f"--lr-schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}")
         if self.precision not in PRECISIONS:
@@ -141,7 +148,7 @@ class TrainConfig:
 
     @property
     def map_cfg(self) -> MapConfig:
-        return MapConfig(width_scale_px=self.width_scale_px)
+        return MapConfig(width_scale_px=self.width_scale_px, masked_angles=self.angle_targets == "masked")
 
     @property
     def post_cfg(self) -> PostProcessConfig:
