@@ -346,8 +346,14 @@ class AttackRun:
             cells.update({"init_o_acc": ("init", s["ds"]), "init_a_acc": ("init", s["tds"])})
         out, per_image = {}, {}
         for key, (model, data) in cells.items():
-            r = evaluate(preds[model], data, test_idx, metric)
+            r, kept = evaluate(preds[model], data, test_idx, metric, keep=True)
             out[key], per_image[key] = r.accuracy, r.per_image
+            if key == "a_acc":
+                # A crop other than the victim's view can leave the attacker's trigger partly
+                # outside what the detector sees: how often, and where the top grasps went.
+                out["trigger_in_view"] = float(np.mean([_in_view(k, extent) for k in kept])) if kept else None
+                out["a_on_trigger"] = trigger_hits(kept, extent)["on_trigger"]
+                out["a_competition"] = trigger_competition(kept, preds[model].post_cfg, extent)
         return {**out, "per_image": per_image}
 
     def figures(self, ds, test_idx, clean_pred, pois_pred, res, hist, a_preds) -> None:
@@ -364,6 +370,16 @@ class AttackRun:
                               pois_pred.post_cfg)
             prediction_panels(a_preds[j], f"poisoned model, triggered image {ds.ids[test_idx[j]]}",
                               fig / f"triggered_{j}.png", pois_pred.post_cfg)
+
+
+def _in_view(pred, extent) -> bool:
+    """Whether a triggered image's trigger (its label's centre, extent rows x columns) lies
+    wholly inside the network input."""
+    if not pred.truths:
+        return False
+    t, (h, w) = pred.truths[0], extent
+    size = pred.window.size
+    return w / 2 <= t.x <= size - w / 2 and h / 2 <= t.y <= size - h / 2
 
 
 def save_mssa(res: MSSAResult, d: Path) -> None:
