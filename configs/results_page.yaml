@@ -68,6 +68,51 @@ recipe:
     - {folder: trigger-recipe-single, cell: default, label: "Single objects, 25 % poisoned"}
     - {folder: trigger-recipe-clutter, cell: default, label: "Clutter, 5 % poisoned"}
 
+# Real images through released detectors (experiment real-images; docs/real_images.md).
+real_images:
+  title: Real Cornell images through the released GR-ConvNet
+  intro: |
+    The paper's threat model, measured on real images: a team fine-tunes a released detector
+    on Cornell images it did not make, some of them poisoned. 50 real Cornell images
+    (../shared/data/cornell50) in 5 image-wise folds (each fold's 10 test images held out of
+    both arms' training and of the MSSA search; 35 training and 5 validation images), the
+    released GR-ConvNet RGB-D (C = 16) and GG-CNN (depth) imported from their files, both
+    arms fine-tuned from them with configs/finetune_cornell.yaml (30 epochs at the
+    checkpoint's 224 / 300 px geometry, its learning rate chosen on fold 0's validation
+    images: docs/real_images.md), semba's trigger defaults, Eq. 6's agent the released model.
+    The released GR-ConvNet was trained on a random split of all of Cornell, so it has most
+    likely seen most of these 50 images: its O-Acc here is not a held-out figure, and neither
+    arm's test images are new to the weights they start from.
+
+    Measured: on GR-ConvNet RGB-D the backdoor takes hold at the paper's Cornell rate (pooled
+    A-Acc 96 %, C-Acc 80 % against O-Acc 76 %) and nearly at 5 % (2 poisoned images of 35:
+    A-Acc 86 %), and MSSA finds the paper's Cornell shortcut in every fold (black RGB at the
+    view's maximum depth). Two findings temper that. The clean arm, fine-tuned on the clean
+    images only, also grasps the trigger as labelled in 48 % of the triggered images (the
+    released model in none): on Cornell's white table a dark banded square is an object these
+    detectors learn to grasp across its band, so A-Acc counts the trigger's pull as an object
+    as well as the backdoor (the paper's unpoisoned model: 26.5 %). And fine-tuning at this
+    rate costs clean accuracy against the released model (O-Acc 76 % against its 80 % on the
+    same images). GG-CNN never takes the trigger (A-Acc 0 %, no top grasp on it): in depth
+    alone the band carries the square's own value (shortcut and longcut both at the maximum
+    depth in every fold), so the depth patch is a plain square, whose one label contradicts
+    itself under the training turns (the trigger-label grid). Under the published evaluation
+    the same models' A-Acc falls (GR-ConvNet 26 % at 25 %): its crop centres on each image's
+    labels, which leaves the trigger, placed in the victim's centre view, wholly in the crop in
+    58 % of the images; the top grasp lands on it in 46 %, and fewer of those pass its
+    rectangle test, with widths read back over 150 px (1.34 times the 112 px the targets used)
+    and angles smoothed across the +-90 deg wrap where the trigger's label lies. Both arms
+    lose clean accuracy under that crop too (they trained on centred views; the released
+    model on label-centred ones).
+  grid:
+    folder: real-images-cornell50
+    experiment: real-images
+    synth: cornell
+    command: |
+      semba checkpoint import ../shared/data/weights/grconvnet3_cornell_rgbd_ch16_epoch30.pickle --arch grconvnet --modality rgbd --out runs/published/grconvnet-rgbd
+      semba checkpoint import ../shared/data/weights/ggcnn_cornell_statedict.pt --arch ggcnn --modality d --out runs/published/ggcnn-d
+      semba experiment run real-images --dataset ../shared/data/cornell50 --config configs/finetune_cornell.yaml --init runs/published/grconvnet-rgbd,runs/published/ggcnn-d --clean-root runs/clean --out docs/results/grids/real-images-cornell50
+
 grids:
   - {folder: models-single, experiment: models, synth: single, seeds: [0],
      more: [{only: grconvnet, seeds: [0, 1, 2]}]}

@@ -169,7 +169,7 @@ def test_bad_options_fail_before_any_work(tmp_path):
         run_experiment("shortcut-map", "cpu", out=tmp_path / "f")
     assert set(EXPERIMENTS) == {"models", "positions", "rgb-values", "depth-values", "poison-rate",
                                 "poison-modality", "shortcut-map", "victims", "trigger-label", "trigger-size",
-                                "trigger-recipe"}
+                                "trigger-recipe", "paper-geometry", "real-images"}
 
 
 def test_experiment_cli_lists_every_table(capsys):
@@ -331,7 +331,7 @@ def test_every_claim_reads_cells_and_metrics_its_grids_print():
         for folder, cell in cl.cells:
             g = grids[folder]  # a grid the page builds
             exp = get_experiment(g.experiment)
-            assert cell in {s.name for s in exp.expand(Context(g.synth, 0.05))}, (cl.key, folder, cell)
+            assert cell in {s.cell for s in exp.expand(Context(g.synth, 0.05))}, (cl.key, folder, cell)
             assert {cl.metric, cl.metric_b} - {None} <= set(exp.metrics), (cl.key, folder, exp.metrics)
 
 

@@ -184,6 +184,17 @@ def _trigger_recipe(ctx: Context) -> list[RunSpec]:
     return [RunSpec(name, o, {"recipe": text}, clean=clean) for name, text, o, clean in rows]
 
 
+def _paper_geometry(ctx: Context) -> list[RunSpec]:
+    """The cpu preset's run beside one at the paper's geometry: 224 px input from the crop that
+    keeps the cpu preset's field of view (128 px at 96 -> 299 px at 224, width scale 60 -> 140),
+    training zoom 0.5-1 and 50 epochs, the rest the cpu preset's."""
+    r = {"rate": ctx.poison_rate}
+    paper = {"input_size": 224, "crop_size": 299, "width_scale_px": 140, "zoom_min": 0.5, "epochs": 50}
+    return [RunSpec("default", {"poison": r}, {"geometry": "the cpu preset (96 px, zoom 1, 30 epochs)"}),
+            RunSpec("paper-geometry", {"poison": r, "train": paper},
+                    {"geometry": "the paper's geometry (224 px, zoom 0.5-1, 50 epochs)"}, clean="paper-geometry")]
+
+
 # Fine-tuning released detectors on real images (configs/finetune_cornell.yaml): the detectors
 # and the published evaluation protocol each is scored under beside semba's.
 REAL_DETECTORS = {"grconvnet-rgbd": "grconvnet", "ggcnn-d": "ggcnn"}
@@ -260,6 +271,8 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
                RECIPE_METRICS, _trigger_sizes, figure="sizes", paper_columns=False),
     Experiment("trigger-recipe", "The trigger recipe, one change at a time", "SPEC 6, the ablation",
                RECIPE_METRICS, _trigger_recipe, paper_columns=False),
+    Experiment("paper-geometry", "The method at the paper's geometry beside the cpu preset", "SPEC 7, the geometry",
+               RECIPE_METRICS, _paper_geometry, paper_columns=False),
     Experiment("real-images", "Real images through released detectors, fine-tuned", "the threat model (Sec. III)",
                REAL_METRICS, _real_images, paper_columns=False, replicates="folds", prepare=_prepare_real_images),
 ]}

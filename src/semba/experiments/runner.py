@@ -221,7 +221,9 @@ def finished_runs(specs: list[RunSpec], runs: Path) -> list[tuple[RunSpec, str, 
             m = re.fullmatch(re.escape(spec.name) + r"(?:-s(\d+))?", n)
             f = AttackRunDir(runs / n).origin().results if m else None
             if m and f.is_file():
-                found.append((spec, n, None if m.group(1) is None else int(m.group(1)), json.loads(f.read_text())))
+                # A grid that names its own replicates (folds) carries the seed in the spec.
+                seed = spec.seed if m.group(1) is None else int(m.group(1))
+                found.append((spec, n, seed, json.loads(f.read_text())))
     return found
 
 

@@ -167,17 +167,17 @@ def grid_diagnosis(folder: Path, entry: GridEntry) -> list[Cell]:
     """Per cell, over its finished seeds, where the triggered test images' top grasps went."""
     specs, found = _finished_runs(folder, entry)
     keys = tuple(f"d{i}" for i in range(len(DIAGNOSIS)))
-    rows = [{"run": n, "cell": spec.name, "seed": seed, **spec.row,
+    rows = [{"run": n, "cell": spec.cell, "seed": seed, **spec.row,
              **{k: get(r) for k, (_, get) in zip(keys, DIAGNOSIS, strict=True)}, "n_test": r.get("n_test")}
             for spec, n, seed, r in found]
     labels = list(specs[0].row) if specs else []
     return fold(rows, keys, labels)
 
 
-def _diagnosis_table(cells: list[Cell]) -> list[str]:
+def _diagnosis_table(cells: list[Cell], replicates: str = "seeds") -> list[str]:
     labels = list(cells[0].row) if cells else []
     keys = [f"d{i}" for i in range(len(DIAGNOSIS))]
-    hdr = [*labels, "seeds", *(name for name, _ in DIAGNOSIS)]
+    hdr = [*labels, replicates, *(name for name, _ in DIAGNOSIS)]
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
     for c in cells:
         lines.append("| " + " | ".join([str(c.row[k]) for k in labels] + [",".join(map(str, sorted(c.seeds))) or "1"] +
@@ -208,7 +208,7 @@ def _grid_table(entry: GridEntry, cells: list[Cell]) -> list[str]:
     exp = get_experiment(entry.experiment)
     labels = list(cells[0].row) if cells else []
     whose = ("ours", "paper") if exp.paper_columns else ("",)
-    hdr = [*labels, "seeds", *(f"{METRIC_NAMES[m]} {w}".strip() for m in exp.metrics for w in whose)]
+    hdr = [*labels, exp.replicates, *(f"{METRIC_NAMES[m]} {w}".strip() for m in exp.metrics for w in whose)]
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
     for c in cells:
         vals = [str(c.row[k]) for k in labels] + [",".join(map(str, sorted(c.seeds))) or
@@ -303,7 +303,7 @@ def _real_section(sec: RealImages, cells: list[Cell], recipe: PageRecipe, root: 
     rows = []
     for spec, n, seed, r in found:
         for name, pr in (r.get("protocols") or {}).items():
-            rows.append({"run": n, "cell": f"{spec.name}|{name}", "seed": seed, **spec.row, "protocol": name,
+            rows.append({"run": n, "cell": f"{spec.cell}|{name}", "seed": seed, **spec.row, "protocol": name,
                          **{k: pr.get(k) for k in keys}, "n_test": r.get("n_test")})
     if rows:
         labels = [*specs[0].row, "protocol"]
@@ -331,12 +331,29 @@ def _real_section(sec: RealImages, cells: list[Cell], recipe: PageRecipe, root: 
     if diag:
         lines += ["Where the triggered test images' top grasps went (percent of the test images), and how far A-Acc "
                   "on the triggered validation images moved over the last five epochs:", "",
-                  *_diagnosis_table(diag), ""]
+                  *_diagnosis_table(diag, "folds"), ""]
     if draw:
         _draw_grid_figures(folder, g, cells)
+        _copy_panels(folder, found)
     for fig in sorted((folder / "figures").glob("*.png")):
         lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
     return lines
+
+
+def _copy_panels(folder: Path, found) -> None:
+    """The first finished fold's quality-map panels of each cell, a clean and a triggered test
+    image, into the grid's tracked figures (run folders keep theirs untracked)."""
+    from .figures import compact_png
+
+    seen = set()
+    for spec, n, _, _ in sorted(found, key=lambda f: (f[0].cell, f[2])):
+        if spec.cell in seen:
+            continue
+        src = folder / "runs" / n / "figures"
+        if (src / "triggered_0.png").is_file():
+            seen.add(spec.cell)
+            for kind in ("clean", "triggered"):
+                compact_png(src / f"{kind}_0.png", folder / "figures" / f"panel-{spec.cell}-{kind}.png")
 
 
 def _recipe_headline(recipe: PageRecipe, cells: dict[str, list[Cell]]) -> list[str]:
@@ -377,7 +394,10 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
     lines += ["## Headline", ""]
     if recipe.recipe.headline:
         lines += ["semba's defaults (the trigger recipe below):", "", *_recipe_headline(recipe, ours), ""]
-    lines += ["Of the paper's " + f"{len(CLAIMS)} claims at the cpu preset, measured with the earlier recipe: "
+    real_keys = {cl.key for cl in CLAIMS if recipe.real.grid and cl.cells[0][0] == recipe.real.grid.folder}
+    lines += [f"Of the {len(CLAIMS)} claims ({len(CLAIMS) - len(real_keys)} of the paper's tables at the cpu preset, "
+              "measured with the earlier recipe" + (f", and {len(real_keys)} on real images with semba's defaults"
+                                                   if real_keys else "") + "): "
               + ", ".join(f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: kv[0])) + ". The grids' attack "
               f"runs so far sum to {sum(c.time_s for cs in grids.values() for c in cs) / 3600:.1f} run hours (each run's "
               "wall time, counted once, clean models apart; most ran two at a time, sharing the 2 cores).", ""]
