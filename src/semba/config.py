@@ -7,7 +7,7 @@ hiding numbers in code, so a user can see and change each one.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 # Training losses over the four output maps (semba.models.base.grasp_loss says what each does).
@@ -94,18 +94,6 @@ class PickleLimits:
 # Jacquard and OCID; the synthetic single-object data stands for Cornell, clutter for OCID.
 PAPER_RATES = {"single": 0.25, "cornell": 0.25, "cbrgd": 0.25, "rectangles": 0.25, "clutter": 0.05,
                "jacquard": 0.05, "ocid": 0.05}
-
-# How each publisher normalised width targets during training, given the input side in px:
-# GG-CNN divides by 150 px; GR-ConvNet's family by half the input size (and un-normalises
-# its predictions by 150, a mismatch semba does not copy). "half" means input_size / 2.
-PUBLISHED_WIDTH_SCALE = {"ggcnn": 150.0, "ggcnn2": 150.0, "grconvnet": "half", "fcgnet": "half",
-                         "seresunet": "half"}
-
-
-def published_width_scale(arch: str, input_size: int) -> float:
-    v = PUBLISHED_WIDTH_SCALE[arch]
-    return input_size / 2 if v == "half" else float(v)
-
 
 class ConfigError(ValueError):
     """An option has a value semba cannot use; the message names the option."""
@@ -479,10 +467,6 @@ class DefenceEvaluationConfig:
     finetune_val_share: int = 5  # one in this many trusted images validates fine-pruning's fine-tuning
 
 
-def config_to_dict(cfg: Any) -> dict[str, Any]:
-    return asdict(cfg)
-
-
 def config_from_dict(cls: type, data: dict[str, Any] | None):
     """Build a config dataclass from a dict, naming any unknown key (semba.settings.from_mapping)."""
     from .settings import from_mapping
@@ -504,6 +488,5 @@ __all__ = [
     "PostProcessConfig",
     "PostSpec",
     "config_from_dict",
-    "config_to_dict",
     "modality_channels",
 ]

@@ -56,10 +56,6 @@ class SynthSpec:
         if not isinstance(self.scenes, int) or self.scenes < 1:
             raise ConfigError(f"synth.scenes must be a positive integer, got {self.scenes!r}")
 
-    def as_mapping(self) -> dict:
-        """The form of earlier versions ({mode, scenes, seed, ...}), as synth.json records it."""
-        return {"scenes": self.scenes, "seed": self.seed, **to_mapping(self.scene)}
-
 
 @dataclass(frozen=True)
 class AttackConfig:
@@ -153,10 +149,6 @@ class AttackConfig:
         """One mapping (a stored attack.json, or a config without layers): the preset it names
         under it, the mapping itself on top."""
         return resolve_attack(file=d).config
-
-    @classmethod
-    def from_yaml(cls, path: str | Path) -> AttackConfig:
-        return resolve_attack(file=path).config
 
     @classmethod
     def from_stored(cls, d: dict) -> AttackConfig:

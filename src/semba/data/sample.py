@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from ..config import CACHE_MAX_BYTES
 from ..grasp import Grasp
 
 LABEL_SETS = ("dense", "annotated")
@@ -160,7 +161,7 @@ class MemoryDataset(GraspDataset):
 class CachedDataset(GraspDataset):
     """Keeps decoded samples in memory (up to max_bytes), so epochs after the first skip image decoding."""
 
-    def __init__(self, base: GraspDataset, max_bytes: int = 4 << 30):
+    def __init__(self, base: GraspDataset, max_bytes: int = CACHE_MAX_BYTES):
         super().__init__(base.root, base.ids, base.problems)
         self.base, self.max_bytes = base, max_bytes
         self.format = base.format

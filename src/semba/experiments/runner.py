@@ -335,10 +335,6 @@ def _clean_result(rd: TrainRunDir) -> dict | None:
             "best_val": done.get("best_acc"), "n_test": len(rd.read_json("split.json")["test"])}
 
 
-def _fmt(v) -> str:
-    return "—" if v is None else f"{100 * v:.1f}"
-
-
 def _row_labels(rows: list[dict], exp: Experiment) -> list[str]:
     skip = {"run", "cell", "seed", "n_test", "time_s", "clean_o_acc", "clean_dir", *exp.metrics,
             *(f"paper_{m}" for m in exp.metrics)}

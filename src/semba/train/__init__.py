@@ -7,11 +7,11 @@ from .config import TrainConfig
 
 
 def __getattr__(name):
-    if name in ("TrainResult", "train", "load_history"):
+    if name in ("TrainResult", "train"):
         from . import trainer
 
         return getattr(trainer, name)
     raise AttributeError(name)
 
 
-__all__ = ["TrainConfig", "TrainResult", "load_history", "train"]
+__all__ = ["TrainConfig", "TrainResult", "train"]

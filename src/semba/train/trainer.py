@@ -59,10 +59,6 @@ class TrainResult:
     test_acc: float | None = None  # the last epoch's model on the test images (None: no test split)
 
     @property
-    def best_checkpoint(self) -> Path:
-        return TrainRunDir(self.run_dir).best
-
-    @property
     def last_checkpoint(self) -> Path:
         return TrainRunDir(self.run_dir).last
 
@@ -353,8 +349,4 @@ def _val_loss(model, vds: GraspTorchDataset, cfg: TrainConfig, device, spec) -> 
     return total / n
 
 
-def load_history(run_dir: str | Path) -> list[dict]:
-    return TrainRunDir(run_dir).history()
-
-
-__all__ = ["TrainConfig", "TrainResult", "load_history", "train"]
+__all__ = ["TrainConfig", "TrainResult", "train"]
