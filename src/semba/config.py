@@ -10,6 +10,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from .settings import ConfigError, from_mapping
+
 # Training losses over the four output maps (semba.models.base.grasp_loss says what each does).
 LOSS_MODES = ("published", "focused", "balanced", "labelled")
 # Angle targets outside every label (MapConfig.masked_angles): semba's masked ones or the published angle 0.
@@ -94,10 +96,6 @@ class PickleLimits:
 # Jacquard and OCID; the synthetic single-object data stands for Cornell, clutter for OCID.
 PAPER_RATES = {"single": 0.25, "cornell": 0.25, "cbrgd": 0.25, "rectangles": 0.25, "clutter": 0.05,
                "jacquard": 0.05, "ocid": 0.05}
-
-class ConfigError(ValueError):
-    """An option has a value semba cannot use; the message names the option."""
-
 
 def _check_positive(obj: Any, *names: str) -> None:
     for n in names:
@@ -469,8 +467,6 @@ class DefenceEvaluationConfig:
 
 def config_from_dict(cls: type, data: dict[str, Any] | None):
     """Build a config dataclass from a dict, naming any unknown key (semba.settings.from_mapping)."""
-    from .settings import from_mapping
-
     return from_mapping(cls, data, cls.__name__)
 
 

@@ -28,7 +28,11 @@ from typing import Any
 
 import yaml
 
-from .config import ConfigError
+
+class ConfigError(ValueError):
+    """An option has a value semba cannot use; the message names the option. (Here, below
+    semba.config, so that the config machinery and the conventions import one way.)"""
+
 
 PRESET_PACKAGE = "semba"
 PRESET_FOLDER = "presets"
