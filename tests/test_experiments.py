@@ -479,3 +479,18 @@ def test_a_run_resumed_across_sessions_counts_all_its_training():
     assert table_row(spec, ("a_acc",), {"a_acc": 0.2, "time_s": 950.0, "train_time_s": 800.0})["time_s"] == 950.0
     assert table_row(spec, ("a_acc",), {"a_acc": 0.2, "time_s": 950.0})["time_s"] == 950.0  # older results
     assert table_row(spec, ("a_acc",), None)["time_s"] is None
+
+
+def test_the_paper_geometry_cell_keeps_the_cpu_view_at_224_px():
+    from semba.attack.config import AttackConfig
+    from semba.experiments.catalog import Context
+
+    specs = {s.name: s for s in get_experiment("paper-geometry").expand(Context("single", 0.25))}
+    assert set(specs) == {"default", "paper-geometry"} and specs["paper-geometry"].clean == "paper-geometry"
+    cpu = AttackConfig.from_dict({"preset": "cpu", **specs["default"].overrides}).train
+    paper = AttackConfig.from_dict({"preset": "cpu", **specs["paper-geometry"].overrides}).train
+    # The same field of view and width scale per view pixel, at the paper's input, zoom and epochs.
+    assert abs(paper.crop_size / paper.input_size - cpu.crop_size / cpu.input_size) < 0.01
+    assert abs(paper.width_scale_px / paper.crop_size - cpu.width_scale_px / cpu.crop_size) < 0.01
+    assert (paper.input_size, paper.zoom_min, paper.epochs, paper.channel_size) == (224, 0.5, 50, 16)
+    assert (cpu.input_size, cpu.zoom_min) == (96, 1.0)
