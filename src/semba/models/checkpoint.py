@@ -134,15 +134,6 @@ def map_published_keys(state: dict) -> dict:
     return out
 
 
-# How each publisher normalised width targets during training, given the input size.
-# GG-CNN divides by 150 px; GR-ConvNet's family by half the input size (and un-normalises
-# its predictions by 150, a mismatch semba does not copy).
-PUBLISHED_WIDTH_SCALE = {
-    "ggcnn": lambda size: 150.0, "ggcnn2": lambda size: 150.0,
-    "grconvnet": lambda size: size / 2, "fcgnet": lambda size: size / 2, "seresunet": lambda size: size / 2,
-}
-
-
 def import_checkpoint(src: str | Path, arch: str, modality: str, out: str | Path,
                       channel_size: int | None = None, input_size: int | None = None,
                       width_scale_px: float | None = None) -> Path:
@@ -166,7 +157,7 @@ def import_checkpoint(src: str | Path, arch: str, modality: str, out: str | Path
     model = build_model(spec)
     _load_strict(model, {k: v.float() if v.is_floating_point() else v for k, v in state.items()}, src)
     size = input_size or MODELS[arch].paper_input
-    scale = width_scale_px or PUBLISHED_WIDTH_SCALE[arch](size)
+    scale = width_scale_px or MODELS[arch].published_width_scale(size)
     # The published trainers draw angle 0 outside the labels (MapConfig.masked_angles False).
     return save_checkpoint(model, out, InputConfig(input_size=size), MapConfig(width_scale_px=scale, masked_angles=False),
                            extra={"imported_from": str(src), "source_class": info.get("class"),

@@ -39,17 +39,29 @@ class ModelSpec:
         return asdict(self)
 
 
+def _over_150_px(size: int) -> float:
+    return 150.0
+
+
+def _over_half_the_input(size: int) -> float:
+    return size / 2
+
+
 @dataclass(frozen=True)
 class _Entry:
     cls: Callable[..., nn.Module]
     channel_size: int | None  # published width (None: fixed filters)
     dropout: float | None
     paper_input: int  # the input size the paper used
+    # How the publisher normalised width targets, given the input side in px (what an imported
+    # checkpoint's width scale is): GG-CNN divides by 150 px, GR-ConvNet's family by half the
+    # input (and un-normalises its predictions by 150, a mismatch semba does not copy).
+    published_width_scale: Callable[[int], float] = _over_half_the_input
 
 
 MODELS: dict[str, _Entry] = {
-    "ggcnn": _Entry(GGCNN, None, None, 300),
-    "ggcnn2": _Entry(GGCNN2, None, None, 300),
+    "ggcnn": _Entry(GGCNN, None, None, 300, _over_150_px),
+    "ggcnn2": _Entry(GGCNN2, None, None, 300, _over_150_px),
     "grconvnet": _Entry(GRConvNet, 32, 0.1, 224),
     "fcgnet": _Entry(FCGNet, 32, 0.0, 224),
     "seresunet": _Entry(SEResUNet, 32, 0.0, 224),
