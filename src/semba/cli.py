@@ -8,7 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from .config import PROTOCOLS, ConfigError
+from .config import MODALITIES, PROTOCOLS, ConfigError
 
 
 def _add_dataset(p, required=True):
@@ -309,7 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = ck.add_parser("import", help="convert a published torch checkpoint without executing it")
     p.add_argument("file")
     p.add_argument("--arch", required=True)
-    p.add_argument("--modality", choices=["rgbd", "rgb", "d"], required=True)
+    p.add_argument("--modality", choices=list(MODALITIES), required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--channel-size", type=int, default=None)
     p.add_argument("--input-size", type=int, default=None)

@@ -150,6 +150,7 @@ def cmd_demo(a):
 
 def add_attack_commands(sub) -> None:
     from ..settings import preset_names
+    from .config import MSSA_METHODS, MSSAConfig
     from .poison import TRIGGER_SHAPES, PoisonConfig
     from .positions import POSITIONS
     from .trigger import DEPTH_MODES, MODALITY_ALIASES, POISON_MODALITIES, TRIGGERS
@@ -159,7 +160,7 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--format", default=None)
     p.add_argument("--input-size", type=int, default=224)
     p.add_argument("--crop-size", type=int, default=None)
-    p.add_argument("--method", choices=["literal", "zscore"], default="literal")
+    p.add_argument("--method", choices=list(MSSA_METHODS), default=MSSAConfig.method)
     p.add_argument("--sample", type=int, default=None, help="search a seeded random subset of N images")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=None, help="folder for result.json and the score heat map")

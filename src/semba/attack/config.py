@@ -24,11 +24,11 @@ from ..config import ConfigError
 from ..data.synth import SynthConfig
 from ..settings import deep_merge, from_mapping, load_preset, merge_layers, read_yaml, to_mapping
 from ..train.config import TrainConfig
+from .mssa import METHODS as MSSA_METHODS
 from .poison import PoisonConfig
 from .positions import check_mode
 
 DEFAULT_PRESET = "cpu"
-MSSA_METHODS = ("literal", "zscore")
 
 
 @dataclass(frozen=True)

@@ -27,11 +27,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..config import ConfigError
+from ..config import MODALITIES, ConfigError
 from ..grasp import Grasp
 
 # What a trigger is painted into: the network modalities' names (semba.config.MODALITIES).
-POISON_MODALITIES = ("rgbd", "rgb", "d")
+POISON_MODALITIES = tuple(MODALITIES)  # the channels a trigger is painted into: any network input's
 # Earlier spelling of the depth-only poison modality, still read.
 MODALITY_ALIASES = {"depth": "d"}
 DEPTH_MODES = ("extreme", "hole")

@@ -10,11 +10,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from ..config import MODALITIES as CONVENTION_MODALITIES
 from ..config import ConfigError
 from ..models.registry import MODELS
 from . import paper
 
-MODALITIES = ("rgbd", "rgb", "d")
+MODALITIES = tuple(CONVENTION_MODALITIES)  # every network input, in the tables' order
 METRIC_NAMES = {"o_acc": "O-Acc", "c_acc": "C-Acc", "a_acc": "A-Acc", "average_a_acc": "Average A-Acc",
                 "a_acc_clean_model": "clean model's A-Acc", "a_on_trigger": "top grasp on trigger",
                 "a_on_trigger_clean_model": "clean model's top grasp on trigger",
