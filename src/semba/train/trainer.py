@@ -286,7 +286,7 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, tes
                 best = {"epoch": epoch, "acc": row["val_acc"], "loss": row["val_loss"]}
             extra = {"epoch": epoch, "metrics": row, "train": cfg.semantic()}
             if cfg.keep_epochs:
-                save_checkpoint(model, out / "epochs" / f"epoch_{epoch:03d}", cfg.input_cfg, cfg.map_cfg, extra,
+                save_checkpoint(model, rd.epoch(epoch), cfg.input_cfg, cfg.map_cfg, extra,
                                 cfg.post_cfg)
             if improved:
                 save_checkpoint(model, out / "best.tmp", cfg.input_cfg, cfg.map_cfg, extra, cfg.post_cfg)
