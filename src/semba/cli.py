@@ -211,6 +211,8 @@ def cmd_checkpoint_import(a):
 
 # ---------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
+    from .data import WRITERS
+
     ap = argparse.ArgumentParser(prog="semba", description="Red-teaming vision-guided robot grasping.")
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -220,7 +222,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=["single", "clutter"], default="single")
     p.add_argument("--scenes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--format", choices=["cornell", "jacquard"], default="cornell")
+    p.add_argument("--format", choices=sorted(WRITERS), default="cornell")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_data_synth)
     p = data.add_parser("info", help="counts, grasp statistics and unreadable files")

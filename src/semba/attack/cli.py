@@ -149,6 +149,7 @@ def cmd_demo(a):
 
 
 def add_attack_commands(sub) -> None:
+    from ..data import WRITERS
     from ..settings import preset_names
     from .config import MSSA_METHODS, MSSAConfig
     from .poison import TRIGGER_SHAPES, PoisonConfig
@@ -172,7 +173,7 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--input-format", default=None, help="the input's format (detected when omitted)")
     p.add_argument("--rate", type=float, required=True, help="poison rate, a fraction (0.05 = 5 %%)")
     p.add_argument("--out", required=True)
-    p.add_argument("--format", choices=["cornell", "jacquard"], default=None,
+    p.add_argument("--format", choices=sorted(WRITERS), default=None,
                    help="layout D' is written in (default: the input's)")
     p.add_argument("--poison-modality", choices=[*POISON_MODALITIES, *MODALITY_ALIASES], default="rgbd",
                    help="what the trigger is painted into (the network modalities' names; depth = d)")
