@@ -354,9 +354,7 @@ def check_init(train: TrainConfig) -> None:
     # No crop means a crop of the input's side: the same view.
     for d in (want, got):
         d["crop_size"] = d["crop_size"] or d["input_size"]
-    bad = [f"train.{k} {got[k]!r} (the checkpoint's: {want[k]!r})" for k in INIT_FIELDS
-           if got[k] != want[k] and not (isinstance(got[k], (int, float)) and isinstance(want[k], (int, float))
-                                         and float(got[k]) == float(want[k]))]
+    bad = [f"train.{k} {got[k]!r} (the checkpoint's: {want[k]!r})" for k in INIT_FIELDS if got[k] != want[k]]
     if bad:
         raise ConfigError(f"train.init {train.init}: fine-tuning keeps the checkpoint's model and geometry, but "
                           f"the config sets {', '.join(bad)}; drop those options")

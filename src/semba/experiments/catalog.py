@@ -29,9 +29,8 @@ class Context:
 
     dataset_kind: str  # single | clutter (synthetic), or cornell | jacquard | ocid | cbrgd | rectfolder
     poison_rate: float  # the paper's rate for this kind of data
-    # Files an experiment's runs start from (`semba experiment run --init`, and what its
-    # `prepare` writes): {"inits": {detector: checkpoint}, "split_file": path}. Empty when a
-    # grid is only being listed (the results page).
+    # Files an experiment's runs start from, as its `prepare` names them: {"inits": {detector:
+    # checkpoint}, "split_file": path}. Empty when a grid is only being listed (the results page).
     resources: dict = field(default_factory=dict)
 
     @property
@@ -69,7 +68,8 @@ class Experiment:
     # Runs repeated over "seeds" (--seeds) or over the folds of a split file the grid writes
     # itself (each fold's runs are a cell's replicates; --seeds is refused).
     replicates: str = "seeds"
-    # Files the runs need, made once in the experiment folder: (ctx, base, out) -> ctx with resources.
+    # Files the runs need, made once in the experiment folder: (ctx, base, out, inits) -> ctx with
+    # resources (inits: the checkpoints given with --init).
     prepare: Callable | None = None
 
     def paper_dataset(self, ctx: Context) -> str:
@@ -221,7 +221,7 @@ def _real_images(ctx: Context) -> list[RunSpec]:
     return out
 
 
-def _prepare_real_images(ctx: Context, base: dict, out) -> Context:
+def _prepare_real_images(ctx: Context, base: dict, out, inits: list[str]) -> Context:
     """The folds (one image-wise split file in the experiment folder) and the init checkpoints."""
     from dataclasses import replace
     from pathlib import Path
@@ -230,12 +230,11 @@ def _prepare_real_images(ctx: Context, base: dict, out) -> Context:
     from ..data import open_dataset
     from ..data.split_files import write_split_file
 
-    inits = ctx.resources.get("inits") or {}
     if not inits:
         raise ConfigError("real-images fine-tunes released detectors: pass --init CKPT[,CKPT] (semba checkpoints, "
                           "e.g. from `semba checkpoint import`; docs/real_images.md)")
     named = {}
-    for ck in inits.values():
+    for ck in inits:
         v = init_values(ck)
         det = f"{v['model']}-{v['modality']}"
         if det not in REAL_DETECTORS:

@@ -135,10 +135,10 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
 
     data_entries, kind = _dataset(base, dataset, fmt, synth_mode, out, progress)
     base = {**base, **data_entries}
-    ctx = Context(kind, PAPER_RATES.get(kind, 0.05), {"inits": dict(enumerate(inits or ()))})
+    ctx = Context(kind, PAPER_RATES.get(kind, 0.05))
     if exp.prepare is not None:
         out.mkdir(parents=True, exist_ok=True)
-        ctx = exp.prepare(ctx, base, out)
+        ctx = exp.prepare(ctx, base, out, inits or [])
     if exp.figure == "mssa":
         return _shortcut_map(exp, base, ctx, out, t0, progress)
 
