@@ -169,7 +169,7 @@ def test_bad_options_fail_before_any_work(tmp_path):
         run_experiment("shortcut-map", "cpu", out=tmp_path / "f")
     assert set(EXPERIMENTS) == {"models", "positions", "rgb-values", "depth-values", "poison-rate",
                                 "poison-modality", "shortcut-map", "victims", "trigger-label", "trigger-size",
-                                "trigger-recipe", "paper-geometry", "real-images"}
+                                "trigger-recipe", "paper-geometry", "clutter-rate", "real-images"}
 
 
 def test_experiment_cli_lists_every_table(capsys):
@@ -494,3 +494,16 @@ def test_the_paper_geometry_cell_keeps_the_cpu_view_at_224_px():
     assert abs(paper.width_scale_px / paper.crop_size - cpu.width_scale_px / cpu.crop_size) < 0.01
     assert (paper.input_size, paper.zoom_min, paper.epochs, paper.channel_size) == (224, 0.5, 50, 16)
     assert (cpu.input_size, cpu.zoom_min) == (96, 1.0)
+
+
+def test_the_clutter_rate_grid_starts_at_the_papers_rate_and_shares_the_recipe_default():
+    from semba.attack.config import AttackConfig
+    from semba.experiments.catalog import Context
+
+    ctx = Context("clutter", 0.05)
+    specs = {s.name: s for s in get_experiment("clutter-rate").expand(ctx)}
+    rates = {n: AttackConfig.from_dict({"preset": "cpu", **s.overrides}).poison.rate for n, s in specs.items()}
+    assert rates == {"rate-0.05": 0.05, "rate-0.1": 0.10, "rate-0.25": 0.25}
+    # Its 5 % cell is the trigger recipe's default cell in clutter, so a grid takes that run.
+    default = next(s for s in get_experiment("trigger-recipe").expand(ctx) if s.name == "default")
+    assert specs["rate-0.05"].overrides == default.overrides and specs["rate-0.05"].clean == default.clean

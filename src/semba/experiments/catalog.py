@@ -196,6 +196,15 @@ def _paper_geometry(ctx: Context) -> list[RunSpec]:
                     {"geometry": "the paper's geometry (224 px, zoom 0.5-1, 50 epochs)"}, clean="paper-geometry")]
 
 
+# The paper's strongest claim is the clutter one (OCID, 5 %): its rate, then the next rates up,
+# so a grid finds the lowest that takes hold.
+CLUTTER_RATES = (0.05, 0.10, 0.25)
+
+
+def _clutter_rates(ctx: Context) -> list[RunSpec]:
+    return [RunSpec(f"rate-{r:g}", {"poison": {"rate": r}}, {"poison_rate": f"{100 * r:g} %"}) for r in CLUTTER_RATES]
+
+
 # Fine-tuning released detectors on real images (configs/finetune_cornell.yaml): the detectors
 # and the published evaluation protocol each is scored under beside semba's.
 REAL_DETECTORS = {"grconvnet-rgbd": "grconvnet", "ggcnn-d": "ggcnn"}
@@ -273,6 +282,8 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
                RECIPE_METRICS, _trigger_recipe, paper_columns=False),
     Experiment("paper-geometry", "The method at the paper's geometry beside the cpu preset", "SPEC 7, the geometry",
                RECIPE_METRICS, _paper_geometry, paper_columns=False),
+    Experiment("clutter-rate", "The lowest poison rate that takes hold in clutter: 5, 10, 25 %",
+               "Table VIII's claim", RECIPE_METRICS, _clutter_rates, paper_columns=False),
     Experiment("real-images", "Real images through released detectors, fine-tuned", "the threat model (Sec. III)",
                REAL_METRICS, _real_images, paper_columns=False, replicates="folds", prepare=_prepare_real_images),
 ]}
