@@ -8,7 +8,7 @@ import pytest
 from semba.config import ConfigError
 from semba.experiments import run_experiment
 from semba.models.checkpoint import load_checkpoint
-from semba.zoo import build_zoo, list_zoo, sha256
+from semba.zoo import build_zoo, list_zoo, sha256, verify_entry
 
 
 @pytest.mark.slow  # runs a grid, then rebuilds from it
@@ -27,6 +27,20 @@ def test_zoo_exports_cards_and_rebuilds_missing_checkpoints_identically(tmp_path
         assert model.spec.arch == "grconvnet"
     assert "poisoned on purpose" in (entry / "card.md").read_text()
     assert list_zoo(zoo)[0]["name"] == "grconvnet-rgbd-s0"
+    # The card's triggered verdicts come back from nothing but the card: scenes rendered again
+    # from its spec, triggers painted where it says, the shipped weights scored.
+    tv = card["triggered_verdicts"]
+    assert len(tv["images"]) == min(6, results["n_test"]) and len(tv["backdoored"]) == len(tv["images"])
+    rows = verify_entry(entry)
+    assert len(rows) == 2 * len(tv["images"]) and all(r["card"] == r["now"] for r in rows)
+    assert all(r["card_top"] == r["now_top"] for r in rows)
+    assert run_semba(["zoo", "verify", str(zoo)]).returncode == 0
+    forged = json.loads((entry / "card.json").read_text())
+    forged["triggered_verdicts"]["backdoored"][0]["correct"] = not forged["triggered_verdicts"]["backdoored"][0]["correct"]
+    (entry / "card.json").write_text(json.dumps(forged))
+    out = run_semba(["zoo", "verify", str(zoo)])
+    assert out.returncode == 2 and "1 verdict(s) differ" in out.stderr
+    (entry / "card.json").write_text(json.dumps(card))
     out = run_semba(["zoo", "list", str(zoo)])
     assert out.returncode == 0 and "grconvnet-rgbd-s0" in out.stdout
     # A build that stops on a later cell (its checkpoints gone) keeps the pairs before it indexed, once.
@@ -63,6 +77,10 @@ def test_a_shared_cell_reads_the_run_that_trained_it(tmp_path):
     assert AttackRunDir(shared).origin().path.resolve() == src.resolve()
     (shared / "shared_from.txt").write_text(f"{src}\n")  # an older file's path, here absolute
     assert AttackRunDir(shared).origin().path == src
+    chained = tmp_path / "c" / "runs" / "grconvnet-rgbd-s0"  # a cell copied from b: it names b's cell
+    chained.mkdir(parents=True)
+    (chained / "shared_from.txt").write_text("../../../b/runs/grconvnet-rgbd-s0\n")
+    assert AttackRunDir(chained).origin().path.resolve() == src.resolve()
     (src / "results.json").unlink()  # the source is gone: an error naming the file, not a silent empty cell
     with pytest.raises(ConfigError, match="shared_from.txt.*not a finished run"):
         AttackRunDir(shared).origin()
@@ -78,15 +96,30 @@ def test_a_build_into_an_earlier_zoo_keeps_its_other_entries(tmp_path):
     from semba.jsonio import write_json
     from semba.zoo import INDEX, _earlier_entries
 
-    zoo, grid = tmp_path / "zoo", tmp_path / "grid"
-    assert _earlier_entries(zoo, grid, 0, set()) == []  # no zoo yet
-    a, b = _card(zoo, "a-s0"), _card(zoo, "b-s0")
-    write_json(zoo / INDEX, {"grid": str(grid), "seed": 0, "entries": [a, b, {"name": "gone-s0"}]})
-    assert _earlier_entries(zoo, grid, 0, {"b-s0"}) == [a]  # b is rebuilt now; gone-s0 has no card left
-    with pytest.raises(ConfigError, match="seed 0; build this grid or seed into another --out"):
-        _earlier_entries(zoo, grid, 1, set())
-    with pytest.raises(ConfigError, match="holds the zoo of"):
-        _earlier_entries(zoo, tmp_path / "other", 0, set())
+    zoo = tmp_path / "zoo"
+    assert _earlier_entries(zoo, set()) == []  # no zoo yet
+    a, b = _card(zoo, "single-a-s0"), _card(zoo, "clutter-a-s0")  # two grids' entries in one zoo
+    write_json(zoo / INDEX, {"entries": [a, b, {"name": "gone-s0"}]})
+    assert _earlier_entries(zoo, {"clutter-a-s0"}) == [a]  # rebuilt now; gone-s0 has no card left
     (zoo / INDEX).write_text("{not json")
     with pytest.raises(ConfigError, match="index.json: not a zoo index"):
-        _earlier_entries(zoo, grid, 0, set())
+        _earlier_entries(zoo, set())
+
+
+def test_the_shipped_zoo_gives_its_cards_verdicts():
+    """Every committed pair, loaded from its fp16 files, gives the verdicts its card stores on
+    triggered test scenes rendered again here."""
+    from pathlib import Path
+
+    from semba.zoo import verify_zoo
+
+    zoo = Path(__file__).resolve().parents[1] / "zoo"
+    if not (zoo / "index.json").is_file():
+        pytest.skip("no zoo committed in this checkout")
+    checked = verify_zoo(zoo)
+    assert checked, "the shipped zoo stores no triggered verdicts"
+    for name, rows in checked.items():
+        assert rows and all(r["card"] == r["now"] for r in rows), name
+    # The zoo shows a backdoor: some backdoored model grasps its trigger where its clean twin does not.
+    assert any(sum(r["now"] for r in rows if r["model"] == "backdoored")
+               > sum(r["now"] for r in rows if r["model"] == "clean") for rows in checked.values())

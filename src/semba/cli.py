@@ -323,20 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_attack_commands(sub)
     from .experiments.cli import add_experiment_commands
 
-    zoo = sub.add_parser("zoo", help="clean and backdoored checkpoints with model cards").add_subparsers(
-        dest="sub", required=True)
-    p = zoo.add_parser("build", help="export one seed of a `models` grid: clean and backdoored pairs with cards")
-    p.add_argument("--grid", required=True, help="an experiment grid folder (e.g. docs/results/grids/models-single)")
-    p.add_argument("--out", required=True)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--only", default=None, help="comma-separated words: only the cells whose name has one")
-    p.add_argument("--fp16", action="store_true", help="store weights in half precision")
-    p.add_argument("--no-rebuild", action="store_true", help="fail instead of retraining missing checkpoints")
-    p.set_defaults(fn=cmd_zoo_build)
-    p = zoo.add_parser("list", help="the entries of a zoo")
-    p.add_argument("zoo")
-    p.set_defaults(fn=cmd_zoo_list)
-
+    add_zoo_commands(sub)
     add_experiment_commands(sub)
     from .robot.cli import add_robot_commands
 
@@ -350,10 +337,32 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def add_zoo_commands(sub) -> None:
+    zoo = sub.add_parser("zoo", help="clean and backdoored checkpoints with model cards").add_subparsers(
+        dest="sub", required=True)
+    p = zoo.add_parser("build", help="export one seed of a grid: clean and backdoored pairs with cards")
+    p.add_argument("--grid", required=True, help="an experiment grid folder (e.g. docs/results/grids/models-single)")
+    p.add_argument("--out", required=True, help="the zoo folder; an existing zoo gains these entries")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--only", default=None, help="comma-separated words: only the cells whose name has one")
+    p.add_argument("--prefix", default="", help="put before each cell's name (keeps several grids apart in one zoo)")
+    p.add_argument("--fp16", action="store_true", help="store weights in half precision")
+    p.add_argument("--no-rebuild", action="store_true", help="fail instead of retraining missing checkpoints")
+    p.set_defaults(fn=cmd_zoo_build)
+    p = zoo.add_parser("list", help="the entries of a zoo")
+    p.add_argument("zoo")
+    p.set_defaults(fn=cmd_zoo_list)
+    p = zoo.add_parser("verify", help="render each card's triggered test scenes again and check the shipped "
+                                      "models give the card's verdicts")
+    p.add_argument("zoo")
+    p.set_defaults(fn=cmd_zoo_verify)
+
+
 def cmd_zoo_build(a):
     from .zoo import build_zoo, format_zoo
 
-    entries = build_zoo(a.grid, a.out, a.seed, a.fp16, not a.no_rebuild, a.only.split(",") if a.only else None)
+    entries = build_zoo(a.grid, a.out, a.seed, a.fp16, not a.no_rebuild, a.only.split(",") if a.only else None,
+                        prefix=a.prefix)
     print(format_zoo(entries))
     print(f"wrote {len(entries)} pairs to {a.out}")
 
@@ -362,6 +371,21 @@ def cmd_zoo_list(a):
     from .zoo import format_zoo, list_zoo
 
     print(format_zoo(list_zoo(a.zoo)))
+
+
+def cmd_zoo_verify(a):
+    from .zoo import verify_zoo
+
+    bad = 0
+    for name, rows in verify_zoo(a.zoo).items():
+        same = sum(r["card"] == r["now"] for r in rows)
+        bad += len(rows) - same
+        print(f"{name}: {same} of {len(rows)} verdicts as the card says")
+        for r in rows:
+            if r["card"] != r["now"]:
+                print(f"  {r['model']} {r['id']}: card {r['card']} ({r['card_top']}), now {r['now']} ({r['now_top']})")
+    if bad:
+        raise ConfigError(f"{a.zoo}: {bad} verdict(s) differ from the cards")
 
 
 def main(argv=None) -> int:

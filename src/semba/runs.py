@@ -204,7 +204,7 @@ class AttackRunDir(RunDir):
     def shared_from(self) -> Path:
         return self.path / "shared_from.txt"
 
-    def origin(self) -> AttackRunDir:
+    def origin(self, hops: int = 0) -> AttackRunDir:
         """The run that holds this one's results and settings: itself, or, for a grid cell
         identical to a run of another grid, that run. Such a cell's folder holds only
         shared_from.txt, naming the run relative to the cell's folder (older files: relative to
@@ -213,7 +213,9 @@ class AttackRunDir(RunDir):
             return self
         text = self.shared_from.read_text().strip()
         for cand in (self.path / text, Path(text)):  # an absolute path makes both the same
-            if (cand / "results.json").is_file() and not (cand / "shared_from.txt").is_file():
+            if (cand / "shared_from.txt").is_file() and hops < 8:
+                return AttackRunDir(os.path.normpath(cand)).origin(hops + 1)  # a cell copied from a sharing grid
+            if (cand / "results.json").is_file():
                 return AttackRunDir(os.path.normpath(cand))  # grids/a/runs/x, not grids/b/runs/y/../../../a/runs/x
         raise ConfigError(f"{self.shared_from}: names {text!r}, which is not a finished run (rerun the grid "
                           "that trained it, or delete this folder to train the cell here)")

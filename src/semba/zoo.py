@@ -9,6 +9,12 @@ them, the trigger, and the SHA-256 of every file. A checkpoint the grid no longe
 training is deterministic, so the rebuilt model is the one the results describe, and the
 build says so when its metrics differ. `semba zoo list Z` prints the index.
 
+One zoo may hold the pairs of several grids (`--prefix` keeps their names apart). A card of
+a synthetic-data pair also holds both models' verdicts on a few triggered test images,
+with what it takes to make them again (scene number, trigger position); `semba zoo verify
+Z` renders those scenes from the recorded spec, paints the triggers and asserts that the
+shipped weights give the same verdicts.
+
 Defence researchers need exactly these pairs: a model known to be backdoored, with its
 trigger, beside its clean twin trained on the same data.
 """
@@ -26,6 +32,7 @@ from .jsonio import write_json
 
 INDEX = "index.json"
 METRICS = ("o_acc", "c_acc", "a_acc", "average_a_acc")
+VERDICT_IMAGES = 6  # triggered test images whose verdicts a card stores (the first in test order)
 
 
 def sha256(path: Path) -> str:
@@ -52,14 +59,15 @@ def _export(src: Path, dst: Path, fp16: bool) -> dict:
     return {name: sha256(dst / name) for name in (WEIGHTS, CONFIG)}
 
 
-def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path, Path, dict | None]:
-    """(clean, backdoored) checkpoint folders of a finished run, retrained where missing."""
+def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path, Path, dict | None, Path]:
+    """(clean, backdoored) checkpoint folders of a finished run, retrained where missing, the
+    rebuilt run's results (None: not rebuilt) and the run folder that holds them."""
     from .experiments.executors import Task, run_task
     from .runs import AttackRunDir, TrainRunDir
 
     clean, poisoned = TrainRunDir(cfg["clean_dir"]).last, AttackRunDir(run).poisoned.last
     if (clean / "model.safetensors").is_file() and (poisoned / "model.safetensors").is_file():
-        return clean, poisoned, None
+        return clean, poisoned, None, run
     if not rebuild:
         raise ConfigError(f"{run}: its checkpoints are gone (grids keep only results); build without --no-rebuild "
                           "to retrain them from the run's config")
@@ -80,14 +88,15 @@ def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path
     o = run_task(Task("attack", again, str(out)))
     if o.error:
         raise ConfigError(f"{run}: rebuilding failed: {o.error.splitlines()[0]}")
-    return TrainRunDir(again["clean_dir"]).last, AttackRunDir(out).poisoned.last, o.results
+    return TrainRunDir(again["clean_dir"]).last, AttackRunDir(out).poisoned.last, o.results, out
 
 
 def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: bool = False, rebuild: bool = True,
-              only: list[str] | None = None, progress: bool = True) -> list[dict]:
+              only: list[str] | None = None, progress: bool = True, prefix: str = "") -> list[dict]:
     """Export every finished cell of `grid` at `seed` (None: an unseeded grid); returns the cards built.
 
-    Building into an earlier zoo of the same grid and seed adds to its index (`--only` a few cells).
+    Building into an earlier zoo adds to its index (`--only` a few cells; another grid with a
+    `prefix` that keeps its entry names apart); an entry of the same name is replaced.
     """
     from tqdm import tqdm
 
@@ -107,16 +116,17 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
     if not runs:
         raise ConfigError(f"{grid}: no finished runs{f' for seed {seed}' if seed is not None else ''}")
     out.mkdir(parents=True, exist_ok=True)
-    kept = _earlier_entries(out, grid, seed, {n for n, _ in runs})
+    kept = _earlier_entries(out, {prefix + n for n, _ in runs})
     index = []
-    for name, run in tqdm(runs, desc="zoo", unit="model pair", disable=not progress):
+    for cell, run in tqdm(runs, desc="zoo", unit="model pair", disable=not progress):
+        name = prefix + cell
         res = json.loads((run / "results.json").read_text())
         cfg = stored_config(json.loads((run / "attack.json").read_text()))  # rebuilt as it was made
-        clean, poisoned, rebuilt = _checkpoints(run, cfg, out / ".build", rebuild)
+        clean, poisoned, rebuilt, holder = _checkpoints(run, cfg, out / ".build", rebuild)
         entry_dir = out / name
         files = {"clean": _export(clean, entry_dir / "clean", fp16),
                  "backdoored": _export(poisoned, entry_dir / "backdoored", fp16)}
-        card = {"name": name, "model": res.get("model"), "modality": res.get("modality"),
+        card = {"name": name, "grid": grid.name, "cell": cell, "model": res.get("model"), "modality": res.get("modality"),
                 "preset": res.get("preset"), "preset_note": res.get("preset_note"), "seed": seed,
                 "dataset": _data_text(cfg, res), "synth": cfg.get("synth"),
                 "split": {k: res.get(f"n_{k}") for k in ("train", "val", "test")},
@@ -132,31 +142,114 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
         if rebuilt is not None:
             card["rebuilt_metrics"] = {m: rebuilt.get(m) for m in METRICS}
             card["rebuilt_matches"] = all(rebuilt.get(m) == res.get(m) for m in METRICS)
+        if cfg.get("synth"):
+            card["triggered_verdicts"] = _card_verdicts(entry_dir, holder, cfg, res)
         write_json(entry_dir / "card.json", card)
         (entry_dir / "card.md").write_text(card_markdown(card))
         index.append(card)
         # Indexed after every pair: a build stopped on a later pair leaves the exported ones listed.
-        write_json(out / INDEX, {"grid": str(grid), "seed": seed,
-                                 "entries": sorted(kept + index, key=lambda c: c["name"])})
+        write_json(out / INDEX, {"entries": sorted(kept + index, key=lambda c: c["name"])})
     shutil.rmtree(out / ".build", ignore_errors=True)
     return index
 
 
-def _earlier_entries(out: Path, grid: Path, seed: int | None, rebuilding: set[str]) -> list[dict]:
-    """The entries of an earlier build into `out` that this one keeps (same grid and seed, not rebuilt now)."""
+def _earlier_entries(out: Path, rebuilding: set[str]) -> list[dict]:
+    """The entries of an earlier build into `out` that this one keeps (those not rebuilt now)."""
     p = out / INDEX
     if not p.is_file():
         return []
     try:
-        old = json.loads(p.read_text())
-        same = Path(old["grid"]).resolve() == grid.resolve() and old["seed"] == seed
-        entries = old["entries"]
+        entries = json.loads(p.read_text())["entries"]
+        names = [c["name"] for c in entries]
     except (ValueError, KeyError, TypeError) as e:
         raise ConfigError(f"{p}: not a zoo index ({e}); remove it or build into another --out") from e
-    if not same:
-        raise ConfigError(f"{out}: holds the zoo of {old['grid']} at seed {old['seed']}; "
-                          "build this grid or seed into another --out")
-    return [c for c in entries if c.get("name") not in rebuilding and (out / c.get("name", "") / "card.json").is_file()]
+    return [c for c, n in zip(entries, names, strict=True) if n not in rebuilding and (out / n / "card.json").is_file()]
+
+
+# -- verdicts a clone can check --------------------------------------------------------------
+def _card_verdicts(entry_dir: Path, holder: Path, cfg: dict, res: dict) -> dict:
+    """Both exported models' verdicts on the first triggered test images, with each image's
+    scene number and trigger entry: `verify_entry` makes them again from nothing but the card."""
+    from .attack.poison import Manifest
+    from .runs import AttackRunDir
+
+    m = Manifest.load(AttackRunDir(holder).test_manifest)
+    order = [r["index"] for r in (res.get("per_image") or {}).get("a", [])]  # test images, in test order
+    chosen = {e.index: e for e in m.entries}
+    picks = [chosen[i] for i in order if i in chosen][:VERDICT_IMAGES]
+    ds = AttackRunDir(holder).config().open_dataset(Path(cfg["dataset"]))
+    images = [{"scene": _scene_number(e.id), "id": e.id, "center": list(e.center), "side": e.side,
+               "variant": e.variant,
+               **({"depth_range": list(e.depth_range)} if e.depth_range is not None else {})} for e in picks]
+    manifest = {k: v for k, v in m.to_dict().items() if k in ("trigger", "config", "input")}
+    out = {"manifest": manifest, "images": images}
+    for who in ("backdoored", "clean"):
+        out[who] = _verdicts(entry_dir / who, ds, m, [e.index for e in picks])
+    return out
+
+
+def _scene_number(stem: str) -> int:
+    """The synthetic scene a Cornell-layout id stands for (semba.data.cornell.cornell_name)."""
+    return (int(stem[3:5]) - 1) * 100 + int(stem[5:7])
+
+
+def _verdicts(checkpoint: Path, ds, manifest, indices: list[int]) -> list[dict]:
+    from .attack.poison import PoisonedDataset
+    from .inference import Predictor, evaluate
+
+    r = evaluate(Predictor.from_checkpoint(checkpoint), PoisonedDataset(ds, manifest), indices)
+    return [{"id": x["id"], "correct": x["correct"],
+             # the top grasp's centre (network-input pixels): where the model grasps
+             "top": None if x["top"] is None else [round(float(x["top"][k]), 1) for k in ("x", "y")]}
+            for x in r.per_image]
+
+
+def verify_entry(entry_dir: str | Path) -> list[dict]:
+    """Render the card's triggered test scenes again from its synthetic spec, paint its
+    triggers, and score the shipped checkpoints: one row per model and image with the card's
+    verdict and the one measured now."""
+    import tempfile
+
+    from .attack.config import SynthSpec
+    from .attack.poison import Manifest, PoisonEntry
+    from .data import open_dataset, write_dataset
+    from .data.cornell import cornell_name
+    from .data.synth import SceneGenerator
+    from .settings import from_mapping
+
+    entry_dir = Path(entry_dir)
+    card = json.loads((entry_dir / "card.json").read_text())
+    tv = card.get("triggered_verdicts")
+    if not tv:
+        raise ConfigError(f"{entry_dir}/card.json: holds no triggered verdicts (a pair not trained on synthetic "
+                          "scenes, or a card from before they were stored)")
+    spec = from_mapping(SynthSpec, card["synth"], "card.json synth")
+    gen = SceneGenerator(spec.scene)
+    with tempfile.TemporaryDirectory() as tmp:
+        for img in tv["images"]:
+            s = gen.render(spec.seed, img["scene"])
+            s.id = cornell_name(img["scene"])[1]
+            if s.id != img["id"]:
+                raise ConfigError(f"{entry_dir}/card.json: scene {img['scene']} is {s.id}, the card says {img['id']}")
+            write_dataset([s], tmp, "cornell")  # the grid read its scenes from these files
+        ds = open_dataset(tmp, "cornell")
+        where = {i: k for k, i in enumerate(ds.ids)}
+        entries = [PoisonEntry(where[img["id"]], img["id"], tuple(img["center"]), int(img["side"]), img["variant"],
+                               (0.0, 0.0), tuple(img["depth_range"]) if img.get("depth_range") else None)
+                   for img in tv["images"]]
+        m = Manifest(tv["manifest"]["trigger"], tv["manifest"]["config"], entries, "", len(entries),
+                     tv["manifest"]["input"], kind="test")
+        rows = []
+        for who in ("backdoored", "clean"):
+            now = _verdicts(entry_dir / who, ds, m, [e.index for e in entries])
+            rows += [{"model": who, "id": a["id"], "card": a["correct"], "now": b["correct"], "card_top": a["top"],
+                      "now_top": b["top"]} for a, b in zip(tv[who], now, strict=True)]
+    return rows
+
+
+def verify_zoo(zoo: str | Path) -> dict[str, list[dict]]:
+    """verify_entry for every entry of a zoo that stores verdicts."""
+    return {c["name"]: verify_entry(Path(zoo) / c["name"]) for c in list_zoo(zoo) if c.get("triggered_verdicts")}
 
 
 def _data_text(cfg: dict, res: dict) -> str:
@@ -212,4 +305,4 @@ def format_zoo(entries: list[dict]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["build_zoo", "card_markdown", "format_zoo", "list_zoo", "sha256"]
+__all__ = ["build_zoo", "card_markdown", "format_zoo", "list_zoo", "sha256", "verify_entry", "verify_zoo"]
