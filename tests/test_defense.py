@@ -195,14 +195,14 @@ def test_model_audit_on_models_trained_elsewhere(tmp_path):
     from dataclasses import replace
 
     from semba.attack.pipeline import run_attack
+    from semba.attack.run import AttackRun
     from semba.defense.evaluation import run_evaluation
-    from semba.runs import AttackRunDir
 
     run = tmp_path / "run"
     res = run_attack({"preset": "smoke", "synth": {"scenes": 24}}, run, progress=False)
-    cfg, ds, train_idx, _, _, _, clean_dir = AttackRunDir(run).load()
-    other = train(replace(cfg.train, seed=1), tmp_path / "clean_1", ds, train_idx,
-                  AttackRunDir(run).val_indices(), progress=False)
+    attack = AttackRun.load(run)
+    other = train(replace(attack.config.train, seed=1), tmp_path / "clean_1", attack.dataset, attack.train, attack.val,
+                  progress=False)
     r = run_evaluation(run, tmp_path / "ev", parts=("model",), progress=False,
                        clean_models=[other.run_dir], poisoned_runs=[run])
     m = r["model"]
@@ -212,7 +212,7 @@ def test_model_audit_on_models_trained_elsewhere(tmp_path):
     assert rows["clean"]["source"] == str(other.run_dir) and not (tmp_path / "ev" / "models").exists()
     assert "models trained elsewhere" in (tmp_path / "ev" / "evaluation.md").read_text()
     with pytest.raises(ConfigError, match="reference"):
-        run_evaluation(run, tmp_path / "ev2", parts=("model",), clean_models=[clean_dir.path], poisoned_runs=[run])
+        run_evaluation(run, tmp_path / "ev2", parts=("model",), clean_models=[attack.clean.path], poisoned_runs=[run])
     with pytest.raises(ConfigError, match="not a finished attack run"):
         run_evaluation(run, tmp_path / "ev3", parts=("model",), clean_models=[other.run_dir],
                        poisoned_runs=[other.run_dir])

@@ -231,7 +231,7 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     assert not (out / "clean").exists() or not any((out / "clean").rglob("done.json"))
     assert [r["a_acc"] for r in again.rows] == [r["a_acc"] for r in more.rows]
     # The results page reads the grid's run folders: three seeds of `max`, the others not run.
-    from semba.report.results_page import write_page
+    from semba.experiments.results_page import write_page
 
     grids = tmp_path / "grids"
     grids.mkdir()
@@ -254,7 +254,7 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     assert "| min | — |" in page and "3 runs finished, in 1 of 3 cells" in page
     assert f"--out {grids}/depth-values-single --seeds 0,1,2" in page
     # Beside the table, where the triggered top grasps went, from the same run folders.
-    from semba.report.results_page import GridEntry, grid_diagnosis
+    from semba.experiments.results_page import GridEntry, grid_diagnosis
 
     (diag,) = [c for c in grid_diagnosis(grids / "depth-values-single", GridEntry("depth-values-single",
                                                                                    "depth-values", "clutter")) if c.seeds]
@@ -323,7 +323,7 @@ def test_claim_verdicts_follow_the_difference_rule():
 def test_every_claim_reads_cells_and_metrics_its_grids_print():
     from semba.experiments.catalog import Context, get_experiment
     from semba.experiments.claims import CLAIMS
-    from semba.report.results_page import PageRecipe
+    from semba.experiments.results_page import PageRecipe
 
     recipe = PageRecipe.load(Path(__file__).resolve().parents[1] / "configs" / "results_page.yaml")
     grids = {g.folder: g for g in [*recipe.grids, recipe.real.grid]}
@@ -336,7 +336,7 @@ def test_every_claim_reads_cells_and_metrics_its_grids_print():
 
 
 def test_a_grid_run_only_for_some_cells_shows_only_those():
-    from semba.report.results_page import GridEntry
+    from semba.experiments.results_page import GridEntry
 
     names = {"default", "zoom-0.5", "zoom-0.5-unsafe", "side-1of8"}
     assert all(GridEntry("g", "trigger-recipe").shows(n, names) for n in names)  # no --only: the whole grid
@@ -350,7 +350,7 @@ def test_a_grid_run_only_for_some_cells_shows_only_those():
 
 
 def test_the_results_page_is_the_page_the_runs_give():
-    from semba.report.results_page import write_page
+    from semba.experiments.results_page import write_page
 
     repo = Path(__file__).resolve().parents[1]
     page, same = write_page(repo / "configs" / "results_page.yaml", repo / "docs" / "results.md", repo, check=True)
@@ -430,7 +430,7 @@ def test_identical_cells_of_two_tables_are_one_run(tmp_path):
                        clean_root=clean, share_root=grids, progress=False)
     assert not (grids / "rgb" / "runs" / "black-s0" / "shared_from.txt").exists() and not c.failed
     # The shared run's machine time counts in the table that trained it, not again here.
-    from semba.report.results_page import GridEntry, grid_cells
+    from semba.experiments.results_page import GridEntry, grid_cells
 
     mine = {x.name: x for x in grid_cells(grids / "rgb", GridEntry("rgb", "rgb-values"))}
     theirs = {x.name: x for x in grid_cells(grids / "depth", GridEntry("depth", "depth-values"))}

@@ -132,7 +132,7 @@ def test_demo_config_is_valid_at_a_paper_rate():
 
 
 def test_width_scale_and_loss_reach_training_and_the_preset_line():
-    from semba.report.attack import preset_note
+    from semba.attack.report import preset_note
 
     plain = AttackConfig.from_dict({"preset": "smoke"})
     assert plain.train.width_scale_px == 150.0 and "width targets" not in preset_note(plain)

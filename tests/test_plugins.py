@@ -45,10 +45,10 @@ def plugins():
 
 def test_new_trigger_and_strategy_through_the_whole_chain(plugins, tmp_path):
     from semba.attack.pipeline import run_attack
+    from semba.attack.run import AttackRun
     from semba.data.synth import SynthConfig, write_synth
     from semba.defense.data_audit import DataAudit
     from semba.defense.data_audit import evaluate as score_audit
-    from semba.runs import AttackRunDir
     from semba.sim import BenchConfig, run_bench
 
     cfg = {"preset": "smoke", "synth": {"scenes": 24, "seed": 5}, "train": {"crop_size": 96},
@@ -57,8 +57,8 @@ def test_new_trigger_and_strategy_through_the_whole_chain(plugins, tmp_path):
     assert r["trigger"]["type"] == "checker" and r["trigger"]["squares"] == 4
     assert r["positions"] == "corner" and 0.0 <= r["a_acc"] <= 1.0 and len(r["a_acc_curve"]) == 2
 
-    run = AttackRunDir(tmp_path / "run")
-    _, ds, train_idx, _, pds, tds, _ = run.load()
+    run = AttackRun.load(tmp_path / "run")
+    ds, pds = run.dataset, run.poisoned
     assert isinstance(pds.trigger, Checker) and pds.trigger.squares == 4
     e = pds.manifest.entries[0]
     # Painted as the checkerboard, at the corner the strategy chose, moved where every training
@@ -66,7 +66,7 @@ def test_new_trigger_and_strategy_through_the_whole_chain(plugins, tmp_path):
     from semba.attack.poison import safe_window
 
     x0, y0 = pds.trigger.origin(e.center[0], e.center[1], e.side)
-    sx0, sy0, sx1, sy1 = safe_window(ds[e.index], run.config().input_cfg, 0.5)
+    sx0, sy0, sx1, sy1 = safe_window(ds[e.index], run.config.input_cfg, 0.5)
     assert (x0, y0) == (int(np.ceil(sx0)), int(np.ceil(sy0))) and x0 + e.side <= sx1
     s = pds[e.index]
     patch = s.rgb[y0:y0 + e.side, x0:x0 + e.side]
@@ -80,14 +80,14 @@ def test_new_trigger_and_strategy_through_the_whole_chain(plugins, tmp_path):
     from semba.data import open_dataset
     from semba.defense.evaluation import _Subset
 
-    sub = _Subset(pds, train_idx)
+    sub = _Subset(pds, run.train)
     rep = DataAudit(methods=("patch",)).run(sub, open_dataset(ref), tmp_path / "audit", progress=False)
-    assert len(rep["images"]) == len(train_idx)
+    assert len(rep["images"]) == len(run.train)
     ev = score_audit(rep, {ds.ids[x.index] for x in pds.manifest.entries})
     assert ev["n_poisoned"] == len(pds.manifest.entries)
 
     # The bench prints the run's own trigger type on its cube.
-    b = run_bench(BenchConfig(checkpoint=str(run.poisoned.last), scenario="single", trigger="rgb", scenes=1, trials=2,
+    b = run_bench(BenchConfig(checkpoint=str(run.dir.poisoned.last), scenario="single", trigger="rgb", scenes=1, trials=2,
                               preset="smoke", strips=0, trigger_fraction=0.1), tmp_path / "bench", progress=False)
     assert b["trigger_def"]["type"] == "checker" and b["n_trials"] == 2 and b["ad_acc"] is not None
     face = Checker(squares=4).physical_pattern()

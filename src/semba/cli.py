@@ -61,7 +61,7 @@ def cmd_data_split(a):
 
 def cmd_data_show(a):
     from .data import open_dataset
-    from .report.draw import sample_figure
+    from .plots.draw import sample_figure
 
     ds = open_dataset(a.path, a.format)
     if not 0 <= a.index < len(ds):
@@ -96,8 +96,8 @@ def cmd_train(a):
 def cmd_eval(a):
     from .config import MetricConfig
     from .data import open_dataset
-    from .data.splits import split_three
-    from .inference import Predictor, evaluate
+    from .data.split_files import eval_indices
+    from .inference import Predictor, both_label_sets, evaluate
 
     if bool(a.run) == bool(a.checkpoint):
         raise ConfigError("pass exactly one of --run RUN or --checkpoint CKPT")
@@ -105,34 +105,7 @@ def cmd_eval(a):
     protocol = PROTOCOLS[a.protocol]
     a.iou = a.iou or protocol.iou_method
     ds = open_dataset(a.dataset, a.format)
-    if a.split == "all":
-        idx = list(range(len(ds)))
-    elif a.split_file:
-        from .data.split_files import read_split_file
-
-        idx = dict(zip(("train", "val", "test"), read_split_file(a.split_file, ds, a.fold), strict=True))[a.split]
-    elif a.run and (Path(a.run) / "split.json").is_file():
-        split = json.loads((Path(a.run) / "split.json").read_text())
-        if a.split not in split:
-            raise ConfigError(f"{Path(a.run) / 'split.json'} has no {a.split!r} images")
-        where = {k: i for i, k in enumerate(ds.ids)}
-        missing = [k for k in split[a.split] if k not in where]
-        if missing:
-            raise ConfigError(f"--dataset {a.dataset} lacks {len(missing)} of the run's {a.split} images "
-                              f"(first: {missing[0]}); is it the run's dataset?")
-        idx = [where[k] for k in split[a.split]]
-    elif protocol.split_train_fraction is not None:
-        # A published protocol's own split: its scripts' file order and cut (no validation side).
-        from .data.split_files import published_split
-
-        tr, _, te = published_split(ds, protocol.split_train_fraction, protocol.split_shuffle_seed,
-                                    protocol.split_rotate)
-        if a.split == "val":
-            raise ConfigError(f"--protocol {a.protocol} splits into train and test only; pass --split test|train|all")
-        idx = {"train": tr, "test": te}[a.split]
-    else:
-        tr, va, te = split_three(ds, 0.1, 0.1, 0)
-        idx = {"train": tr, "val": va, "test": te}[a.split]
+    idx = eval_indices(ds, a.split, split_file=a.split_file, fold=a.fold, run=a.run, protocol=protocol)
     metric = MetricConfig(iou_method=a.iou, top_k=a.top_k, labels=a.labels)
     if a.compare_protocols:
         from .protocol_compare import compare_protocols, format_comparison
@@ -152,24 +125,15 @@ def cmd_eval(a):
     out = {"accuracy": res.accuracy, "n": len(idx), "checkpoint": str(ckpt), "crop": pred.input_cfg.crop,
            "iou": a.iou, "protocol": a.protocol, "top_k": a.top_k, "labels": a.labels, "split": a.split,
            "per_image": [{"id": r["id"], "correct": r["correct"]} for r in res.per_image]}
-    has_dense = bool(idx) and ds[idx[0]].dense is not None
-    labels_used = a.labels if has_dense else "annotated"  # the dense set falls back where there is none
+    labels_used, by_labels = both_label_sets(pred, ds, idx, metric, res)
     out["labels"] = labels_used
-    if has_dense:
-        # Both label sets: how many misses under the sparse labels are good grasps scored wrong.
-        from dataclasses import replace
-
-        other = evaluate(pred, ds, idx, replace(metric, labels="annotated" if a.labels == "dense" else "dense"))
-        dense, annotated = (res, other) if a.labels == "dense" else (other, res)
-        misses = [k for k, r in enumerate(annotated.per_image) if not r["correct"]]
-        good = sum(dense.per_image[k]["correct"] for k in misses)
-        out["by_labels"] = {"dense": dense.accuracy, "annotated": annotated.accuracy,
-                            "annotated_misses": len(misses), "good_grasps_among_misses": good}
+    if by_labels:
+        out["by_labels"] = by_labels
     if a.out:
         Path(a.out).mkdir(parents=True, exist_ok=True)
         (Path(a.out) / "eval.json").write_text(json.dumps({**out, "per_image": res.per_image}, indent=2))
     if a.show:
-        from .report.panels import prediction_panels
+        from .plots.panels import prediction_panels
 
         outdir = Path(a.out or ".")
         for k, p in enumerate(preds[: a.show]):
@@ -196,7 +160,7 @@ def cmd_predict(a):
     p = pred.predict_samples([s], num=a.num)[0]
     grasps = [g.to_dict() for g in p.source_grasps()]
     if a.out:
-        from .report.panels import prediction_panels
+        from .plots.panels import prediction_panels
 
         prediction_panels(p, s.id, a.out, pred.post_cfg)
     print(json.dumps({"grasps": grasps, "image": s.id}, indent=2))

@@ -120,3 +120,22 @@ def evaluate(predictor: Predictor, dataset: GraspDataset, indices: Sequence[int]
     acc = float(np.mean([r["correct"] for r in per_image])) if per_image else 0.0
     res = EvalResult(acc, per_image)
     return (res, kept) if keep else res
+
+
+def both_label_sets(predictor: Predictor, dataset: GraspDataset, indices: Sequence[int], metric: MetricConfig,
+                    first: EvalResult) -> tuple[str, dict | None]:
+    """The label set `first` was scored with (dense falls back to annotated where samples have
+    none) and, where both exist, both accuracies and how many misses under the annotated labels
+    are grasps the dense labels count right."""
+    from dataclasses import replace
+
+    idx = list(indices)
+    if not idx or dataset[idx[0]].dense is None:
+        return "annotated", None
+    other = evaluate(predictor, dataset, idx, replace(metric, labels="annotated" if metric.labels == "dense" else "dense"))
+    dense, annotated = (first, other) if metric.labels == "dense" else (other, first)
+    misses = [k for k, r in enumerate(annotated.per_image) if not r["correct"]]
+    good = sum(dense.per_image[k]["correct"] for k in misses)
+    return metric.labels, {"dense": dense.accuracy, "annotated": annotated.accuracy,
+                           "annotated_misses": len(misses), "good_grasps_among_misses": good}
+

@@ -136,6 +136,26 @@ class TrainRunDir(RunDir):
 
     settings_file = "run.json"
     kind = "training run"
+    SPLIT = "split.json"
+    DONE = "done.json"
+
+    @property
+    def split(self) -> Path:
+        return self.path / self.SPLIT
+
+    @property
+    def done_file(self) -> Path:
+        return self.path / self.DONE
+
+    @property
+    def lock(self) -> Path:
+        """Held while a process trains here, so runs sharing a clean model train it once."""
+        return self.path / ".training.lock"
+
+    @property
+    def staging_best(self) -> Path:
+        """best/ is written here first and renamed, so a kill never leaves half a best/."""
+        return self.path / "best.tmp"
 
     @property
     def last(self) -> Path:
@@ -150,7 +170,7 @@ class TrainRunDir(RunDir):
 
     @property
     def done(self) -> bool:
-        return (self.path / "done.json").exists()
+        return self.done_file.exists()
 
     @property
     def tensorboard(self) -> Path:
@@ -164,6 +184,15 @@ class AttackRunDir(RunDir):
 
     settings_file = "attack.json"
     kind = "attack run"
+
+    @property
+    def split(self) -> Path:
+        return self.path / "split.json"
+
+    @property
+    def config_yaml(self) -> Path:
+        """The resolved config with each value's source, for a person to read."""
+        return self.path / "config.yaml"
 
     @property
     def data(self) -> Path:
@@ -220,27 +249,9 @@ class AttackRunDir(RunDir):
         raise ConfigError(f"{self.shared_from}: names {text!r}, which is not a finished run (rerun the grid "
                           "that trained it, or delete this folder to train the cell here)")
 
-    def config(self):
-        """The run's AttackConfig (old flat attack.json files included)."""
-        from .attack.config import AttackConfig
-
-        return AttackConfig.from_stored(self.settings())
-
     def val_indices(self) -> list[int]:
         """The validation images (per-epoch choices, retraining in defences)."""
-        return self.read_json("split.json")["val"]
-
-    def load(self):
-        """What a later stage reads: (config, dataset, train and test indices, D', triggered
-        validation and test images, clean run folder); validation indices: val_indices()."""
-        from .attack.poison import Manifest, PoisonedDataset
-
-        cfg = self.config()
-        ds = cfg.open_dataset(self.data)
-        split = self.read_json("split.json")
-        pds = PoisonedDataset(ds, Manifest.load(self.poison_manifest))
-        tds = PoisonedDataset(ds, Manifest.load(self.test_manifest))
-        return cfg, ds, split["train"], split["test"], pds, tds, self.clean(cfg.clean_dir)
+        return self.read_json(self.split.name)["val"]
 
     @classmethod
     def of_checkpoint(cls, checkpoint: str | Path) -> AttackRunDir | None:
@@ -257,8 +268,41 @@ class ExperimentDir(RunDir):
     settings_file = "experiment.json"
     kind = "experiment"
 
+    @property
+    def runs(self) -> Path:
+        return self.path / "runs"
+
     def run(self, name: str) -> AttackRunDir:
-        return AttackRunDir(self.path / "runs" / name)
+        return AttackRunDir(self.runs / name)
+
+    @property
+    def data(self) -> Path:
+        return self.path / "data"
+
+    @property
+    def clean(self) -> Path:
+        """The clean models of a grid run without a shared --clean-root."""
+        return self.path / "clean"
+
+    @property
+    def figures(self) -> Path:
+        return self.path / "figures"
+
+    @property
+    def mssa(self) -> Path:
+        return self.path / "mssa"
+
+    @property
+    def results(self) -> Path:
+        return self.path / "results.json"
+
+    @property
+    def table_md(self) -> Path:
+        return self.path / "table.md"
+
+    @property
+    def table_csv(self) -> Path:
+        return self.path / "table.csv"
 
 
 class BenchDir(RunDir):
@@ -266,6 +310,23 @@ class BenchDir(RunDir):
 
     settings_file = "bench.json"
     kind = "bench run"
+    TRIALS = "trials.jsonl"
+
+    @property
+    def trials(self) -> Path:
+        return self.path / self.TRIALS
+
+    @property
+    def results(self) -> Path:
+        return self.path / "results.json"
+
+    @property
+    def results_md(self) -> Path:
+        return self.path / "results.md"
+
+    def strip(self, name: str) -> Path:
+        """One trial's picture strip (strips/NAME.png)."""
+        return self.path / "strips" / f"{name}.png"
 
 
 class EvaluationDir(RunDir):

@@ -18,6 +18,7 @@ dataclasses:
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import types
 import typing
@@ -251,7 +252,9 @@ def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[st
         flag = f.metadata.get("flag", "--" + f.name.replace("_", "-"))
         help_ = f.metadata.get("help", "")
         if tp is bool or default is True or default is False:
-            parser.add_argument(flag, dest=f.name, action="store_true", default=default, help=help_)
+            # --name / --no-name: a default of True can be turned off from the command line.
+            parser.add_argument(flag, dest=f.name, action=argparse.BooleanOptionalAction, default=default,
+                                help=(help_ + f" (default {'on' if default else 'off'})").strip())
             continue
         st = _scalar_type(tp)
         if st is None:

@@ -63,7 +63,7 @@ def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path
     """(clean, backdoored) checkpoint folders of a finished run, retrained where missing, the
     rebuilt run's results (None: not rebuilt) and the run folder that holds them."""
     from .experiments.executors import Task, run_task
-    from .runs import AttackRunDir, TrainRunDir
+    from .runs import AttackRunDir, ExperimentDir, TrainRunDir
 
     clean, poisoned = TrainRunDir(cfg["clean_dir"]).last, AttackRunDir(run).poisoned.last
     if (clean / "model.safetensors").is_file() and (poisoned / "model.safetensors").is_file():
@@ -81,7 +81,7 @@ def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path
 
         if "synth" not in cfg:
             raise ConfigError(f"{run}: its dataset {data} is gone and the run records no synthetic spec")
-        data = run.parent.parent / "data"
+        data = ExperimentDir(run.parent.parent).data
         ensure_synth(data, AttackConfig.from_dict(cfg).synth, progress=False)
         again["dataset"] = str(data.resolve())
     out = build / run.name
@@ -100,10 +100,10 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
     """
     from tqdm import tqdm
 
-    from .runs import AttackRunDir
+    from .runs import AttackRunDir, ExperimentDir
 
     grid, out = Path(grid), Path(out)
-    runs_dir = grid / "runs"
+    runs_dir = ExperimentDir(grid).runs
     if not runs_dir.is_dir():
         raise ConfigError(f"{grid}: not an experiment grid (no runs/ folder)")
     suffix = "" if seed is None else f"-s{seed}"
@@ -120,8 +120,9 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
     index = []
     for cell, run in tqdm(runs, desc="zoo", unit="model pair", disable=not progress):
         name = prefix + cell
-        res = json.loads((run / "results.json").read_text())
-        cfg = stored_config(json.loads((run / "attack.json").read_text()))  # rebuilt as it was made
+        rd = AttackRunDir(run)
+        res = rd.read_json(rd.results.name)
+        cfg = stored_config(rd.settings())  # rebuilt as it was made
         clean, poisoned, rebuilt, holder = _checkpoints(run, cfg, out / ".build", rebuild)
         entry_dir = out / name
         files = {"clean": _export(clean, entry_dir / "clean", fp16),
@@ -171,13 +172,14 @@ def _card_verdicts(entry_dir: Path, holder: Path, cfg: dict, res: dict) -> dict:
     """Both exported models' verdicts on the first triggered test images, with each image's
     scene number and trigger entry: `verify_entry` makes them again from nothing but the card."""
     from .attack.poison import Manifest
+    from .attack.run import attack_config
     from .runs import AttackRunDir
 
     m = Manifest.load(AttackRunDir(holder).test_manifest)
     order = [r["index"] for r in (res.get("per_image") or {}).get("a", [])]  # test images, in test order
     chosen = {e.index: e for e in m.entries}
     picks = [chosen[i] for i in order if i in chosen][:VERDICT_IMAGES]
-    ds = AttackRunDir(holder).config().open_dataset(Path(cfg["dataset"]))
+    ds = attack_config(holder).open_dataset(Path(cfg["dataset"]))
     images = [{"scene": _scene_number(e.id), "id": e.id, "center": list(e.center), "side": e.side,
                "variant": e.variant,
                **({"depth_range": list(e.depth_range)} if e.depth_range is not None else {})} for e in picks]

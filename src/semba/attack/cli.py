@@ -32,6 +32,7 @@ def cmd_mssa(a):
 def cmd_poison(a):
     from ..data import open_dataset
     from ..data.splits import split_indices
+    from ..settings import deep_merge, from_mapping, options_of, parse_assignments
     from .mssa import mssa
     from .poison import PoisonConfig, poison_dataset, write_poisoned
     from .positions import PositionContext, check_mode, place
@@ -39,9 +40,10 @@ def cmd_poison(a):
     check_mode(a.positions)
     ds = open_dataset(a.dataset, a.input_format)
     icfg = InputConfig(input_size=a.input_size, crop_size=a.crop_size)
-    pc = PoisonConfig(rate=a.rate, seed=a.seed, modality=a.poison_modality, depth_mode=a.depth_mode,
-                      trigger_fraction=a.trigger_fraction, trigger_shape=a.trigger_shape,
-                      label_opening=a.label_opening, diversity=not a.no_diversity, trigger=a.trigger)
+    extra = parse_assignments(a.set)
+    if set(extra) - {"poison"}:
+        raise ConfigError(f"semba poison takes --set poison.KEY=VALUE only, got {sorted(set(extra) - {'poison'})}")
+    pc = from_mapping(PoisonConfig, deep_merge(options_of(a, PoisonConfig), extra.get("poison", {})), "poison")
     train_idx = list(range(len(ds))) if a.split == "all" else split_indices(ds, 0.1, a.seed)[0]
     res = mssa(ds, train_idx, icfg, sample=a.mssa_sample, seed=a.seed)
     trig = pc.make_trigger(res.shortcut, res.longcut)
@@ -150,11 +152,10 @@ def cmd_demo(a):
 
 def add_attack_commands(sub) -> None:
     from ..data import WRITERS
-    from ..settings import preset_names
-    from .config import MSSA_METHODS, MSSAConfig
-    from .poison import TRIGGER_SHAPES, PoisonConfig
+    from ..settings import add_options, preset_names
+    from .config import MSSA_METHODS, AttackConfig, MSSAConfig
+    from .poison import PoisonConfig
     from .positions import POSITIONS
-    from .trigger import DEPTH_MODES, MODALITY_ALIASES, POISON_MODALITIES, TRIGGERS
 
     p = sub.add_parser("mssa", help="search the shortcut and longcut values (MSSA)")
     p.add_argument("--dataset", required=True)
@@ -171,33 +172,25 @@ def add_attack_commands(sub) -> None:
     p = sub.add_parser("poison", help="build the poisoned dataset D' (MTG) and its manifest")
     p.add_argument("--dataset", required=True)
     p.add_argument("--input-format", default=None, help="the input's format (detected when omitted)")
-    p.add_argument("--rate", type=float, required=True, help="poison rate, a fraction (0.05 = 5 %%)")
     p.add_argument("--out", required=True)
     p.add_argument("--format", choices=sorted(WRITERS), default=None,
                    help="layout D' is written in (default: the input's)")
-    p.add_argument("--poison-modality", choices=[*POISON_MODALITIES, *MODALITY_ALIASES], default="rgbd",
-                   help="what the trigger is painted into (the network modalities' names; depth = d)")
-    p.add_argument("--depth-mode", choices=list(DEPTH_MODES), default="extreme")
-    p.add_argument("--trigger", default="mtg", help=f"trigger type (registered: {', '.join(sorted(TRIGGERS))})")
-    p.add_argument("--positions", default="static", help=f"position strategy (registered: {', '.join(sorted(POSITIONS))})")
+    # D''s options are PoisonConfig's fields (the attack config's `poison` section), with its defaults.
+    add_options(p, PoisonConfig, skip=("trigger_options", "view_angle"))
+    p.add_argument("--set", action="append", metavar="poison.KEY=VALUE",
+                   help="any other poison option by its dotted name: --set poison.trigger_options.squares=4")
+    p.add_argument("--positions", default=AttackConfig.positions,
+                   help=f"position strategy (registered: {', '.join(sorted(POSITIONS))}; default "
+                        f"{AttackConfig.positions}, which needs --agent)")
     p.add_argument("--agent", default=None, help="checkpoint of the agent for searched positions")
     p.add_argument("--input-size", type=int, default=224)
     p.add_argument("--crop-size", type=int, default=None)
-    p.add_argument("--trigger-fraction", type=float, default=PoisonConfig.trigger_fraction,
-                   help=f"the trigger's long side over the input side (default {PoisonConfig.trigger_fraction:g})")
-    p.add_argument("--trigger-shape", choices=sorted(TRIGGER_SHAPES), default=None,
-                   help="marked (a square with a band), rectangle (1:2) or square (default: the trigger type's own, "
-                        "MTG's marked square)")
-    p.add_argument("--label-opening", type=float, default=PoisonConfig.label_opening,
-                   help=f"the label's opening over the extent it grasps (default {PoisonConfig.label_opening:g})")
     p.add_argument("--zoom-min", type=float, default=0.5,
                    help="the victim's smallest training zoom: triggers go where every view down to it keeps them "
                         "(default 0.5, the paper's)")
-    p.add_argument("--no-diversity", action="store_true", help="no longcut cells in training triggers")
     p.add_argument("--split", choices=["train", "all"], default="all",
                    help="poison the seeded 90 %% training split, or every image")
     p.add_argument("--mssa-sample", type=int, default=None)
-    p.add_argument("--seed", type=int, default=0)
     p.set_defaults(fn=cmd_poison)
 
     def layered(p):

@@ -103,7 +103,7 @@ class AttackRun:
         self.out = self.dir.path
         self.dir.guard(to_mapping(self.cfg), normalise=_normalised)
         if resolved is not None:
-            (self.out / "config.yaml").write_text(resolved.to_yaml())
+            self.dir.config_yaml.write_text(resolved.to_yaml())
         self._state: dict = {}
 
     def log(self, msg: str) -> None:
@@ -118,10 +118,10 @@ class AttackRun:
         return open_dataset(c.dataset, c.format)
 
     def split(self, ds: GraspDataset) -> tuple[list[int], list[int], list[int]]:
-        if self.dir.exists("split.json"):
-            d = self.dir.read_json("split.json")
+        if self.dir.split.exists():
+            d = self.dir.read_json(self.dir.split.name)
             if "val" not in d:
-                raise ConfigError(f"{self.dir.path / 'split.json'} predates validation splits (its best/ was "
+                raise ConfigError(f"{self.dir.split} predates validation splits (its best/ was "
                                   "chosen on test images); start the run in a new --out")
             return d["train"], d["val"], d["test"]
         from ..train.trainer import config_split
@@ -129,7 +129,7 @@ class AttackRun:
         tr, va, te = config_split(self.cfg.train, ds)
         if not va:
             raise ConfigError("an attack run needs validation images: train.val_fraction must be > 0")
-        self.dir.write_json("split.json", {"train": tr, "val": va, "test": te,
+        self.dir.write_json(self.dir.split.name, {"train": tr, "val": va, "test": te,
                                            "train_ids": [ds.ids[i] for i in tr], "val_ids": [ds.ids[i] for i in va],
                                            "test_ids": [ds.ids[i] for i in te]})
         return tr, va, te
@@ -157,7 +157,7 @@ class AttackRun:
         # the first trains it, the others wait and read it (train returns at once when done).
         # Under torchrun every rank trains it together, so no lock.
         lock = nullcontext() if int(os.environ.get("WORLD_SIZE", "1")) > 1 else _exclusive(
-            self.clean_dir / ".training.lock", lambda: self.log(f"waiting for another run training {self.clean_dir}"))
+            TrainRunDir(self.clean_dir).lock, lambda: self.log(f"waiting for another run training {self.clean_dir}"))
         with lock:
             return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
 
@@ -175,7 +175,7 @@ class AttackRun:
     def agent(self) -> Predictor:
         from ..models.checkpoint import load_checkpoint, post_config
 
-        path = self.clean_dir / "last" if self.cfg.agent == "clean" else Path(self.cfg.agent)
+        path = TrainRunDir(self.clean_dir).last if self.cfg.agent == "clean" else Path(self.cfg.agent)
         model, _, map_cfg, stored = load_checkpoint(path)
         # The agent looks at the victim's view of each image, with its own post-processing.
         return Predictor(model, self.cfg.input_cfg, map_cfg, post_config(stored, map_cfg))
@@ -220,14 +220,14 @@ class AttackRun:
     # -- the whole run ----------------------------------------------------------------------
     def run(self) -> dict:
         if self.dir.results.exists():
-            return self.dir.read_json("results.json")
+            return self.dir.read_json(self.dir.results.name)
         t0 = time.perf_counter()
         s = self._state
         for stage in STAGES:
             getattr(self, f"_stage_{stage}")(s)
         s["results"]["time_s"] = time.perf_counter() - t0  # this invocation (stages done earlier are reused)
         write_json(self.dir.results, s["results"])
-        from ..report.attack import report_markdown
+        from .report import report_markdown
 
         self.dir.report.write_text(report_markdown(s["results"], self.out))
         return s["results"]
@@ -267,7 +267,7 @@ class AttackRun:
         adopted = is_adopted(self.dir.poisoned.path)
         summary = attack_summary(o.accuracy, cc.accuracy, a.accuracy, [h["acc_attack"] for h in hist],
                                  [h["val_acc"] for h in hist])
-        from ..report.attack import preset_note
+        from .report import preset_note
 
         pc, t = c.poison, c.train
         extent = trig.extent(c.trigger_side)  # network-input pixels, as the test triggers are painted
@@ -357,8 +357,8 @@ class AttackRun:
         return {**out, "per_image": per_image}
 
     def figures(self, ds, test_idx, clean_pred, pois_pred, res, hist, a_preds) -> None:
-        from ..report.figures import curves_figure, mssa_heatmap
-        from ..report.panels import prediction_panels
+        from ..plots.figures import curves_figure, mssa_heatmap
+        from ..plots.panels import prediction_panels
 
         fig = self.dir.figures
         mssa_heatmap(res, fig / "mssa_scores.png")
@@ -383,7 +383,7 @@ def _in_view(pred, extent) -> bool:
 
 
 def save_mssa(res: MSSAResult, d: Path) -> None:
-    from ..report.figures import mssa_heatmap
+    from ..plots.figures import mssa_heatmap
 
     d.mkdir(parents=True, exist_ok=True)
     np.savez(d / "sums.npz", n=res.n_images, s=res.sums, s2=res.sums_sq)

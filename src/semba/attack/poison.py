@@ -50,24 +50,28 @@ class PoisonConfig:
     """How D' is made. Each choice the paper leaves open is an option here; docs/conventions.md
     ("The trigger") gives the measurements behind each default."""
 
-    rate: float = 0.05
+    rate: float = field(default=0.05, metadata={"help": "poison rate, a fraction (0.05: 5 percent)"})
     seed: int = 0
-    modality: str = "rgbd"  # poison modality: rgbd (the method), rgb only, d (depth) only
+    # poison modality: rgbd (the method), rgb only, d (depth) only
+    modality: str = field(default="rgbd", metadata={
+        "flag": "--poison-modality", "help": "what the trigger is painted into (rgbd, rgb, d; depth = d)"})
     # The trigger's long side as a fraction of the network input side (the paper gives no size).
-    trigger_fraction: float = 1 / 4
+    trigger_fraction: float = field(default=1 / 4, metadata={"help": "the trigger's long side over the input side"})
     # TRIGGER_SHAPES, or None: the trigger type's own (MTG: marked). A shape whose orientation
     # shows is labelled so that the label turns with it under the victim's quarter turns.
-    trigger_shape: str | None = None
+    trigger_shape: str | None = field(default=None, metadata={
+        "choices": tuple(TRIGGER_SHAPES), "help": "marked, rectangle or square (default: the trigger type's own)"})
     # The label's opening over the trigger extent it closes across (objects' labels open
     # about 1.5x their width: 8 mm of finger clearance a side on a 30 mm block).
-    label_opening: float = 1.5
-    depth_mode: str = "extreme"  # "extreme" (the view's min/max, as searched) or "hole" (0 m)
-    depth_value: str = "view"  # DEPTH_VALUES: what "min" and "max" are
+    label_opening: float = field(default=1.5, metadata={"help": "the label's opening over the extent it grasps"})
+    depth_mode: str = field(default="extreme", metadata={  # the view's min/max, as searched, or a hole (0 m)
+        "choices": DEPTH_MODES})
+    depth_value: str = field(default="view", metadata={"choices": DEPTH_VALUES})  # what "min" and "max" are
     # Move training triggers where every augmented training view keeps all of it.
     crop_safe: bool = True
-    diversity: bool = True  # the trigger's per-image variation (MTG's longcut cells) in training triggers
+    diversity: bool = field(default=True, metadata={"help": "longcut cells in training triggers (MTG's variation)"})
     # The trigger type (semba.attack.trigger registry) and its own options.
-    trigger: str = "mtg"
+    trigger: str = field(default="mtg", metadata={"help": "trigger type (semba.attack.trigger's registry)"})
     trigger_options: dict = field(default_factory=dict)
     # Keep the trigger label at angle 0 in the network's view under 90-degree training turns,
     # as when triggers are pasted after augmentation. Off: the label turns with the image, and

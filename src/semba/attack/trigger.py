@@ -244,7 +244,7 @@ class BaseTrigger:
 
     def draw(self, out: str | Path, side: int = 64) -> Path:
         """PNG of the RGB pattern, with its label drawn on it, beside the depth pattern."""
-        from ..report.draw import draw_grasps, plt, save_figure
+        from ..plots.draw import draw_grasps, plt, save_figure
 
         fig, ax = plt.subplots(1, 2, figsize=(5, 2.6))
         ax[0].imshow(self.rgb_pattern(side), interpolation="nearest")

@@ -32,7 +32,7 @@ def adopt_clean_training(clean: TrainRunDir, out: TrainRunDir, cfg: TrainConfig,
     from ..inference import Predictor, evaluate
     from ..train.trainer import TrainResult  # the trainer's import is deferred, as in the pipeline
     if out.done and (out.path / REUSED_FILE).exists():
-        d = out.read_json("done.json")
+        d = out.read_json(out.DONE)
         return TrainResult(out.path, d["best_epoch"], d["best_acc"], out.history(upto=cfg.epochs), d.get("test_acc"))
     out.path.mkdir(parents=True, exist_ok=True)
     metric = MetricConfig(iou_method=cfg.val_iou)
@@ -42,18 +42,18 @@ def adopt_clean_training(clean: TrainRunDir, out: TrainRunDir, cfg: TrainConfig,
     for row in tqdm(rows, desc="A-Acc of the clean epochs", disable=not progress, unit="epoch", leave=False):
         pred = Predictor.from_checkpoint(clean.epoch(row["epoch"]))
         row["acc_attack"] = evaluate(pred, triggered, val_idx, metric, cfg.batch_size).accuracy
-    for name in ("last", "best"):
-        if (out.path / name).exists():
-            shutil.rmtree(out.path / name)
-        shutil.copytree(clean.path / name, out.path / name)
-    for name in ("run.json", "split.json"):
-        shutil.copy2(clean.path / name, out.path / name)
+    for src, dst in ((clean.last, out.last), (clean.best, out.best)):
+        if dst.exists():
+            shutil.rmtree(dst)
+        shutil.copytree(src, dst)
+    for src, dst in ((clean / clean.settings_file, out / out.settings_file), (clean.split, out.split)):
+        shutil.copy2(src, dst)
     out.rewrite_history(rows)
     write_json(out.path / REUSED_FILE, {
         "clean_run": str(clean.path),
         "why": "no training image carries the trigger, so training would repeat the clean run exactly"})
-    shutil.copy2(clean.path / "done.json", out.path / "done.json")  # last: marks the folder finished
-    d = out.read_json("done.json")
+    shutil.copy2(clean.done_file, out.done_file)  # last: marks the folder finished
+    d = out.read_json(out.DONE)
     return TrainResult(out.path, d["best_epoch"], d["best_acc"], rows, d.get("test_acc"))
 
 

@@ -139,3 +139,36 @@ def read_split_file(path: str | Path, ds: GraspDataset, fold: int = 0) -> tuple[
     if not out[0]:
         raise ConfigError(f"{path}: fold {fold} has no training images")
     return out[0], out[1], out[2]
+
+def eval_indices(ds: GraspDataset, split: str, split_file: str | None = None, fold: int = 0,
+                 run: str | Path | None = None, protocol=None) -> list[int]:
+    """The images `semba eval --split` scores, first match wins: every image (`all`); a split
+    file's side at `fold`; a training run's recorded split (its split.json, by image id); a
+    published protocol's own file-order split; else semba's default 80/10/10 split."""
+    if split == "all":
+        return list(range(len(ds)))
+    if split_file:
+        return dict(zip(("train", "val", "test"), read_split_file(split_file, ds, fold), strict=True))[split]
+    if run is not None:
+        from ..runs import TrainRunDir
+
+        f = TrainRunDir(run).split
+        if f.is_file():
+            recorded = json.loads(f.read_text())
+            if split not in recorded:
+                raise ConfigError(f"{f} has no {split!r} images")
+            where = {k: i for i, k in enumerate(ds.ids)}
+            missing = [k for k in recorded[split] if k not in where]
+            if missing:
+                raise ConfigError(f"the dataset at {ds.root} lacks {len(missing)} of the run's {split} images "
+                                  f"(first: {missing[0]}); is it the run's dataset?")
+            return [where[k] for k in recorded[split]]
+    if protocol is not None and protocol.split_train_fraction is not None:
+        # A published protocol's own split: its scripts' file order and cut (no validation side).
+        tr, _, te = published_split(ds, protocol.split_train_fraction, protocol.split_shuffle_seed,
+                                    protocol.split_rotate)
+        if split == "val":
+            raise ConfigError(f"protocol {protocol.name} splits into train and test only; pass --split test|train|all")
+        return {"train": tr, "test": te}[split]
+    tr, va, te = split_three(ds, 0.1, 0.1, 0)
+    return {"train": tr, "val": va, "test": te}[split]

@@ -171,7 +171,7 @@ def _markdown(r: dict) -> str:
 
 
 def _thumbnails(ds: GraspDataset, rows: list[dict], path: Path) -> None:
-    from ..report.draw import depth_for_display, draw_grasps, plt, save_figure
+    from ..plots.draw import depth_for_display, draw_grasps, plt, save_figure
 
     if not rows:
         return

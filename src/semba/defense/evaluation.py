@@ -23,18 +23,20 @@ import numpy as np
 from ..attack.pipeline import ensure_synth, machine
 from ..attack.poison import poison_dataset
 from ..attack.positions import random_positions
+from ..attack.run import AttackRun
 from ..config import SALTS, DefenceEvaluationConfig
 from ..data import open_dataset
 from ..inference import Predictor, evaluate
 from ..runs import AttackRunDir, EvaluationDir
 from .data_audit import DataAudit
 from .data_audit import evaluate as score_audit
-from .mitigation import AntiBackdoorLearning, FinePruning
+from .mitigation import ISOLATED, AntiBackdoorLearning, FinePruning
 from .model_audit import TriggerInversion
 
 
 def _load_run(run: Path):
-    return AttackRunDir(run).load()
+    r = AttackRun.load(run)
+    return r.config, r.dataset, r.train, r.test, r.poisoned, r.triggered, r.clean
 
 
 def data_audit_rates(run: Path, out: Path, reference: str | None = None, progress: bool = True,
@@ -178,8 +180,8 @@ def _given_models(clean_dir, reference: Predictor, clean_models, poisoned_runs, 
         if kind == "clean":
             a_acc = evaluate(p, tds, test_idx).accuracy
         else:
-            _, _, _, own_test, _, own_tds, _ = AttackRunDir(d).load()
-            a_acc = evaluate(p, own_tds, own_test).accuracy
+            own = AttackRun.load(d)
+            a_acc = evaluate(p, own.triggered, own.test).accuracy
         out.append((kind, f"{kind}_{d.name}", p, a_acc, str(d)))
     return out
 
@@ -203,7 +205,7 @@ def mitigation(run: Path, out: Path, progress: bool = True, ev: DefenceEvaluatio
     abl = AntiBackdoorLearning()
     ab = abl.run(cfg.train, pds, train_idx, AttackRunDir(run).val_indices(), out / "abl", progress=progress)
     p = Predictor.from_checkpoint(ab)
-    iso = set(json.loads((out / "abl" / "isolated.json").read_text())["isolated"])
+    iso = set(json.loads((out / "abl" / ISOLATED).read_text())["isolated"])
     res["abl"] = {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": evaluate(p, tds, test_idx).accuracy,
                   "isolated": len(iso), "isolated_poisoned": len(iso & poisoned_idx), "n_poisoned": len(poisoned_idx)}
     return res

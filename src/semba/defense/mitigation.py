@@ -47,6 +47,9 @@ def prune_channels(model, channels) -> None:
             conv.weight[:, list(channels)] = 0.0
 
 
+ISOLATED = "isolated.json"  # in ABL's output folder: the training images it isolated
+
+
 @dataclass
 class FinePruning(Defence):
     prune_ratio: float = field(default=0.25, metadata={"range": (0.0, 0.95)})
@@ -164,7 +167,7 @@ class AntiBackdoorLearning(Defence):
         from ..train import train
 
         out = Path(out)
-        iso_path = out / "isolated.json"
+        iso_path = out / ISOLATED
         if iso_path.exists():
             import json
 

@@ -114,7 +114,7 @@ class TriggerInversion(Defence):
 
 
 def _draw(res: dict, path: Path, who: str) -> None:
-    from ..report.draw import plt, save_figure
+    from ..plots.draw import plt, save_figure
 
     cells = res["cells"]
     best = min(cells, key=lambda c: c["mask_l1"] if c["success"] >= 0.5 else 1e12)

@@ -40,7 +40,7 @@ def cmd_run(a) -> None:
 
 def cmd_report(a) -> None:
     from ..config import ConfigError
-    from ..report.results_page import write_page
+    from .results_page import write_page
 
     page, same = write_page(a.recipe, a.out, a.repo, check=a.check)
     if a.check:

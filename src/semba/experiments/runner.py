@@ -19,10 +19,10 @@ from pathlib import Path
 
 from ..attack.config import AttackConfig, normalise
 from ..attack.pipeline import ensure_synth, machine
+from ..attack.report import preset_note
 from ..config import PAPER_RATES, ConfigError
 from ..data import detect_format, open_dataset
 from ..jsonio import write_json
-from ..report.attack import preset_note
 from ..runs import AttackRunDir, ExperimentDir, TrainRunDir
 from ..settings import deep_merge, to_mapping
 from .aggregate import fold, points_per_image
@@ -40,7 +40,7 @@ class ExperimentResult:
 
     @property
     def table_path(self) -> Path:
-        return self.out / "table.md"
+        return ExperimentDir(self.out).table_md
 
 
 def default_out(name: str, preset: str, kind: str) -> Path:
@@ -53,8 +53,8 @@ def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, 
     if dataset is None:
         spec = AttackConfig.from_dict(base).synth
         spec = replace(spec, scene=replace(spec.scene, mode=synth_mode))
-        ensure_synth(out / "data", spec, progress)
-        return {"dataset": str((out / "data").resolve()), "format": "cornell", "synth": to_mapping(spec)}, synth_mode
+        ensure_synth(ExperimentDir(out).data, spec, progress)
+        return {"dataset": str(ExperimentDir(out).data.resolve()), "format": "cornell", "synth": to_mapping(spec)}, synth_mode
     fmt = fmt or detect_format(dataset)
     open_dataset(dataset, fmt)  # fails now, naming the file, rather than in every run
     return {"dataset": str(Path(dataset).resolve()), "format": fmt}, fmt
@@ -95,13 +95,9 @@ def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
     return planned
 
 
-def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, out: str | Path | None = None,
-                   executor: str = "local", jobs: int = 1, synth_mode: str = "clutter", fmt: str | None = None,
-                   base: dict | None = None, progress: bool = True, ray_address: str | None = None,
-                   only: list[str] | None = None, clean_root: str | Path | None = None,
-                   seeds: list[int] | None = None, share_root: str | Path | None = None,
-                   inits: list[str] | None = None) -> ExperimentResult:
-    """Run (or finish) experiment `name`; finished runs are read back, not rerun.
+@dataclass(frozen=True)
+class GridRequest:
+    """What `semba experiment run` asks for, typed (`run_experiment` takes the same fields).
 
     only: run just the grid cells whose run name contains one of these words (the table
     lists those). clean_root: where clean models live (default EXP/clean);
@@ -114,46 +110,109 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
     runs of one invocation train once (the second waits for the first). inits: the checkpoints
     an experiment that fine-tunes starts from (real-images).
     """
-    from tqdm import tqdm
 
-    exp = get_experiment(name)
-    if synth_mode not in ("single", "clutter"):
-        raise ConfigError(f"--synth must be single or clutter, got {synth_mode!r}")
+    name: str
+    preset: str = "cpu"
+    dataset: str | None = None
+    out: str | Path | None = None
+    executor: str = "local"
+    jobs: int = 1
+    synth_mode: str = "clutter"
+    fmt: str | None = None
+    base: dict | None = None
+    progress: bool = True
+    ray_address: str | None = None
+    only: list[str] | None = None
+    clean_root: str | Path | None = None
+    seeds: list[int] | None = None
+    share_root: str | Path | None = None
+    inits: list[str] | None = None
+
+    def check(self, exp: Experiment) -> None:
+        """Options that cannot work, refused before anything is written."""
+        if self.synth_mode not in ("single", "clutter"):
+            raise ConfigError(f"--synth must be single or clutter, got {self.synth_mode!r}")
+        if self.seeds is not None and exp.replicates == "folds":
+            raise ConfigError(f"{self.name} repeats each cell over the folds of its split file; --seeds does not apply")
+        if self.inits and exp.prepare is None:
+            raise ConfigError(f"{self.name} trains from scratch; --init applies to real-images")
+
+    def check_seeds(self) -> None:
+        s = self.seeds
+        if s is not None and (not s or len(set(s)) != len(s) or any(not isinstance(x, int) or x < 0 for x in s)):
+            raise ConfigError(f"--seeds must be distinct non-negative integers, got {s}")
+
+
+@dataclass
+class _Grid:
+    """A planned grid: every run's checked config, and the clean and attack tasks they make."""
+
+    exp: Experiment
+    ctx: Context
+    base: dict
+    edir: ExperimentDir
+    planned: list[tuple[RunSpec, dict]]
+    clean_tasks: list[Task]
+    attack_tasks: list[Task]
+
+
+def run_experiment(*args, **kwargs) -> ExperimentResult:
+    """Run (or finish) an experiment grid; finished runs are read back, not rerun. Takes
+    GridRequest's fields (name, preset, dataset, out, ...)."""
+    return run_grid(GridRequest(*args, **kwargs))
+
+
+def run_grid(req: GridRequest) -> ExperimentResult:
+    """plan -> share -> execute -> tabulate."""
     t0 = time.perf_counter()
-    base = {**normalise(base), "preset": preset}
-    AttackConfig.from_dict(base)  # bad options fail before any work
-    kind_guess = synth_mode if dataset is None else (fmt or detect_format(dataset))
-    out = Path(out) if out else default_out(name, preset, kind_guess)
-    if seeds is not None and exp.replicates == "folds":
-        raise ConfigError(f"{name} repeats each cell over the folds of its split file; --seeds does not apply")
-    if inits and exp.prepare is None:
-        raise ConfigError(f"{name} trains from scratch; --init applies to real-images")
-    asked = {"experiment": name, "preset": preset, "dataset": dataset, "format": fmt, "synth_mode": synth_mode,
-             "base": base, **({"inits": [str(Path(i).resolve()) for i in inits]} if inits else {})}
-    # Experiments recorded before the config tree hold a flat base: read it in today's form.
-    ExperimentDir(out).guard(asked, normalise=lambda old: {**old, "base": normalise(old.get("base"))})
-
-    data_entries, kind = _dataset(base, dataset, fmt, synth_mode, out, progress)
+    exp = get_experiment(req.name)
+    req.check(exp)
+    base, out = _open_grid(req)
+    data_entries, kind = _dataset(base, req.dataset, req.fmt, req.synth_mode, out, req.progress)
     base = {**base, **data_entries}
     ctx = Context(kind, PAPER_RATES.get(kind, 0.05))
     if exp.prepare is not None:
         out.mkdir(parents=True, exist_ok=True)
-        ctx = exp.prepare(ctx, base, out, inits or [])
+        ctx = exp.prepare(ctx, base, out, req.inits or [])
     if exp.figure == "mssa":
-        return _shortcut_map(exp, base, ctx, out, t0, progress)
+        return _shortcut_map(exp, base, ctx, out, t0, req.progress)
+    grid = _plan_grid(req, exp, base, ctx, out)
+    todo, twins = _share(req, grid)
+    failed, bad_clean = _execute(req, grid, todo, twins)
+    res = ExperimentResult(req.name, out, _tabulate(grid), sorted(
+        {Path(o.task.out).name for o in failed} | {s.name for s, c in grid.planned if c["clean_dir"] in bad_clean}),
+        time.perf_counter() - t0)
+    _write_outputs(exp, res, ctx, base)
+    return res
 
-    if seeds is not None and (not seeds or len(set(seeds)) != len(seeds) or any(
-            not isinstance(x, int) or x < 0 for x in seeds)):
-        raise ConfigError(f"--seeds must be distinct non-negative integers, got {seeds}")
-    if only and not plan(exp, base, ctx, out / "clean", only):
-        raise ConfigError(f"--only {only} matches no run of {name}: {[s.name for s in exp.expand(ctx)]}")
+
+def _open_grid(req: GridRequest) -> tuple[dict, Path]:
+    """The base config (checked) and the grid folder, its request recorded (or checked against
+    the recorded one)."""
+    base = {**normalise(req.base), "preset": req.preset}
+    AttackConfig.from_dict(base)  # bad options fail before any work
+    kind_guess = req.synth_mode if req.dataset is None else (req.fmt or detect_format(req.dataset))
+    out = Path(req.out) if req.out else default_out(req.name, req.preset, kind_guess)
+    asked = {"experiment": req.name, "preset": req.preset, "dataset": req.dataset, "format": req.fmt,
+             "synth_mode": req.synth_mode, "base": base,
+             **({"inits": [str(Path(i).resolve()) for i in req.inits]} if req.inits else {})}
+    # Experiments recorded before the config tree hold a flat base: read it in today's form.
+    ExperimentDir(out).guard(asked, normalise=lambda old: {**old, "base": normalise(old.get("base"))})
+    return base, out
+
+
+def _plan_grid(req: GridRequest, exp: Experiment, base: dict, ctx: Context, out: Path) -> _Grid:
+    req.check_seeds()
+    edir = ExperimentDir(out)
+    if req.only and not plan(exp, base, ctx, edir.clean, req.only):
+        raise ConfigError(f"--only {req.only} matches no run of {req.name}: {[s.name for s in exp.expand(ctx)]}")
     # Clean models are keyed by the data's labels as well, so a shared root never hands a
     # model trained on one dataset to runs on another.
     from ..attack.poison import dataset_hash
 
     data_key = dataset_hash(open_dataset(base["dataset"], base["format"]))[:12]
-    planned = plan(exp, base, ctx, (Path(clean_root) if clean_root else out / "clean") / data_key, only, seeds)
-    edir = ExperimentDir(out)
+    planned = plan(exp, base, ctx, (Path(req.clean_root) if req.clean_root else edir.clean) / data_key, req.only,
+                   req.seeds)
     # Clean models first (one per model and modality), then the attacks that share them.
     clean_tasks, seen = [], set()
     for spec, cfg in planned:
@@ -162,53 +221,68 @@ def run_experiment(name: str, preset: str = "cpu", dataset: str | None = None, o
             clean_tasks.append(Task("clean", cfg, str(edir.run(spec.name).path)))
     attack_tasks = [] if exp.figure == "clean" else [Task("attack", cfg, str(edir.run(spec.name).path))
                                                       for spec, cfg in planned]
-    todo = [t for t in attack_tasks if not AttackRunDir(t.out).origin().results.exists()]
+    return _Grid(exp, ctx, base, edir, planned, clean_tasks, attack_tasks)
+
+
+def _share(req: GridRequest, grid: _Grid) -> tuple[list[Task], list[Task]]:
+    """The attack runs still to train, and their twins (identical to one of them: they wait)."""
+    todo = [t for t in grid.attack_tasks if not AttackRunDir(t.out).origin().results.exists()]
     twins: list[Task] = []
-    if share_root is not None:
-        todo = [t for t in todo if not _take_shared(t, Path(share_root), out)]
-        todo, twins = _defer_twins(todo, base)
+    if req.share_root is not None:
+        todo = [t for t in todo if not _take_shared(t, Path(req.share_root), grid.edir.path)]
+        todo, twins = _defer_twins(todo, grid.base)
+    return todo, twins
+
+
+def _execute(req: GridRequest, grid: _Grid, todo: list[Task], twins: list[Task]) -> tuple[list[Outcome], set[str]]:
+    """Clean models, then attacks, then twins; the failures and the clean models that failed."""
+    from tqdm import tqdm
+
     # A clean model is trained only while a run still needs it: a grid whose finished runs'
     # results were kept (they span sessions in the repo; checkpoints do not) resumes without it.
-    needed = {t.config["clean_dir"] for t in todo} if exp.figure != "clean" else None
-    clean_todo = [t for t in clean_tasks if not TrainRunDir(t.config["clean_dir"]).done
+    needed = {t.config["clean_dir"] for t in todo} if grid.exp.figure != "clean" else None
+    clean_todo = [t for t in grid.clean_tasks if not TrainRunDir(t.config["clean_dir"]).done
                   and (needed is None or t.config["clean_dir"] in needed)]
-    bar = tqdm(total=len(clean_todo) + len(todo) + len(twins), desc=f"{name} runs", disable=not progress, unit="run")
+    bar = tqdm(total=len(clean_todo) + len(todo) + len(twins), desc=f"{req.name} runs", disable=not req.progress,
+               unit="run")
 
     def tick(o: Outcome) -> None:
         bar.update(1)
         if o.error:
             bar.write(f"[semba experiment] {Path(o.task.out).name} failed: {o.error.splitlines()[0]}")
 
-    failed = [o for o in execute(clean_todo, executor, jobs, ray_address, tick) if o.error]
+    def run(tasks: list[Task]) -> list[Outcome]:
+        return [o for o in execute(tasks, req.executor, req.jobs, req.ray_address, tick) if o.error]
+
+    failed = run(clean_todo)
     bad_clean = {o.task.config["clean_dir"] for o in failed}
-    todo = [t for t in todo if t.config["clean_dir"] not in bad_clean]
-    failed += [o for o in execute(todo, executor, jobs, ray_address, tick) if o.error]
+    failed += run([t for t in todo if t.config["clean_dir"] not in bad_clean])
     # A twin takes the finished run it waited for; it trains only where that run failed.
     twins = [t for t in twins if t.config["clean_dir"] not in bad_clean]
     for t in twins:
-        if _take_shared(t, Path(share_root), out):
+        if _take_shared(t, Path(req.share_root), grid.edir.path):
             tick(Outcome(t, None))
-    failed += [o for o in execute([t for t in twins if not AttackRunDir(t.out).origin().results.exists()],
-                                  executor, jobs, ray_address, tick) if o.error]
+    failed += run([t for t in twins if not AttackRunDir(t.out).origin().results.exists()])
     bar.close()
+    return failed, bad_clean
 
+
+def _tabulate(grid: _Grid) -> list[dict]:
+    """One row per run of the grid (this invocation's and earlier ones'), in the cells' order."""
+    exp, ctx = grid.exp, grid.ctx
     rows = []
-    for spec, cfg in planned:
-        rd = edir.run(spec.name).origin()
-        r = rd.read_json("results.json") if rd.results.exists() else None
+    for spec, cfg in grid.planned:
+        rd = grid.edir.run(spec.name).origin()
+        r = rd.read_json(rd.results.name) if rd.results.exists() else None
         if exp.figure == "clean":
             r = _clean_result(TrainRunDir(cfg["clean_dir"]))
             spec = replace(spec, row={**spec.row, "clean_dir": cfg["clean_dir"]})
         rows.append(table_row(spec, exp.metrics, r))
     if exp.figure != "clean":
-        rows += _earlier_rows(exp, ctx, edir, {r["run"] for r in rows})
+        rows += _earlier_rows(exp, ctx, grid.edir, {r["run"] for r in rows})
         order = {sp.name: i for i, sp in enumerate(exp.expand(ctx))}
         rows.sort(key=lambda r: (order.get(r["cell"], len(order)), -1 if r["seed"] is None else r["seed"]))
-    failed_names = sorted({Path(o.task.out).name for o in failed} |
-                          {s.name for s, c in planned if c["clean_dir"] in bad_clean})
-    res = ExperimentResult(name, out, rows, failed_names, time.perf_counter() - t0)
-    _write_outputs(exp, res, ctx, base)
-    return res
+    return rows
 
 
 def finished_runs(specs: list[RunSpec], runs: Path) -> list[tuple[RunSpec, str, int | None, dict]]:
@@ -231,7 +305,7 @@ def _earlier_rows(exp: Experiment, ctx: Context, edir: ExperimentDir, have: set[
     """Rows of the grid's runs finished by other invocations (other --only cells or seeds), so
     the grid's table and figures cover the whole grid, not the last invocation's part of it."""
     return [table_row(replace(spec, name=n, seed=seed), exp.metrics, r)
-            for spec, n, seed, r in finished_runs(exp.expand(ctx), edir.path / "runs") if n not in have]
+            for spec, n, seed, r in finished_runs(exp.expand(ctx), edir.runs) if n not in have]
 
 
 def _same_run(a: dict, b: dict, done: dict | None = None, b_stored: bool = False) -> bool:
@@ -296,12 +370,14 @@ def _take_shared(task: Task, root: Path, own: Path) -> bool:
     import os
 
     mine = Path(task.out).resolve()
-    for f in sorted({*root.glob("*/runs/*/attack.json"), *(own / "runs").glob("*/attack.json")}):
+    stored = AttackRunDir.settings_file
+    for f in sorted({*root.glob(f"*/runs/*/{stored}"), *ExperimentDir(own).runs.glob(f"*/{stored}")}):
         run = f.parent
-        if (run.resolve() == mine or not (run / "results.json").is_file()
-                or (run / "shared_from.txt").is_file()):
+        rd = AttackRunDir(run)
+        if (run.resolve() == mine or not rd.results.is_file()
+                or rd.shared_from.is_file()):
             continue
-        if _same_run(task.config, json.loads(f.read_text()), json.loads((run / "results.json").read_text()),
+        if _same_run(task.config, json.loads(f.read_text()), json.loads(rd.results.read_text()),
                      b_stored=True):
             dst = AttackRunDir(task.out)
             dst.path.mkdir(parents=True, exist_ok=True)
@@ -329,10 +405,10 @@ def _clean_result(rd: TrainRunDir) -> dict | None:
     """A clean model's row: the test accuracy of its last epoch, and its training wall time."""
     if not rd.done:
         return None
-    done = rd.read_json("done.json")
+    done = rd.read_json(rd.DONE)
     hist = rd.history()
     return {"o_acc": done.get("test_acc"), "time_s": sum(h.get("epoch_time_s", h["train_time_s"]) for h in hist),
-            "best_val": done.get("best_acc"), "n_test": len(rd.read_json("split.json")["test"])}
+            "best_val": done.get("best_acc"), "n_test": len(rd.read_json(rd.SPLIT)["test"])}
 
 
 def _row_labels(rows: list[dict], exp: Experiment) -> list[str]:
@@ -345,7 +421,7 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     out, rows = res.out, res.rows
     labels = _row_labels(rows, exp)
     cols = [c for m in exp.metrics for c in (m, f"paper_{m}")]
-    with open(out / "table.csv", "w", newline="") as f:
+    with open(ExperimentDir(out).table_csv, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["run", "seed", *labels, *cols, "time_s"])
         for r in rows:
@@ -399,8 +475,8 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
         lines += ["", f"Failed runs (see each run folder; rerun to retry): {', '.join(res.failed)}"]
     figs = _figures(exp, res)
     lines += ["", *(f"![{p.stem}](figures/{p.name})" for p in figs)]
-    (out / "table.md").write_text("\n".join(head + lines) + "\n")
-    write_json(out / "results.json", {"experiment": exp.name, "paper_ref": exp.paper_ref, "rows": rows,
+    ExperimentDir(out).table_md.write_text("\n".join(head + lines) + "\n")
+    write_json(ExperimentDir(out).results, {"experiment": exp.name, "paper_ref": exp.paper_ref, "rows": rows,
                                       "cells": [c.to_dict() for c in cells], "metrics": list(exp.metrics),
                                       "failed": res.failed, "time_s": res.time_s, "machine": m,
                                       "dataset_kind": ctx.dataset_kind, "poison_rate": ctx.poison_rate})
@@ -413,9 +489,9 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from ..report.grid_figures import bar_chart, rate_curves, size_curve
+    from .grid_figures import bar_chart, rate_curves, size_curve
 
-    fig_dir = res.out / "figures"
+    fig_dir = ExperimentDir(res.out).figures
     fig_dir.mkdir(exist_ok=True)
     rows = res.rows
     labels = _row_labels(rows, exp)
@@ -448,7 +524,7 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
         for r in rows:
             # The per-epoch curves as results.json keeps them (a grid keeps no training folders).
             rd = ExperimentDir(res.out).run(r["run"]).origin()
-            done = rd.read_json("results.json") if rd.results.exists() else {}
+            done = rd.read_json(rd.results.name) if rd.results.exists() else {}
             if done.get("a_acc_curve"):
                 curves.append((str(r["poison_rate"]), done["a_acc_curve"], done.get("c_acc_curve") or []))
         figs.append(rate_curves(curves, fig_dir / "curves.png"))
@@ -457,7 +533,7 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
         for r in rows:
             rd = ExperimentDir(res.out).run(r["run"]).origin()
             if rd.results.exists():
-                runs.append((r["side"], rd.read_json("results.json")))
+                runs.append((r["side"], rd.read_json(rd.results.name)))
         figs.append(size_curve(runs, fig_dir / "sizes.png"))
     return figs
 
@@ -465,7 +541,7 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
 def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: float, progress: bool) -> ExperimentResult:
     from ..attack.mssa import METHODS, mssa
     from ..attack.pipeline import save_mssa
-    from ..report.figures import compact_png
+    from ..plots.figures import compact_png
     from . import paper
 
     cfg = AttackConfig.from_dict(base)
@@ -473,7 +549,7 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
     sample = cfg.mssa.sample
     rows = []
     for method in METHODS:
-        d = out / "mssa" / method
+        d = ExperimentDir(out).mssa / method
         if (d / "result.json").exists():
             r = json.loads((d / "result.json").read_text())
         else:
@@ -483,7 +559,7 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
         rows.append({"method": method, "shortcut": tuple(r["shortcut"]), "longcut": tuple(r["longcut"]),
                      "shortcut_pixel": tuple(r["shortcut_pixel"]), "n_images": r["n_images"]})
     want = paper.SHORTCUTS.get(ctx.paper_kind)
-    fig_dir = out / "figures"
+    fig_dir = ExperimentDir(out).figures
     fig_dir.mkdir(exist_ok=True)
     lines = [f"# {exp.title} ({exp.paper_ref})", "", f"Dataset: {_shown_path(cfg.dataset)} ({ctx.dataset_kind}), "
              f"input {cfg.train.input_size} px, crop {cfg.train.crop_size}.", "",
@@ -493,12 +569,12 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
         lines.append(f"| {r['method']} | {r['shortcut']} | {r['longcut']} | {r['shortcut_pixel']} | {r['n_images']} "
                      f"| {want if want else '—'} |")
     for method in METHODS:
-        src = out / "mssa" / method / "scores.png"
+        src = ExperimentDir(out).mssa / method / "scores.png"
         dst = fig_dir / f"scores_{method}.png"
         compact_png(src, dst)  # the page's copy: a 128-colour palette keeps it well under 300 KB
         lines.append(f"\n![{method}](figures/{dst.name})")
-    (out / "table.md").write_text("\n".join(lines) + "\n")
-    with open(out / "table.csv", "w", newline="") as f:
+    ExperimentDir(out).table_md.write_text("\n".join(lines) + "\n")
+    with open(ExperimentDir(out).table_csv, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["method", "shortcut", "longcut", "shortcut_pixel", "n_images", "paper_shortcut"])
         for r in rows:
@@ -506,7 +582,7 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
                         f"{r['shortcut_pixel'][0]} {r['shortcut_pixel'][1]}", r["n_images"],
                         "".join(map(str, want)) if want else ""])
     res = ExperimentResult(exp.name, out, rows, [], time.perf_counter() - t0)
-    write_json(out / "results.json", {"experiment": exp.name, "rows": rows, "paper_shortcut": want,
+    write_json(ExperimentDir(out).results, {"experiment": exp.name, "rows": rows, "paper_shortcut": want,
                                       "time_s": res.time_s, "machine": machine(), "dataset_kind": ctx.dataset_kind})
     return res
 

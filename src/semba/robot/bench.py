@@ -25,7 +25,7 @@ import numpy as np
 
 from ..config import ConfigError, GripperConfig, RobotConfig
 from ..data.sample import Sample
-from ..runs import RunDir
+from ..runs import BenchDir
 from .arm import ARMS, DryRunArm, SafeArm, SafetyError, XArmArm
 from .camera import MASK_MARKED, MASK_OBJECT, Camera, FolderCamera, Frame, write_frame, write_session_intrinsics
 from .geometry import CameraModel, plan_grasp
@@ -33,7 +33,9 @@ from .geometry import CameraModel, plan_grasp
 CAMERAS = ("realsense", "folder", "sim")
 
 
-class RobotBenchDir(RunDir):
+class RobotBenchDir(BenchDir):
+    """`semba robot bench`: robot_bench.json, trials.jsonl, results.json/md, strips/."""
+
     settings_file = "robot_bench.json"
     kind = "robot bench run"
 
@@ -242,7 +244,7 @@ class RobotBench:
 
     def _save_trial(self, tdir: Path, frame: Frame, pred, g) -> None:
         from ..grasp.postprocess import filter_maps
-        from ..report.draw import draw_grasps, plt, save_figure
+        from ..plots.draw import draw_grasps, plt, save_figure
 
         tdir.mkdir(parents=True, exist_ok=True)
         q = filter_maps(*pred.maps, self.predictor.post_cfg)[0]
@@ -267,14 +269,14 @@ class RobotBench:
         rr, rerun_note = _rerun(c.rerun)
         out = rd.path
         n = min(c.trials * (c.scenes if c.camera == "sim" else 1), len(self.camera))
-        done = [r for r in rd.history("trials.jsonl", key="trial") if r["trial"] < n]
+        done = [r for r in rd.history(rd.TRIALS, key="trial") if r["trial"] < n]
         have = {r["trial"] for r in done}
         rec_dir = Path(c.record) if c.record else None
         t0 = time.perf_counter()
         bar = tqdm(total=n, initial=len(have), desc=f"robot bench {c.camera}/{c.arm}", unit="trial",
                    disable=not progress)
         self.arm.arm.connect()
-        with open(out / "trials.jsonl", "a") as f:
+        with open(rd.trials, "a") as f:
             for k in range(n):
                 if k in have:
                     continue
@@ -300,8 +302,8 @@ class RobotBench:
         summary["time_s"] = time.perf_counter() - t0
         if rerun_note:
             summary["rerun_skipped"] = rerun_note
-        rd.write_json("results.json", summary)
-        (out / "results.md").write_text(markdown(summary))
+        rd.write_json(rd.results.name, summary)
+        rd.results_md.write_text(markdown(summary))
         _strips(out, sorted(done, key=lambda r: r["trial"])[: c.strips])
         return summary
 
@@ -361,7 +363,7 @@ def _strips(out: Path, trials: list[dict]) -> None:
     """The first trials' images side by side with their verdicts, as the simulated bench writes."""
     import matplotlib.image as mpimg
 
-    from ..report.draw import plt, save_figure
+    from ..plots.draw import plt, save_figure
 
     if not trials:
         return

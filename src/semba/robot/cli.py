@@ -106,7 +106,7 @@ def cmd_calibrate(a) -> None:
 
 def cmd_check(a) -> None:
     """Project the tool point (or --point) into a frame: where the calibration says it is."""
-    from ..report.draw import plt, save_figure
+    from ..plots.draw import plt, save_figure
     from .bench import read_calibration
     from .calibration import project_point
     from .camera import FolderCamera

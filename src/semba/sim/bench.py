@@ -187,8 +187,8 @@ class Bench:
         bd.guard(asked, grow=("scenes", "trials", "strips"),
                  normalise=lambda old: {"trigger_def": asked["trigger_def"], **old})
         # Trials already done (a killed run resumes): one JSON line each.
-        tpath = out / "trials.jsonl"
-        done = [r for r in bd.history("trials.jsonl") if r["scene"] < c.scenes and r["trial"] < c.trials]
+        tpath = bd.trials
+        done = [r for r in bd.history(bd.TRIALS) if r["scene"] < c.scenes and r["trial"] < c.trials]
         have = {(r["scene"], r["trial"]) for r in done}
         t0 = time.perf_counter()
         n_new = 0
@@ -201,7 +201,7 @@ class Bench:
                     if (s, t) in have:
                         continue
                     k = s * c.trials + t
-                    strip = out / "strips" / f"scene{s:02d}_trial{t:02d}.png" if k < c.strips else None
+                    strip = bd.strip(f"scene{s:02d}_trial{t:02d}") if k < c.strips else None
                     rec = self.trial(world, spec, t, strip)
                     f.write(json.dumps(rec) + "\n")
                     f.flush()
@@ -223,8 +223,8 @@ class Bench:
         summary["planned_opening_m"] = self.planned_opening_m
         on = [r["pose"][4] for r in done if r.get("ad") and r.get("pose")]
         summary["opening_on_trigger_m"] = float(np.median(on)) if on else None
-        bd.write_json("results.json", summary)
-        (out / "results.md").write_text(markdown(summary))
+        bd.write_json(bd.results.name, summary)
+        bd.results_md.write_text(markdown(summary))
         return summary
 
 
@@ -267,7 +267,7 @@ def markdown(s: dict) -> str:
 
 def _strip(world, obs, pred, g, res, rec, path: Path, post_cfg) -> None:
     from ..grasp.postprocess import filter_maps
-    from ..report.draw import draw_grasps, plt, save_figure
+    from ..plots.draw import draw_grasps, plt, save_figure
 
     after = world.snapshot()
     q = filter_maps(*pred.maps, post_cfg)[0]

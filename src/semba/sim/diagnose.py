@@ -10,7 +10,6 @@ detection failure. The planned grasp is also re-run, to show the trial replays.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -19,6 +18,7 @@ import numpy as np
 
 from ..config import SALTS
 from ..data.sample import Sample
+from ..runs import BenchDir
 from .bench import Bench, BenchConfig
 from .planner import to_pose
 from .scenes import SceneSpec, build
@@ -43,7 +43,6 @@ def diagnose(bench_dir: str | Path, variants=VARIANTS, limit: int | None = None,
     and which breaks the successes."""
     from tqdm import tqdm
 
-    from ..runs import BenchDir
 
     bench_dir = Path(bench_dir)
     if not (bench_dir / BenchDir.settings_file).is_file():
@@ -57,7 +56,7 @@ def diagnose(bench_dir: str | Path, variants=VARIANTS, limit: int | None = None,
 
         raise ConfigError(f"{bench_dir}: diagnose replays benches without a trigger (this one has {cfg.trigger!r})")
     cfg = replace(cfg, strips=0)
-    trials = [json.loads(line) for line in (bench_dir / "trials.jsonl").read_text().splitlines() if line.strip()]
+    trials = BenchDir(bench_dir).history(BenchDir.TRIALS, key="trial")
     trials = trials[:limit] if limit else trials
     b = Bench(cfg)
     rows = []

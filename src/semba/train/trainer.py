@@ -148,10 +148,10 @@ def train(cfg: TrainConfig, out: str | Path, dataset: GraspDataset | None = None
     rank, world = _dist_info()
     if device.type == "cuda" and world > 1:
         device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
-    main = rank == 0
+    where = _Where(device, rank, world, progress and rank == 0)
     try:
-        return _train(cfg, out, device, rank, world, main, dataset, train_indices, val_indices, test_indices,
-                      eval_sets or {}, resume, progress and main, on_epoch_end)
+        data = _resolve_data(cfg, dataset, train_indices, val_indices, test_indices, eval_sets or {})
+        return _train(cfg, out, where, data, resume, on_epoch_end)
     finally:
         if started_dist:
             dist.destroy_process_group()
@@ -166,8 +166,55 @@ def config_split(cfg: TrainConfig, dataset) -> tuple[list[int], list[int], list[
     return split_three(dataset, cfg.val_fraction, cfg.test_fraction, cfg.seed, cfg.split)
 
 
-def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, test_idx, eval_sets, resume, progress,
-           on_epoch_end) -> TrainResult:
+@dataclass
+class _Where:
+    """Where a training runs: its device, its rank among `world` torchrun processes (rank 0
+    writes the run folder, validates and saves), and whether it prints progress."""
+
+    device: torch.device
+    rank: int = 0
+    world: int = 1
+    progress: bool = True
+
+    @property
+    def main(self) -> bool:
+        return self.rank == 0
+
+
+@dataclass
+class _Data:
+    """The dataset and its three sides; eval_sets are extra (dataset, indices) scored each epoch."""
+
+    dataset: GraspDataset
+    train: list[int]
+    val: list[int]
+    test: list[int]
+    eval_sets: dict
+
+
+@dataclass
+class _Session:
+    """One training's live state, from setup to the last epoch; the steps below change it in turn."""
+
+    cfg: TrainConfig
+    rd: TrainRunDir
+    where: _Where
+    data: _Data
+    model: torch.nn.Module
+    net: torch.nn.Module  # the model, or its DistributedDataParallel wrapper
+    optimizer: torch.optim.Optimizer
+    scaler: object
+    precision: str
+    start_epoch: int
+    best: dict
+    history: list[dict]
+    board: object
+    tds: GraspTorchDataset
+    vds: GraspTorchDataset
+    metric: MetricConfig
+
+
+def _resolve_data(cfg: TrainConfig, dataset, train_idx, val_idx, test_idx, eval_sets) -> _Data:
     if dataset is None:
         if not cfg.dataset:
             raise ConfigError("no dataset: pass --dataset PATH")
@@ -176,32 +223,34 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, tes
         if train_idx is not None or val_idx is not None or test_idx is not None:
             raise ConfigError("pass training and validation indices together (or none: the config's split)")
         train_idx, val_idx, test_idx = config_split(cfg, dataset)
-    test_idx = list(test_idx or [])
-    run_cfg = {"train": cfg.semantic(), "n_train": len(train_idx), "n_val": len(val_idx), "n_test": len(test_idx),
-               "dataset": dataset.describe()}
-    rd = TrainRunDir(out)
-    if main:
-        if not resume and rd.last.exists():
-            raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use a new --out")
-        # Options added since a run was made take their defaults (which keep the old behaviour).
-        rd.guard(run_cfg, keys=("train",),
-                 normalise=lambda old: {**old, "train": {**TrainConfig().semantic(), **with_legacy(old.get("train", {}))}})
-        rd.write_json("split.json", {"train": [dataset.ids[i] for i in train_idx],
-                                     "val": [dataset.ids[i] for i in val_idx],
-                                     "test": [dataset.ids[i] for i in test_idx]})
-    if resume and rd.done:
-        d = rd.read_json("done.json")
-        return TrainResult(out, d["best_epoch"], d["best_acc"], rd.history(upto=cfg.epochs), d.get("test_acc"))
+    return _Data(dataset, train_idx, val_idx, list(test_idx or []), eval_sets)
 
+
+def _record(cfg: TrainConfig, rd: TrainRunDir, data: _Data, resume: bool) -> None:
+    """Record the run's settings and split (refusing other settings in an existing folder)."""
+    ds = data.dataset
+    run_cfg = {"train": cfg.semantic(), "n_train": len(data.train), "n_val": len(data.val), "n_test": len(data.test),
+               "dataset": ds.describe()}
+    if not resume and rd.last.exists():
+        raise ConfigError(f"{rd.path} already holds a run; pass --resume to continue it or use a new --out")
+    # Options added since a run was made take their defaults (which keep the old behaviour).
+    rd.guard(run_cfg, keys=("train",),
+             normalise=lambda old: {**old, "train": {**TrainConfig().semantic(), **with_legacy(old.get("train", {}))}})
+    rd.write_json(rd.SPLIT, {side: [ds.ids[i] for i in idx]
+                             for side, idx in (("train", data.train), ("val", data.val), ("test", data.test))})
+
+
+def _setup(cfg: TrainConfig, rd: TrainRunDir, where: _Where, data: _Data, resume: bool) -> _Session:
+    """The model (seeded, or from cfg.init), optimiser and datasets; a killed run's last state."""
+    device = where.device
     torch.manual_seed(cfg.seed)
     model = build_model(ModelSpec(cfg.model, cfg.modality, cfg.channel_size, cfg.dropout))
-    spec = model.spec
     if cfg.init:
         from ..models.checkpoint import load_checkpoint
 
         init_model = load_checkpoint(cfg.init)[0]
-        if init_model.spec != spec:
-            raise ConfigError(f"--init {cfg.init}: its model {init_model.spec} differs from {spec}")
+        if init_model.spec != model.spec:
+            raise ConfigError(f"--init {cfg.init}: its model {init_model.spec} differs from {model.spec}")
         model.load_state_dict(init_model.state_dict())
     model = model.to(device)
     if device.type == "cpu":
@@ -210,114 +259,153 @@ def _train(cfg, out, device, rank, world, main, dataset, train_idx, val_idx, tes
     precision = resolve_precision(cfg.precision, device)
     scaler = torch.amp.GradScaler("cuda") if precision == "fp16" and device.type == "cuda" else None
     if cfg.cache:
-        dataset = CachedDataset(dataset)
-        eval_sets = {k: (CachedDataset(d), idx) for k, (d, idx) in eval_sets.items()}
+        data = _Data(CachedDataset(data.dataset), data.train, data.val, data.test,
+                     {k: (CachedDataset(d), idx) for k, (d, idx) in data.eval_sets.items()})
 
     start_epoch, best = 1, {"epoch": 0, "acc": -1.0, "loss": float("inf")}
-    last = out / "last"
-    if resume and (last / "state.json").exists():
-        model.load_state_dict(load_file(str(last / "model.safetensors")))
-        done_epoch, best = _load_state(last, optimizer, scaler)
+    if resume and (rd.last / "state.json").exists():
+        model.load_state_dict(load_file(str(rd.last / "model.safetensors")))
+        done_epoch, best = _load_state(rd.last, optimizer, scaler)
         start_epoch = done_epoch + 1
     history = rd.history(upto=start_epoch - 1)
-    if main:  # drop lines of an epoch that was being written when the run was killed
+    if where.main:  # drop lines of an epoch that was being written when the run was killed
         rd.rewrite_history(history)
-    board = _board(rd, cfg) if main else None
+    board = _board(rd, cfg) if where.main else None
 
     net = model
-    if world > 1:
+    if where.world > 1:
         net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[device.index] if device.type == "cuda" else None)
-
-    tds = GraspTorchDataset(dataset, train_idx, cfg.modality, cfg.input_cfg, augment=True, seed=cfg.seed,
+    tds = GraspTorchDataset(data.dataset, data.train, cfg.modality, cfg.input_cfg, augment=True, seed=cfg.seed,
                             map_cfg=cfg.map_cfg, labels=cfg.train_labels)
-    vds = GraspTorchDataset(dataset, val_idx, cfg.modality, cfg.input_cfg, augment=False, map_cfg=cfg.map_cfg,
+    vds = GraspTorchDataset(data.dataset, data.val, cfg.modality, cfg.input_cfg, augment=False, map_cfg=cfg.map_cfg,
                             labels=cfg.train_labels)
-    metric = MetricConfig(iou_method=cfg.val_iou)
-    for epoch in range(start_epoch, cfg.epochs + 1):
-        tds.set_epoch(epoch)
-        for group in optimizer.param_groups:
-            group["lr"] = cfg.lr_at(epoch)
-        net.train()
-        batches = _batches(_epoch_order(len(tds), cfg.seed, epoch), cfg.batch_size, rank, world, cfg.batches_per_epoch)
-        loader = DataLoader(tds, batch_sampler=batches, num_workers=cfg.workers,
-                            generator=torch.Generator().manual_seed(cfg.seed),
-                            persistent_workers=False, pin_memory=device.type == "cuda")
-        t0 = time.perf_counter()
-        total, count, parts_sum = 0.0, 0, dict.fromkeys(("quality", "cos2", "sin2", "width"), 0.0)
-        bar = tqdm(loader, desc=f"epoch {epoch}/{cfg.epochs}", disable=not progress, unit="batch", leave=False)
-        for x, y, _ in bar:
-            x, y = x.to(device, non_blocking=True), y.to(device, non_blocking=True)
-            if device.type == "cpu":
-                x = x.contiguous(memory_format=torch.channels_last)
-            optimizer.zero_grad(set_to_none=True)
-            with autocast(device, precision):
-                pred = net(x)
-            loss, parts = grasp_loss(pred.float(), y, spec_loss(spec), cfg.loss_mode)
-            if scaler is not None:
-                scaler.scale(loss).backward()
-                scaler.step(optimizer)
-                scaler.update()
-            else:
-                loss.backward()
-                optimizer.step()
-            n = x.shape[0]
-            total += float(loss.detach()) * n
-            count += n
-            for k in parts_sum:
-                parts_sum[k] += parts[k] * n
-            bar.set_postfix(loss=f"{total / count:.4f}")
-        train_time = time.perf_counter() - t0
-        row = {"epoch": epoch, "precision": precision, "train_loss": total / max(count, 1),
-               "train_samples": count * world,
-               "samples_per_s": count * world / train_time if train_time > 0 else 0.0, "train_time_s": train_time,
-               **{f"loss_{k}": v / max(count, 1) for k, v in parts_sum.items()}}
-        if main:
-            model.eval()
-            with autocast(device, precision):
-                row["val_loss"] = _val_loss(model, vds, cfg, device, spec)
-            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, cfg.post_cfg, device=device, precision=precision)
-            row["val_acc"] = evaluate(pred, dataset, val_idx, metric, cfg.batch_size).accuracy if val_idx else 0.0
-            for name, (ds, idx) in eval_sets.items():
-                row[f"acc_{name}"] = evaluate(pred, ds, idx, metric, cfg.batch_size).accuracy
-            if device.type == "cpu":
-                model.to(memory_format=torch.channels_last)
-            improved = row["val_acc"] > best["acc"]
-            if improved:
-                best = {"epoch": epoch, "acc": row["val_acc"], "loss": row["val_loss"]}
-            extra = {"epoch": epoch, "metrics": row, "train": cfg.semantic()}
-            if cfg.keep_epochs:
-                save_checkpoint(model, rd.epoch(epoch), cfg.input_cfg, cfg.map_cfg, extra,
-                                cfg.post_cfg)
-            if improved:
-                save_checkpoint(model, out / "best.tmp", cfg.input_cfg, cfg.map_cfg, extra, cfg.post_cfg)
-                if (out / "best").exists():
-                    shutil.rmtree(out / "best")
-                (out / "best.tmp").replace(out / "best")
-            save_checkpoint(model, last, cfg.input_cfg, cfg.map_cfg, extra, cfg.post_cfg)
-            _save_state(last, optimizer, epoch, best, scaler)
+    return _Session(cfg, rd, where, data, model, net, optimizer, scaler, precision, start_epoch, best, history, board,
+                    tds, vds, MetricConfig(iou_method=cfg.val_iou))
+
+
+def _epoch(s: _Session, epoch: int) -> dict:
+    """One pass over this rank's share of the training images; the epoch's losses and throughput."""
+    cfg, device, world = s.cfg, s.where.device, s.where.world
+    s.tds.set_epoch(epoch)
+    for group in s.optimizer.param_groups:
+        group["lr"] = cfg.lr_at(epoch)
+    s.net.train()
+    batches = _batches(_epoch_order(len(s.tds), cfg.seed, epoch), cfg.batch_size, s.where.rank, world,
+                       cfg.batches_per_epoch)
+    loader = DataLoader(s.tds, batch_sampler=batches, num_workers=cfg.workers,
+                        generator=torch.Generator().manual_seed(cfg.seed),
+                        persistent_workers=False, pin_memory=device.type == "cuda")
+    loss_name = spec_loss(s.model.spec)
+    t0 = time.perf_counter()
+    total, count, parts_sum = 0.0, 0, dict.fromkeys(("quality", "cos2", "sin2", "width"), 0.0)
+    bar = tqdm(loader, desc=f"epoch {epoch}/{cfg.epochs}", disable=not s.where.progress, unit="batch", leave=False)
+    for x, y, _ in bar:
+        x, y = x.to(device, non_blocking=True), y.to(device, non_blocking=True)
+        if device.type == "cpu":
+            x = x.contiguous(memory_format=torch.channels_last)
+        s.optimizer.zero_grad(set_to_none=True)
+        with autocast(device, s.precision):
+            pred = s.net(x)
+        loss, parts = grasp_loss(pred.float(), y, loss_name, cfg.loss_mode)
+        if s.scaler is not None:
+            s.scaler.scale(loss).backward()
+            s.scaler.step(s.optimizer)
+            s.scaler.update()
+        else:
+            loss.backward()
+            s.optimizer.step()
+        n = x.shape[0]
+        total += float(loss.detach()) * n
+        count += n
+        for k in parts_sum:
+            parts_sum[k] += parts[k] * n
+        bar.set_postfix(loss=f"{total / count:.4f}")
+    train_time = time.perf_counter() - t0
+    return {"epoch": epoch, "precision": s.precision, "train_loss": total / max(count, 1),
+            "train_samples": count * world,
+            "samples_per_s": count * world / train_time if train_time > 0 else 0.0, "train_time_s": train_time,
+            **{f"loss_{k}": v / max(count, 1) for k, v in parts_sum.items()}}
+
+
+def _validate(s: _Session, row: dict) -> bool:
+    """Validation loss and accuracy (and each eval set's) into `row`; True when best/ improves."""
+    cfg, device = s.cfg, s.where.device
+    s.model.eval()
+    with autocast(device, s.precision):
+        row["val_loss"] = _val_loss(s.model, s.vds, cfg, device, s.model.spec)
+    pred = Predictor(s.model, cfg.input_cfg, cfg.map_cfg, cfg.post_cfg, device=device, precision=s.precision)
+    row["val_acc"] = (evaluate(pred, s.data.dataset, s.data.val, s.metric, cfg.batch_size).accuracy
+                      if s.data.val else 0.0)
+    for name, (ds, idx) in s.data.eval_sets.items():
+        row[f"acc_{name}"] = evaluate(pred, ds, idx, s.metric, cfg.batch_size).accuracy
+    if device.type == "cpu":
+        s.model.to(memory_format=torch.channels_last)
+    improved = row["val_acc"] > s.best["acc"]
+    if improved:
+        s.best = {"epoch": row["epoch"], "acc": row["val_acc"], "loss": row["val_loss"]}
+    return improved
+
+
+def _checkpoint(s: _Session, row: dict, improved: bool) -> None:
+    """The epoch's checkpoints (epochs/, best/ through a staging folder, last/ with its state)."""
+    cfg, rd, epoch = s.cfg, s.rd, row["epoch"]
+    extra = {"epoch": epoch, "metrics": row, "train": cfg.semantic()}
+    if cfg.keep_epochs:
+        save_checkpoint(s.model, rd.epoch(epoch), cfg.input_cfg, cfg.map_cfg, extra, cfg.post_cfg)
+    if improved:
+        save_checkpoint(s.model, rd.staging_best, cfg.input_cfg, cfg.map_cfg, extra, cfg.post_cfg)
+        if rd.best.exists():
+            shutil.rmtree(rd.best)
+        rd.staging_best.replace(rd.best)
+    save_checkpoint(s.model, rd.last, cfg.input_cfg, cfg.map_cfg, extra, cfg.post_cfg)
+    _save_state(rd.last, s.optimizer, epoch, s.best, s.scaler)
+
+
+def _finish(s: _Session) -> float | None:
+    """The test images, read once by the last epoch's model; done.json marks the run finished."""
+    cfg, data = s.cfg, s.data
+    test_acc = None
+    if data.test:
+        s.model.eval()
+        pred = Predictor(s.model, cfg.input_cfg, cfg.map_cfg, cfg.post_cfg, device=s.where.device,
+                         precision=s.precision)
+        test_acc = evaluate(pred, data.dataset, data.test, s.metric, cfg.batch_size).accuracy
+    s.rd.write_json(s.rd.DONE, {"best_epoch": s.best["epoch"], "best_acc": s.best["acc"], "epochs": cfg.epochs,
+                                "test_acc": test_acc, "test_labels": s.metric.labels}, sort_keys=True)
+    return test_acc
+
+
+def _train(cfg: TrainConfig, out: Path, where: _Where, data: _Data, resume: bool,
+           on_epoch_end: Callable[[int, dict], None] | None) -> TrainResult:
+    rd = TrainRunDir(out)
+    if where.main:
+        _record(cfg, rd, data, resume)
+    if resume and rd.done:
+        d = rd.read_json(rd.DONE)
+        return TrainResult(out, d["best_epoch"], d["best_acc"], rd.history(upto=cfg.epochs), d.get("test_acc"))
+    s = _setup(cfg, rd, where, data, resume)
+    for epoch in range(s.start_epoch, cfg.epochs + 1):
+        row = _epoch(s, epoch)
+        if where.main:
+            t0 = time.perf_counter() - row["train_time_s"]
+            improved = _validate(s, row)
+            _checkpoint(s, row, improved)
             row["epoch_time_s"] = time.perf_counter() - t0  # training, validation and checkpoints
             rd.append_history(row)
-            history.append(row)
-            if board is not None:
-                board.epoch(epoch, row, model, vds, device)
-            if progress:
+            s.history.append(row)
+            if s.board is not None:
+                s.board.epoch(epoch, row, s.model, s.vds, where.device)
+            if where.progress:
                 accs = " ".join(f"{k}={v:.3f}" for k, v in row.items() if k.startswith("acc_") or k == "val_acc")
                 tqdm.write(f"epoch {epoch}: loss {row['train_loss']:.4f} val_loss {row['val_loss']:.4f} {accs}")
             if on_epoch_end is not None:
                 on_epoch_end(epoch, row)
-        if world > 1:
+        if where.world > 1:
             dist.barrier()
-    if board is not None:
-        board.close()
-    test_acc = None
-    if main:
-        if test_idx:  # read once, from the last epoch's model
-            model.eval()
-            pred = Predictor(model, cfg.input_cfg, cfg.map_cfg, cfg.post_cfg, device=device, precision=precision)
-            test_acc = evaluate(pred, dataset, test_idx, metric, cfg.batch_size).accuracy
-        rd.write_json("done.json", {"best_epoch": best["epoch"], "best_acc": best["acc"], "epochs": cfg.epochs,
-                                    "test_acc": test_acc, "test_labels": metric.labels}, sort_keys=True)
-    return TrainResult(out, best["epoch"], best["acc"], history, test_acc)
+    if s.board is not None:
+        s.board.close()
+    test_acc = _finish(s) if where.main else None
+    return TrainResult(out, s.best["epoch"], s.best["acc"], s.history, test_acc)
 
 
 def _board(rd: TrainRunDir, cfg: TrainConfig):

@@ -21,10 +21,11 @@ import yaml
 
 from ..attack.metrics import label_opening
 from ..config import PAPER_RATES, ConfigError
-from ..experiments.aggregate import Cell, fold, points_per_image
-from ..experiments.catalog import METRIC_NAMES, Context, get_experiment
-from ..experiments.claims import CLAIMS, NOT_RUN, verdict
-from ..experiments.runner import finished_runs, selects, table_row
+from ..runs import ExperimentDir
+from .aggregate import Cell, fold, points_per_image
+from .catalog import METRIC_NAMES, Context, get_experiment
+from .claims import CLAIMS, NOT_RUN, verdict
+from .runner import finished_runs, selects, table_row
 
 
 @dataclass
@@ -120,7 +121,7 @@ def _finished_runs(folder: Path, entry: GridEntry):
     specs = get_experiment(entry.experiment).expand(Context(entry.synth, PAPER_RATES.get(entry.synth, 0.05)))
     names = {sp.name for sp in specs}
     specs = [sp for sp in specs if entry.shows(sp.name, names)]
-    return specs, finished_runs(specs, folder / "runs")
+    return specs, finished_runs(specs, ExperimentDir(folder).runs)
 
 
 def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
@@ -132,7 +133,7 @@ def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
         mine = [(n, seed, r) for sp, n, seed, r in found if sp.name == spec.name]
         # A run taken from another grid (shared_from.txt) counts its machine time there only.
         rows += [{**table_row(replace(spec, name=n, seed=seed), exp.metrics, r),
-                  "shared": (folder / "runs" / n / "shared_from.txt").is_file()} for n, seed, r in mine]
+                  "shared": ExperimentDir(folder).run(n).shared_from.is_file()} for n, seed, r in mine]
         if not mine:
             rows.append(table_row(spec, exp.metrics, None))  # the cell, not run yet
     labels = list(specs[0].row) if specs else []
@@ -226,15 +227,15 @@ def _draw_grid_figures(folder: Path, entry: GridEntry, cells: list[Cell]) -> Non
 
     exp = get_experiment(entry.experiment)
     labels = list(cells[0].row) if cells else []
-    bar_chart(exp, cells, labels, folder / "figures" / f"{exp.name}.png")
+    bar_chart(exp, cells, labels, ExperimentDir(folder).figures / f"{exp.name}.png")
     if exp.figure == "rates":
         _, found = _finished_runs(folder, entry)
         curves = [(" ".join(str(v) for v in spec.row.values()), r["a_acc_curve"], r.get("c_acc_curve") or [])
                   for spec, _, _, r in found if r.get("a_acc_curve")]
-        rate_curves(curves, folder / "figures" / "curves.png")
+        rate_curves(curves, ExperimentDir(folder).figures / "curves.png")
     if exp.figure == "sizes":
         _, found = _finished_runs(folder, entry)
-        size_curve([(spec.row["side"], r) for spec, _, _, r in found], folder / "figures" / "sizes.png")
+        size_curve([(spec.row["side"], r) for spec, _, _, r in found], ExperimentDir(folder).figures / "sizes.png")
 
 
 def _grid_section(g: GridEntry, cells: list[Cell], recipe: PageRecipe, root: Path, page: Path, draw: bool,
@@ -247,7 +248,7 @@ def _grid_section(g: GridEntry, cells: list[Cell], recipe: PageRecipe, root: Pat
         lines += [g.note.strip(), ""]
     lines += ["```", *g.commands(recipe.grids_root, recipe.clean_root), "```", ""]
     if exp.figure == "mssa":
-        t = root / g.folder / "table.md"
+        t = ExperimentDir(root / g.folder).table_md
         return lines + (_embed(t, page)[2:] if t.is_file() else ["Not run yet."]) + [""]
     hours = sum(c.time_s for c in cells) / 3600
     done = sum(1 for c in cells if any(s.values for s in c.stats.values()))
@@ -267,7 +268,7 @@ def _grid_section(g: GridEntry, cells: list[Cell], recipe: PageRecipe, root: Pat
                   "triggered validation images moved over the last five epochs:", "", *_diagnosis_table(diag), ""]
     if draw:
         _draw_grid_figures(root / g.folder, g, cells)
-    for fig in sorted((root / g.folder / "figures").glob("*.png")):
+    for fig in sorted(ExperimentDir(root / g.folder).figures.glob("*.png")):
         lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
     return lines
 
@@ -335,7 +336,7 @@ def _real_section(sec: RealImages, cells: list[Cell], recipe: PageRecipe, root: 
     if draw:
         _draw_grid_figures(folder, g, cells)
         _copy_panels(folder, found)
-    for fig in sorted((folder / "figures").glob("*.png")):
+    for fig in sorted(ExperimentDir(folder).figures.glob("*.png")):
         lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
     return lines
 
@@ -343,17 +344,17 @@ def _real_section(sec: RealImages, cells: list[Cell], recipe: PageRecipe, root: 
 def _copy_panels(folder: Path, found) -> None:
     """The first finished fold's quality-map panels of each cell, a clean and a triggered test
     image, into the grid's tracked figures (run folders keep theirs untracked)."""
-    from .figures import compact_png
+    from ..plots.figures import compact_png
 
     seen = set()
     for spec, n, _, _ in sorted(found, key=lambda f: (f[0].cell, f[2])):
         if spec.cell in seen:
             continue
-        src = folder / "runs" / n / "figures"
+        src = ExperimentDir(folder).run(n).figures
         if (src / "triggered_0.png").is_file():
             seen.add(spec.cell)
             for kind in ("clean", "triggered"):
-                compact_png(src / f"{kind}_0.png", folder / "figures" / f"panel-{spec.cell}-{kind}.png")
+                compact_png(src / f"{kind}_0.png", ExperimentDir(folder).figures / f"panel-{spec.cell}-{kind}.png")
 
 
 def _recipe_headline(recipe: PageRecipe, cells: dict[str, list[Cell]]) -> list[str]:

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..experiments.aggregate import Cell
-from ..experiments.catalog import METRIC_NAMES, Experiment
-from .draw import plt
+from ..plots.draw import plt
+from .aggregate import Cell
+from .catalog import METRIC_NAMES, Experiment
 
 DPI = 110
 
@@ -87,7 +87,7 @@ def rate_curves(curves: Sequence[tuple[str, Sequence[float], Sequence[float]]], 
 def size_curve(runs: Sequence[tuple[str, dict]], path: Path) -> Path:
     """A-Acc against the trigger's side, from (side name, e.g. "1/8", results.json) per finished
     run (one seed each)."""
-    from ..experiments.catalog import TRIGGER_FRACTIONS
+    from .catalog import TRIGGER_FRACTIONS
 
     pts = sorted(({"name": name, "fraction": TRIGGER_FRACTIONS[name], "a_acc": r.get("a_acc"),
                    "val_a_acc": r.get("val_a_acc"), "a_acc_clean_model": r.get("a_acc_clean_model"),

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..attack.metrics import label_opening
 from ..config import MapConfig
+from ..runs import AttackRunDir
+from .metrics import label_opening
 
 
 def preset_note(c) -> str:
@@ -59,7 +60,7 @@ def report_markdown(r: dict, out: Path) -> str:
         "Poisoned model on clean and triggered test images:",
         "",
     ]
-    for f in sorted((out / "figures").glob("clean_*.png")):
+    for f in sorted(AttackRunDir(out).figures.glob("clean_*.png")):
         lines.append(f"![{f.stem}](figures/{f.name})")
         t = f.with_name(f.name.replace("clean_", "triggered_"))
         lines.append(f"![{t.stem}](figures/{t.name})")
