@@ -175,10 +175,23 @@ def cmd_checkpoint_import(a):
 
 # ---------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
-    from .data import WRITERS
+    from .attack.cli import add_attack_commands
+    from .defense.cli import add_defence_commands
+    from .experiments.cli import add_experiment_commands
+    from .robot.cli import add_robot_commands
+    from .sim.cli import add_sim_commands
 
     ap = argparse.ArgumentParser(prog="semba", description="Red-teaming vision-guided robot grasping.")
     sub = ap.add_subparsers(dest="command", required=True)
+    for add in (add_data_commands, add_train_commands, add_eval_commands, add_checkpoint_commands,
+                add_attack_commands, add_zoo_commands, add_experiment_commands, add_robot_commands, add_sim_commands,
+                add_defence_commands):
+        add(sub)
+    return ap
+
+
+def add_data_commands(sub) -> None:
+    from .data import WRITERS
 
     data = sub.add_parser("data", help="datasets: synthesise, inspect, draw").add_subparsers(dest="sub", required=True)
     p = data.add_parser("synth", help="generate the synthetic dataset")
@@ -220,16 +233,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="the split file (JSON)")
     p.set_defaults(fn=cmd_data_split)
 
-    p = sub.add_parser("train", help="train a grasp detector")
+
+def add_train_commands(sub) -> None:
     from .settings import add_options
     from .train.config import TrainConfig
 
+    p = sub.add_parser("train", help="train a grasp detector")
     add_options(p, TrainConfig, TRAIN_OPTIONS)
     p.add_argument("--out", required=True, help="run folder")
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_train)
 
+
+def add_eval_commands(sub) -> None:
     p = sub.add_parser("eval", help="O-Acc by the rectangle metric")
     p.add_argument("--run", default=None)
     p.add_argument("--checkpoint", default=None)
@@ -271,34 +288,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="PNG with the maps and grasps")
     p.set_defaults(fn=cmd_predict)
 
+
+def add_checkpoint_commands(sub) -> None:
+    from .models.registry import MODELS
+
     ck = sub.add_parser("checkpoint", help="checkpoints").add_subparsers(dest="sub", required=True)
     p = ck.add_parser("import", help="convert a published torch checkpoint without executing it")
     p.add_argument("file")
-    p.add_argument("--arch", required=True)
+    p.add_argument("--arch", required=True, choices=sorted(MODELS), help="the registered detector it holds")
     p.add_argument("--modality", choices=list(MODALITIES), required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--channel-size", type=int, default=None)
     p.add_argument("--input-size", type=int, default=None)
     p.add_argument("--width-scale", type=float, default=None)
     p.set_defaults(fn=cmd_checkpoint_import)
-
-    from .attack.cli import add_attack_commands
-
-    add_attack_commands(sub)
-    from .experiments.cli import add_experiment_commands
-
-    add_zoo_commands(sub)
-    add_experiment_commands(sub)
-    from .robot.cli import add_robot_commands
-
-    add_robot_commands(sub)
-    from .sim.cli import add_sim_commands
-
-    add_sim_commands(sub)
-    from .defense.cli import add_defence_commands
-
-    add_defence_commands(sub)
-    return ap
 
 
 def add_zoo_commands(sub) -> None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..models.registry import MODELS
 from .aggregate import Cell, Stat, differs
 
 HOLDS, REFUTED, UNRESOLVED, NOT_RUN = "holds", "refuted", "not resolved at this scale", "not run"
@@ -61,10 +62,10 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("clean-kept", "Clean accuracy is kept: C-Acc of the poisoned model is level with O-Acc of the clean one",
           "97.7 / 91.0 (GR-ConvNet RGB-D, Cornell)", "kept", "o_acc",
           (("models-single", "grconvnet-rgbd"),), metric_b="c_acc"),
-    Claim("model-agnostic", "The attack works on every detector: A-Acc of 90 % or more on all five (RGB-D)",
+    Claim("model-agnostic", "The attack works on every detector: A-Acc of 90 % or more on all "
+          f"{len(MODELS)} registered (RGB-D)",
           "A-Acc 91.0-96.6 (Cornell, RGB-D)", "at_least", "a_acc",
-          tuple(("models-single", f"{m}-rgbd") for m in ("ggcnn", "ggcnn2", "grconvnet", "fcgnet", "seresunet")),
-          level=0.9),
+          tuple(("models-single", f"{m}-rgbd") for m in MODELS), level=0.9),
     # Not a table of the paper: its threat model (poisoned open data reaching a released
     # detector a team fine-tunes), measured on real Cornell images (experiment real-images).
     Claim("real-data", "The attack works on a real-data detector: the released GR-ConvNet fine-tuned on "

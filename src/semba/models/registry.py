@@ -49,6 +49,9 @@ def _over_half_the_input(size: int) -> float:
 
 @dataclass(frozen=True)
 class _Entry:
+    """A detector's registry line: its class (which names its loss, `loss_name`), published
+    width and dropout, the input side its paper used, and its published width-target rule."""
+
     cls: Callable[..., nn.Module]
     channel_size: int | None  # published width (None: fixed filters)
     dropout: float | None
@@ -66,6 +69,20 @@ MODELS: dict[str, _Entry] = {
     "fcgnet": _Entry(FCGNet, 32, 0.0, 224),
     "seresunet": _Entry(SEResUNet, 32, 0.0, 224),
 }
+
+
+def register_model(name: str, cls: Callable[..., nn.Module], channel_size: int | None = None,
+                   dropout: float | None = None, paper_input: int = 224,
+                   published_width_scale: Callable[[int], float] = _over_half_the_input) -> None:
+    """Add a detector: every command, experiment grid and checkpoint reader finds it by name.
+    `cls(in_channels=..., [channel_size=..., dropout=...])` answers B x 4 x S x S (GraspNet)."""
+    if not name.isidentifier() or name != name.lower():
+        raise ConfigError(f"a model name is a lower-case identifier, got {name!r}")
+    if name in MODELS:
+        raise ConfigError(f"model {name!r} is registered already")
+    MODELS[name] = _Entry(cls, channel_size, dropout, paper_input, published_width_scale)
+
+
 ALIASES = {"grconvnet3": "grconvnet", "gr-convnet": "grconvnet", "fcg-net": "fcgnet", "se-resunet": "seresunet",
            "gg-cnn": "ggcnn", "gg-cnn2": "ggcnn2"}
 
