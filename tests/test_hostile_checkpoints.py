@@ -13,8 +13,8 @@ import pytest
 import torch
 import torch._utils
 
-from semba.config import PickleLimits
 from semba.models.checkpoint import CheckpointError, import_checkpoint, load_checkpoint
+from semba.models.pickle_scan import PickleLimits
 from semba.models.registry import build_model
 from semba.models.safe_pickle import UnsafePickleError, load_state_dict, safe_load
 

@@ -9,8 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from semba.config import ConfigError, RobotConfig
+from semba.config import ConfigError
 from semba.robot.arm import DryRunArm, RobotError, SafeArm, SafetyError, XArmArm
+from semba.robot.config import RobotConfig
 from semba.robot.geometry import CameraModel, GraspPlan, plan_grasp
 
 pytest.importorskip("cv2.aruco", reason="calibration needs opencv-contrib (the test extra installs it)")
@@ -48,8 +49,8 @@ def test_calibration_recovers_the_simulated_camera_within_2mm_and_half_a_degree(
 def test_table_calibration_with_the_board_at_a_known_pose():
     from scipy.spatial.transform import Rotation
 
-    from semba.config import BoardConfig
     from semba.robot.calibration import board_pose, rigid, solve_table, transform_error
+    from semba.robot.config import BoardConfig
     from semba.robot.sim_rig import render_board_views
 
     spec = BoardConfig()

@@ -73,25 +73,6 @@ class InputLimits:
 INPUT_LIMITS = InputLimits()
 
 
-@dataclass(frozen=True)
-class PickleLimits:
-    """What semba's restricted unpickler (semba.models.safe_pickle) accepts from a file.
-
-    Published grasp checkpoints are state dicts of a few hundred tensors or whole-module
-    pickles of a few thousand objects, nested some 20 deep; every limit is far above that
-    and far below what exhausts a machine. Sizes are tied to the file's own size.
-    """
-
-    max_ops: int = 2_000_000  # pickle opcodes in one stream
-    max_depth: int = 200  # nesting of containers (deeper ones overflow the C stack when hashed)
-    max_memo: int = 1_000_000  # memo entries
-    max_tensors: int = 100_000  # tensors in the loaded state dict
-    max_tensor_elements: int = 1 << 28  # one tensor (1 GiB of float32)
-    # All storages, decompressed, and all tensors made from them may come to at most this
-    # many times the file's size (a stored torch zip is 1x), or expand_floor_bytes.
-    expand_ratio: float = 4.0
-    expand_floor_bytes: int = 64 << 20
-
 # The paper's poison rate by kind of data (SPEC 7): 1/4 for Cornell and CBRGD, 1/20 for
 # Jacquard and OCID; the synthetic single-object data stands for Cornell, clutter for OCID.
 PAPER_RATES = {"single": 0.25, "cornell": 0.25, "cbrgd": 0.25, "rectangles": 0.25, "clutter": 0.05,
@@ -386,53 +367,6 @@ class GripperConfig:
 
 
 @dataclass(frozen=True)
-class RobotConfig:
-    """A real (or replayed) arm: the safety envelope every commanded pose is checked against
-    before anything moves (a pose outside is refused, never clipped), and the grasp motion."""
-
-    workspace_min_m: tuple[float, float, float] = (0.15, -0.35, 0.0)  # x, y, z of the tool point, base frame
-    workspace_max_m: tuple[float, float, float] = (0.75, 0.35, 0.45)
-    floor_z_m: float = 0.0  # the table surface in the base frame: no tool point below it
-    pregrasp_m: float = 0.12  # approach from this far above the grasp point
-    lift_m: float = 0.15
-    descend_below_m: float = GripperConfig.descend_below_m  # as the simulated bench, measured there
-    open_margin: float = 1.25  # open this much wider than the predicted opening
-    speed_mm_s: float = 80.0  # commanded speed; never above speed_max_mm_s
-    speed_max_mm_s: float = 150.0
-    accel_mm_s2: float = 500.0
-    # The xArm gripper reads 0 (closed) to 850 (open): after closing on nothing it reads
-    # below this, so a higher reading means something is held between the fingers.
-    gripper_empty_max: float = 30.0
-    gripper_open: float = 850.0
-    gripper_speed: float = 3000.0  # xArm gripper speed units; the xArm gripper has no force setting
-    warmup_frames: int = 15  # RealSense frames dropped while auto-exposure settles
-    camera_size: tuple[int, int] = (640, 480)  # colour and aligned depth, as the paper's D435
-
-    def __post_init__(self) -> None:
-        lo, hi = self.workspace_min_m, self.workspace_max_m
-        if len(lo) != 3 or len(hi) != 3 or any(a >= b for a, b in zip(lo, hi, strict=True)):
-            raise ConfigError(f"RobotConfig: workspace_min_m {lo} must lie below workspace_max_m {hi} on every axis")
-        if not 0 < self.speed_mm_s <= self.speed_max_mm_s:
-            raise ConfigError(f"RobotConfig.speed_mm_s must be in (0, {self.speed_max_mm_s}], got {self.speed_mm_s}")
-
-
-@dataclass(frozen=True)
-class BoardConfig:
-    """The ChArUco calibration board (`semba robot calibrate`): print it at this size."""
-
-    squares_x: int = 5
-    squares_y: int = 7
-    square_m: float = 0.03
-    marker_m: float = 0.022
-    dictionary: str = "DICT_4X4_50"
-    min_corners: int = 6  # fewer detected chessboard corners: the view is skipped
-
-    def __post_init__(self) -> None:
-        if not 0 < self.marker_m < self.square_m:
-            raise ConfigError(f"BoardConfig: marker_m ({self.marker_m}) must be below square_m ({self.square_m})")
-
-
-@dataclass(frozen=True)
 class SensorConfig:
     """The depth camera's distance from a perfect depth oracle (synthetic scenes and the bench).
 
@@ -450,21 +384,6 @@ class SensorConfig:
     quantum_m: float = 0.001  # a 1 mm depth stream
 
 
-@dataclass(frozen=True)
-class DefenceEvaluationConfig:
-    """How `semba audit evaluate` measures the defences against a finished attack run."""
-
-    rates: tuple[float, ...] = (0.01, 0.05, 0.25)  # data audit: D' rebuilt at each of these poison rates
-    reference_scenes: int = 300  # clean synthetic reference scenes generated for a synthetic run
-    reference_seed: int = 90_001  # their seed (never the run's own)
-    models: int = 5  # model audit: this many clean and this many poisoned models
-    inversion_images: int = 8  # trigger inversion: clean images and steps per target cell
-    inversion_steps: int = 40
-    trusted_fraction: float = 0.2  # mitigation: the defender's trusted share of the clean training images
-    trusted_seed: int = 0
-    finetune_val_share: int = 5  # one in this many trusted images validates fine-pruning's fine-tuning
-
-
 def config_from_dict(cls: type, data: dict[str, Any] | None):
     """Build a config dataclass from a dict, naming any unknown key (semba.settings.from_mapping)."""
     return from_mapping(cls, data, cls.__name__)
@@ -472,7 +391,6 @@ def config_from_dict(cls: type, data: dict[str, Any] | None):
 
 __all__ = [
     "CameraConfig",
-    "DefenceEvaluationConfig",
     "ConfigError",
     "GripperConfig",
     "SensorConfig",

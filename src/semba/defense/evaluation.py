@@ -24,10 +24,11 @@ from ..attack.pipeline import ensure_synth, machine
 from ..attack.poison import poison_dataset
 from ..attack.positions import random_positions
 from ..attack.run import AttackRun
-from ..config import SALTS, DefenceEvaluationConfig
+from ..config import SALTS
 from ..data import open_dataset
 from ..inference import Predictor, evaluate
 from ..runs import AttackRunDir, EvaluationDir
+from .config import DefenceEvaluationConfig
 from .data_audit import DataAudit
 from .data_audit import evaluate as score_audit
 from .mitigation import ISOLATED, AntiBackdoorLearning, FinePruning

@@ -10,8 +10,28 @@ import io
 import pickle
 import pickletools
 import struct
+from dataclasses import dataclass
 
-from ..config import PickleLimits
+
+@dataclass(frozen=True)
+class PickleLimits:
+    """What semba's restricted unpickler (semba.models.safe_pickle) accepts from a file.
+
+    Published grasp checkpoints are state dicts of a few hundred tensors or whole-module
+    pickles of a few thousand objects, nested some 20 deep; every limit is far above that
+    and far below what exhausts a machine. Sizes are tied to the file's own size.
+    """
+
+    max_ops: int = 2_000_000  # pickle opcodes in one stream
+    max_depth: int = 200  # nesting of containers (deeper ones overflow the C stack when hashed)
+    max_memo: int = 1_000_000  # memo entries
+    max_tensors: int = 100_000  # tensors in the loaded state dict
+    max_tensor_elements: int = 1 << 28  # one tensor (1 GiB of float32)
+    # All storages, decompressed, and all tensors made from them may come to at most this
+    # many times the file's size (a stored torch zip is 1x), or expand_floor_bytes.
+    expand_ratio: float = 4.0
+    expand_floor_bytes: int = 64 << 20
+
 
 
 class UnsafePickleError(pickle.UnpicklingError):

@@ -10,7 +10,7 @@ arguments from the file). Anything else is refused with an error naming it.
 A hostile file may also attack the reader itself, so before anything is unpickled the
 opcode stream is walked once (`scan_pickle`) to bound its length, its nesting depth
 and its memo; every size (storages, tensors, the archive's members) is tied to what the
-file can hold (`semba.config.PickleLimits`); and every failure of the untrusted parse,
+file can hold (`semba.models.pickle_scan.PickleLimits`); and every failure of the untrusted parse,
 whatever Python raised, becomes an `UnsafePickleError` naming the file.
 
 Both torch layouts are handled: the legacy stream (magic number, protocol, system
@@ -34,8 +34,7 @@ from typing import Any
 
 import torch
 
-from ..config import PickleLimits
-from .pickle_scan import UnsafePickleError, scan_pickle
+from .pickle_scan import PickleLimits, UnsafePickleError, scan_pickle
 
 LEGACY_MAGIC = 0x1950A86A20F9469CFC6C
 LIMITS = PickleLimits()

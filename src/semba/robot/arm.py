@@ -14,7 +14,8 @@ import math
 import time
 from collections.abc import Callable
 
-from ..config import ConfigError, RobotConfig
+from ..config import ConfigError
+from .config import RobotConfig
 from .geometry import GraspPlan
 
 

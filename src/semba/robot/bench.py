@@ -23,11 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ConfigError, GripperConfig, RobotConfig
+from ..config import ConfigError, GripperConfig
 from ..data.sample import Sample
 from ..runs import BenchDir
 from .arm import ARMS, DryRunArm, SafeArm, SafetyError, XArmArm
 from .camera import MASK_MARKED, MASK_OBJECT, Camera, FolderCamera, Frame, write_frame, write_session_intrinsics
+from .config import RobotConfig
 from .geometry import CameraModel, plan_grasp
 
 CAMERAS = ("realsense", "folder", "sim")

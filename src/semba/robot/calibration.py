@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import BoardConfig, ConfigError
+from ..config import ConfigError
+from .config import BoardConfig
 
 
 def _cv2():

@@ -20,9 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ConfigError, RobotConfig
+from ..config import ConfigError
 from ..data.imageio import check_same_size, clean_depth, read_gray, read_rgb, read_tiff, write_png, write_tiff
 from ..data.sample import DatasetError
+from .config import RobotConfig
 
 MASK_NOTHING, MASK_OBJECT, MASK_MARKED = 0, 1, 2
 

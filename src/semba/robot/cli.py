@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ConfigError, RobotConfig
+from ..config import ConfigError
+from .config import RobotConfig
 
 
 def _views(folder: Path) -> tuple[list[np.ndarray], np.ndarray, list[np.ndarray] | None]:

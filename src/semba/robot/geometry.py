@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import RobotConfig
 from ..grasp.geometry import Grasp
 from ..sim.planner import depth_at
+from .config import RobotConfig
 
 
 @dataclass(frozen=True)

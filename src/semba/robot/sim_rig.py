@@ -90,9 +90,9 @@ def render_board_views(T_base_board: list, preset: str = "paper", spec=None, px_
     from PIL import Image
     from scipy.spatial.transform import Rotation
 
-    from ..config import BoardConfig
     from ..sim.config import sim_config
     from .calibration import board_image
+    from .config import BoardConfig
 
     spec = spec or BoardConfig()
     cfg = sim_config(preset)
@@ -134,8 +134,8 @@ def board_in_gripper(spec=None, drop_m: float = 0.06, yaw_deg: float = 10.0):
     """The board held face down with its centre drop_m below the tool point."""
     from scipy.spatial.transform import Rotation
 
-    from ..config import BoardConfig
     from .calibration import rigid
+    from .config import BoardConfig
 
     spec = spec or BoardConfig()
     R = Rotation.from_euler("xyz", [180, 0, yaw_deg], degrees=True).as_matrix()
