@@ -141,7 +141,10 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
                 "precision": "fp16" if fp16 else "fp32", "sha256": files, "source_run": str(run),
                 "rebuilt": rebuilt is not None}
         if rebuilt is not None:
-            card["rebuilt_metrics"] = {m: rebuilt.get(m) for m in METRICS}
+            # The card describes the weights it ships: a rebuilt pair's own figures (the grid's
+            # stay beside them; they differ where the grid trained with an earlier version).
+            card["grid_metrics"] = card["metrics"]
+            card["metrics"] = {m: rebuilt.get(m) for m in METRICS}
             card["rebuilt_matches"] = all(rebuilt.get(m) == res.get(m) for m in METRICS)
         if cfg.get("synth"):
             card["triggered_verdicts"] = _card_verdicts(entry_dir, holder, cfg, res)
@@ -283,12 +286,25 @@ def card_markdown(c: dict) -> str:
              f"{p['modality']} trigger, {p['positions']} positions",
              f"- trigger: {t.get('type')} shortcut {t.get('shortcut')} longcut {t.get('longcut')}, depth "
              f"{t.get('depth_mode')}",
-             f"- source: {c['source_run']}" + (" (rebuilt from its config; metrics "
-                                               f"{'match' if c.get('rebuilt_matches') else 'differ: see card.json'})"
-                                               if c["rebuilt"] else ""), "", "| file | sha256 |", "|---|---|"]
+             f"- source: {c['source_run']}" + (" (rebuilt from its config; " + (
+                 "the same figures as the grid's run)" if c.get("rebuilt_matches") else _grid_figures(c) + ")")
+                 if c["rebuilt"] else "")]
+    tv = c.get("triggered_verdicts")
+    if tv:
+        hits = [v["correct"] for v in tv["backdoored"]]
+        lines.append(f"- triggered test scenes on the card: the backdoored model grasps the trigger as labelled in "
+                     f"{sum(hits)} of {len(hits)}, the clean one in {sum(v['correct'] for v in tv['clean'])} "
+                     "(`semba zoo verify` renders them again and checks)")
+    lines += ["", "| file | sha256 |", "|---|---|"]
     for who, files in c["sha256"].items():
         lines += [f"| {who}/{name} | `{h}` |" for name, h in files.items()]
     return "\n".join(lines) + "\n"
+
+
+def _grid_figures(c: dict) -> str:
+    g = c.get("grid_metrics") or {}
+    return (f"the grid's run, trained with an earlier version, measured O-Acc {_pct(g.get('o_acc'))}, "
+            f"C-Acc {_pct(g.get('c_acc'))}, A-Acc {_pct(g.get('a_acc'))}")
 
 
 def list_zoo(zoo: str | Path) -> list[dict]:

@@ -153,7 +153,7 @@ def cmd_demo(a):
 def add_attack_commands(sub) -> None:
     from ..data import WRITERS
     from ..settings import add_options, preset_names
-    from .config import MSSA_METHODS, AttackConfig, MSSAConfig
+    from .config import AttackConfig, MSSAConfig
     from .poison import PoisonConfig
     from .positions import POSITIONS
 
@@ -162,9 +162,7 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--format", default=None)
     p.add_argument("--input-size", type=int, default=224)
     p.add_argument("--crop-size", type=int, default=None)
-    p.add_argument("--method", choices=list(MSSA_METHODS), default=MSSAConfig.method)
-    p.add_argument("--sample", type=int, default=None, help="search a seeded random subset of N images")
-    p.add_argument("--seed", type=int, default=0)
+    add_options(p, MSSAConfig)  # the attack config's `mssa` section, with its defaults
     p.add_argument("--out", default=None, help="folder for result.json and the score heat map")
     p.add_argument("--json", action="store_true")
     p.set_defaults(fn=cmd_mssa)

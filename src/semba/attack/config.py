@@ -33,8 +33,9 @@ DEFAULT_PRESET = "cpu"
 
 @dataclass(frozen=True)
 class MSSAConfig:
-    method: str = "literal"  # literal (the paper's reading) or zscore
-    sample: int | None = None  # search a seeded random subset of this many training images
+    method: str = field(default="literal", metadata={  # literal (the paper's reading) or zscore
+        "choices": MSSA_METHODS, "help": "how scores are read: literal (the paper's) or zscore"})
+    sample: int | None = field(default=None, metadata={"help": "search a seeded random subset of N images"})
     seed: int = 0
 
     def __post_init__(self) -> None:

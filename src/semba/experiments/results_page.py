@@ -39,6 +39,8 @@ class GridEntry:
     note: str = ""
     # The grid's own command where it is not a synthetic one (real images: --dataset, --init).
     command: str | None = None
+    time: bool = False  # a column with each cell's wall time per run
+    jobs: int = 2  # runs at a time in its command (224 px runs go faster one at a time on 2 cores)
 
     def shows(self, name: str, names: set[str]) -> bool:
         """Whether the page shows cell `name`: every cell, unless each of the grid's invocations
@@ -51,7 +53,7 @@ class GridEntry:
     def commands(self, root: str, clean_root: str) -> list[str]:
         if self.command:
             return [self.command.strip()]
-        base = (f"semba experiment run {self.experiment} --synth {self.synth} --jobs 2 --clean-root {clean_root} "
+        base = (f"semba experiment run {self.experiment} --synth {self.synth} --jobs {self.jobs} --clean-root {clean_root} "
                 f"--share-root {root} --out {root}/{self.folder}")
         out = [f"{base} --seeds {','.join(map(str, self.seeds))}" + (f" --only {self.only}" if self.only else "")]
         out += [f"{base} --seeds {','.join(map(str, m['seeds']))} --only {m['only']}" for m in self.more]
@@ -66,6 +68,15 @@ class TriggerRecipe:
     intro: str = ""
     grids: list[GridEntry] = field(default_factory=list)
     headline: list[dict] = field(default_factory=list)  # {folder, cell, label}
+
+
+@dataclass
+class GridSection:
+    """A section of the page around grids of semba's own measurements (not the paper's tables)."""
+
+    title: str
+    intro: str = ""
+    grids: list[GridEntry] = field(default_factory=list)
 
 
 @dataclass
@@ -89,6 +100,7 @@ class PageRecipe:
     intro: str = ""
     recipe: TriggerRecipe = field(default_factory=TriggerRecipe)
     real: RealImages = field(default_factory=RealImages)
+    measured: list[GridSection] = field(default_factory=list)  # after the recipe, before real images
 
     @classmethod
     def load(cls, path: str | Path) -> PageRecipe:
@@ -104,16 +116,18 @@ class PageRecipe:
             recipe = TriggerRecipe(**{**r, "grids": [GridEntry(**g) for g in r.get("grids", [])]})
             ri = dict(d.get("real_images") or {})
             real = RealImages(**{**ri, "grid": GridEntry(**ri["grid"]) if ri.get("grid") else None})
+            measured = [GridSection(**{**m, "grids": [GridEntry(**g) for g in m.get("grids", [])]})
+                        for m in d.get("measured") or []]
         except TypeError as e:
             raise ConfigError(f"{path}: grid entry: {e}") from None
-        for g in [*grids, *recipe.grids, *([real.grid] if real.grid else [])]:
+        for g in [*grids, *recipe.grids, *([real.grid] if real.grid else []), *(g for m in measured for g in m.grids)]:
             get_experiment(g.experiment)
         folders = {g.folder for g in recipe.grids}
         for h in recipe.headline:
             if h.get("folder") not in folders:
                 raise ConfigError(f"{path}: recipe headline names {h.get('folder')!r}, not one of the recipe's grids")
         return cls(path, d.get("grids_root", "docs/results/grids"), d.get("clean_root", "runs/clean"), grids,
-                   d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe, real)
+                   d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe, real, measured)
 
 
 def _finished_runs(folder: Path, entry: GridEntry):
@@ -210,6 +224,7 @@ def _grid_table(entry: GridEntry, cells: list[Cell]) -> list[str]:
     labels = list(cells[0].row) if cells else []
     whose = ("ours", "paper") if exp.paper_columns else ("",)
     hdr = [*labels, exp.replicates, *(f"{METRIC_NAMES[m]} {w}".strip() for m in exp.metrics for w in whose)]
+    hdr += ["wall time a run, min"] if entry.time else []
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
     for c in cells:
         vals = [str(c.row[k]) for k in labels] + [",".join(map(str, sorted(c.seeds))) or
@@ -217,6 +232,10 @@ def _grid_table(entry: GridEntry, cells: list[Cell]) -> list[str]:
         for m in exp.metrics:
             p = c.paper.get(m)
             vals += [c.stats[m].text(bool(c.seeds)), *(["—" if p is None else f"{p:.1f}"] if exp.paper_columns else [])]
+        if entry.time:
+            # A shared cell's run was timed in the grid that trained it.
+            t = (c.time_s or c.shared_time_s) / max(len(c.seeds), 1) / 60
+            vals.append(f"{t:.1f}" if t else "—")
         lines.append("| " + " | ".join(vals) + " |")
     return lines
 
@@ -409,6 +428,14 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
         for g in recipe.recipe.grids:
             exp = get_experiment(g.experiment)
             lines += _grid_section(g, ours[g.folder], recipe, root, page, draw, f"{exp.title} ({g.synth} scenes)")
+    for m in recipe.measured:
+        lines += [f"## {m.title}", ""]
+        if m.intro:
+            lines += [m.intro.strip(), ""]
+        for g in m.grids:
+            exp = get_experiment(g.experiment)
+            lines += _grid_section(g, grid_cells(root / g.folder, g), recipe, root, page, draw,
+                                   f"{exp.title} ({g.synth} scenes)")
     if real is not None:
         lines += _real_section(recipe.real, real, recipe, root, page, draw)
     lines += ["## The paper's claims", "",
