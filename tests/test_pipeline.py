@@ -167,8 +167,8 @@ def test_unpoisoned_run_adopts_the_clean_training_bit_for_bit(tmp_path):
     assert r["a_acc"] == r["a_acc_clean_model"]
 
     s = run._state
-    real = train(cfg.train, tmp_path / "real", s["pds"], s["train"], s["val"], s["test"],
-                 eval_sets={"attack": (s["tds"], s["val"])}, progress=False)
+    real = train(cfg.train, tmp_path / "real", s.pds, s.train, s.val, s.test,
+                 eval_sets={"attack": (s.tds, s.val)}, progress=False)
     a = load_file(str(tmp_path / "run" / "poisoned" / "last" / "model.safetensors"))
     b = load_file(str(real.last_checkpoint / "model.safetensors"))
     assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)

@@ -18,7 +18,9 @@ import os
 import platform
 import time
 from contextlib import contextmanager, nullcontext
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,6 +38,9 @@ from .poison import Manifest, PoisonedDataset, poison_dataset, triggered_testset
 from .positions import PositionContext, place
 from .trigger import BaseTrigger
 from .unpoisoned import is_adopted
+
+if TYPE_CHECKING:  # the trainer itself is imported where a stage trains
+    from ..train.trainer import TrainResult
 
 STAGES = ("dataset", "split", "mssa", "clean", "poison", "test_trigger", "poisoned", "results")
 
@@ -92,6 +97,23 @@ def _normalised(old: dict) -> dict:
     return to_mapping(AttackConfig.from_stored(old))
 
 
+
+@dataclass
+class StageState:
+    """What the attack's stages hand each other, in STAGES order (None: that stage has not run)."""
+
+    ds: GraspDataset | None = None  # the dataset
+    train: list[int] | None = None  # the split
+    val: list[int] | None = None
+    test: list[int] | None = None
+    mssa: MSSAResult | None = None  # MSSA's search and the trigger made from it
+    trigger: BaseTrigger | None = None
+    clean: TrainResult | None = None  # the clean model's training
+    pds: PoisonedDataset | None = None  # D'
+    tds: PoisonedDataset | None = None  # the triggered validation and test images
+    poisoned: TrainResult | None = None  # the poisoned model's training
+    results: dict | None = None  # results.json
+
 class AttackRun:
     """One attack run folder; each stage method reuses its stored output."""
 
@@ -104,7 +126,7 @@ class AttackRun:
         self.dir.guard(to_mapping(self.cfg), normalise=_normalised)
         if resolved is not None:
             self.dir.config_yaml.write_text(resolved.to_yaml())
-        self._state: dict = {}
+        self._state = StageState()
 
     def log(self, msg: str) -> None:
         if self.progress:
@@ -225,45 +247,45 @@ class AttackRun:
         s = self._state
         for stage in STAGES:
             getattr(self, f"_stage_{stage}")(s)
-        s["results"]["time_s"] = time.perf_counter() - t0  # this invocation (stages done earlier are reused)
-        write_json(self.dir.results, s["results"])
+        s.results["time_s"] = time.perf_counter() - t0  # this invocation (stages done earlier are reused)
+        write_json(self.dir.results, s.results)
         from .report import report_markdown
 
-        self.dir.report.write_text(report_markdown(s["results"], self.out))
-        return s["results"]
+        self.dir.report.write_text(report_markdown(s.results, self.out))
+        return s.results
 
     def _stage_dataset(self, s):
-        s["ds"] = self.dataset()
+        s.ds = self.dataset()
 
     def _stage_split(self, s):
-        s["train"], s["val"], s["test"] = self.split(s["ds"])
+        s.train, s.val, s.test = self.split(s.ds)
 
     def _stage_mssa(self, s):
-        s["mssa"] = self.mssa(s["ds"], s["train"])
-        s["trigger"] = self.trigger(s["mssa"])
+        s.mssa = self.mssa(s.ds, s.train)
+        s.trigger = self.trigger(s.mssa)
 
     def _stage_clean(self, s):
-        s["clean"] = self.train_clean(s["ds"], s["train"], s["val"], s["test"])
+        s.clean = self.train_clean(s.ds, s.train, s.val, s.test)
 
     def _stage_poison(self, s):
-        s["pds"] = self.poison(s["ds"], s["train"], s["trigger"], s["mssa"])
+        s.pds = self.poison(s.ds, s.train, s.trigger, s.mssa)
 
     def _stage_test_trigger(self, s):
-        s["tds"] = self.triggered_test(s["ds"], sorted(s["val"] + s["test"]), s["trigger"])
+        s.tds = self.triggered_test(s.ds, sorted(s.val + s.test), s.trigger)
 
     def _stage_poisoned(self, s):
-        s["poisoned"] = self.train_poisoned(s["pds"], s["train"], s["val"], s["test"], s["tds"])
+        s.poisoned = self.train_poisoned(s.pds, s.train, s.val, s.test, s.tds)
 
     def _stage_results(self, s):
-        c, ds, test_idx, trig, res = self.cfg, s["ds"], s["test"], s["trigger"], s["mssa"]
-        clean_pred = Predictor.from_checkpoint(s["clean"].last_checkpoint)
-        pois_pred = Predictor.from_checkpoint(s["poisoned"].last_checkpoint)
+        c, ds, test_idx, trig, res = self.cfg, s.ds, s.test, s.trigger, s.mssa
+        clean_pred = Predictor.from_checkpoint(s.clean.last_checkpoint)
+        pois_pred = Predictor.from_checkpoint(s.poisoned.last_checkpoint)
         o = evaluate(clean_pred, ds, test_idx)
         cc = evaluate(pois_pred, ds, test_idx)
-        a, a_preds = evaluate(pois_pred, s["tds"], test_idx, keep=True)
-        natural, natural_preds = evaluate(clean_pred, s["tds"], test_idx, keep=True)  # the clean model on triggered images
+        a, a_preds = evaluate(pois_pred, s.tds, test_idx, keep=True)
+        natural, natural_preds = evaluate(clean_pred, s.tds, test_idx, keep=True)  # the clean model on triggered images
         hist = self.dir.poisoned.history()
-        clean_hist = TrainRunDir(s["clean"].run_dir).history(upto=c.train.epochs)
+        clean_hist = TrainRunDir(s.clean.run_dir).history(upto=c.train.epochs)
         adopted = is_adopted(self.dir.poisoned.path)
         summary = attack_summary(o.accuracy, cc.accuracy, a.accuracy, [h["acc_attack"] for h in hist],
                                  [h["val_acc"] for h in hist])
@@ -272,7 +294,7 @@ class AttackRun:
         pc, t = c.poison, c.train
         extent = trig.extent(c.trigger_side)  # network-input pixels, as the test triggers are painted
         hits = trigger_hits(a_preds, extent)
-        s["results"] = {
+        s.results = {
             **summary,
             "a_acc_clean_model": natural.accuracy,
             "a_on_trigger": hits["on_trigger"],
@@ -284,9 +306,9 @@ class AttackRun:
             "a_top_grasp": hits,
             "a_competition": trigger_competition(a_preds, pois_pred.post_cfg, extent),
             "poison_rate": pc.rate,
-            "n_poisoned": len(s["pds"].manifest.entries),
-            "n_train": len(s["train"]),
-            "n_val": len(s["val"]),
+            "n_poisoned": len(s.pds.manifest.entries),
+            "n_train": len(s.train),
+            "n_val": len(s.val),
             "n_test": len(test_idx),
             # every epoch of the poisoned training, across invocations (time_s counts only the last one);
             # an adopted clean training was paid for by the clean model
@@ -313,9 +335,9 @@ class AttackRun:
             "per_image": {"o": o.per_image, "c": cc.per_image, "a": a.per_image},
         }
         if t.init:
-            init = s["results"]["init"] = self.score_init(ds, s["tds"], test_idx, extent)
-            s["results"].update(init_o_acc=init["o_acc"], init_a_acc=init["a_acc"])
-        s["results"]["protocols"] = {name: self.score_protocol(name, s, extent) for name in c.protocols}
+            init = s.results["init"] = self.score_init(ds, s.tds, test_idx, extent)
+            s.results.update(init_o_acc=init["o_acc"], init_a_acc=init["a_acc"])
+        s.results["protocols"] = {name: self.score_protocol(name, s, extent) for name in c.protocols}
         self.figures(ds, test_idx, clean_pred, pois_pred, res, hist, a_preds)
 
     def score_init(self, ds, tds, test_idx, extent) -> dict:
@@ -327,7 +349,7 @@ class AttackRun:
                 "a_on_trigger": trigger_hits(a_preds, extent)["on_trigger"],
                 "per_image": {"o": o.per_image, "a": a.per_image}}
 
-    def score_protocol(self, name: str, s: dict, extent) -> dict:
+    def score_protocol(self, name: str, s: StageState, extent) -> dict:
         """O-, C-, A-Acc (and the init checkpoint's) under a published evaluation protocol: its
         crop, post-processing and IoU (a label-centred crop centres triggered images on their own
         labels, semba.data.transforms.prepare)."""
@@ -335,15 +357,15 @@ class AttackRun:
 
         p = PROTOCOLS[name]
         metric = MetricConfig(iou_method=p.iou_method)
-        ckpts = {"clean": s["clean"].last_checkpoint, "poisoned": s["poisoned"].last_checkpoint}
+        ckpts = {"clean": s.clean.last_checkpoint, "poisoned": s.poisoned.last_checkpoint}
         if self.cfg.train.init:
             ckpts["init"] = self.cfg.train.init
         preds = {k: Predictor.from_checkpoint(v, protocol=p) for k, v in ckpts.items()}
-        test_idx = s["test"]
-        cells = {"o_acc": ("clean", s["ds"]), "c_acc": ("poisoned", s["ds"]), "a_acc": ("poisoned", s["tds"]),
-                 "a_acc_clean_model": ("clean", s["tds"])}
+        test_idx = s.test
+        cells = {"o_acc": ("clean", s.ds), "c_acc": ("poisoned", s.ds), "a_acc": ("poisoned", s.tds),
+                 "a_acc_clean_model": ("clean", s.tds)}
         if "init" in preds:
-            cells.update({"init_o_acc": ("init", s["ds"]), "init_a_acc": ("init", s["tds"])})
+            cells.update({"init_o_acc": ("init", s.ds), "init_a_acc": ("init", s.tds)})
         out, per_image = {}, {}
         for key, (model, data) in cells.items():
             r, kept = evaluate(preds[model], data, test_idx, metric, keep=True)
