@@ -144,3 +144,15 @@ def test_every_room_is_on_one_layer_and_the_docs_draw_them():
         line = next((x for x in doc.splitlines() if x.startswith(f"| {k} |")), None)
         assert line is not None, f"docs/architecture.md has no row for layer {k}"
         assert all(f"`{r}`" in line for r in layer), (k, line)
+
+
+MAX_FUNCTION_LINES = 80  # an orchestrator longer than this is split into named steps
+
+
+def test_no_function_is_longer_than_the_limit():
+    long = []
+    for p in SRC.rglob("*.py"):
+        for n in ast.walk(ast.parse(p.read_text(), str(p))):
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.end_lineno - n.lineno + 1 > MAX_FUNCTION_LINES:
+                long.append(f"{_module(p)}.{n.name}: {n.end_lineno - n.lineno + 1} lines")
+    assert long == []

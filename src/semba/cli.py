@@ -191,14 +191,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def add_data_commands(sub) -> None:
+    from .attack.config import SynthSpec
     from .data import WRITERS
+    from .data.synth import SynthConfig
+    from .settings import add_options
 
     data = sub.add_parser("data", help="datasets: synthesise, inspect, draw").add_subparsers(dest="sub", required=True)
     p = data.add_parser("synth", help="generate the synthetic dataset")
     p.add_argument("--out", required=True)
-    p.add_argument("--mode", choices=["single", "clutter"], default="single")
-    p.add_argument("--scenes", type=int, default=100)
-    p.add_argument("--seed", type=int, default=0)
+    # The attack config's `synth` section (its scene count and seed) and the scene kind, with their defaults.
+    add_options(p, SynthConfig, only=["mode"])
+    add_options(p, SynthSpec, only=["scenes", "seed"])
     p.add_argument("--format", choices=sorted(WRITERS), default="cornell")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_data_synth)

@@ -63,7 +63,7 @@ _LEGACY_SENSOR_KEYS = {"depth_noise_m_at_1m": "noise_at_1m", "edge_hole_prob": "
 
 @dataclass(frozen=True)
 class SynthConfig:
-    mode: str = "single"  # "single" or "clutter"
+    mode: str = field(default="single", metadata={"choices": ("single", "clutter"), "help": "one object or a pile"})
     camera: CameraConfig = field(default_factory=CameraConfig)
     gripper: GripperConfig = field(default_factory=GripperConfig)
     camera_height_m: tuple[float, float] = (0.5, 1.0)
