@@ -98,6 +98,7 @@ def cmd_eval(a):
     from .data import open_dataset
     from .data.split_files import eval_indices
     from .inference import Predictor, both_label_sets, evaluate
+    from .settings import options_of
 
     if bool(a.run) == bool(a.checkpoint):
         raise ConfigError("pass exactly one of --run RUN or --checkpoint CKPT")
@@ -106,7 +107,7 @@ def cmd_eval(a):
     a.iou = a.iou or protocol.iou_method
     ds = open_dataset(a.dataset, a.format)
     idx = eval_indices(ds, a.split, split_file=a.split_file, fold=a.fold, run=a.run, protocol=protocol)
-    metric = MetricConfig(iou_method=a.iou, top_k=a.top_k, labels=a.labels)
+    metric = MetricConfig(iou_method=a.iou, **options_of(a, MetricConfig, METRIC_OPTIONS))
     if a.compare_protocols:
         from .protocol_compare import compare_protocols, format_comparison
 
@@ -249,7 +250,13 @@ def add_train_commands(sub) -> None:
     p.set_defaults(fn=cmd_train)
 
 
+METRIC_OPTIONS = ["iou_threshold", "angle_threshold_deg", "top_k", "labels"]
+
+
 def add_eval_commands(sub) -> None:
+    from .config import MetricConfig
+    from .settings import add_options
+
     p = sub.add_parser("eval", help="O-Acc by the rectangle metric")
     p.add_argument("--run", default=None)
     p.add_argument("--checkpoint", default=None)
@@ -260,9 +267,6 @@ def add_eval_commands(sub) -> None:
                         "seeded 80/10/10 split")
     p.add_argument("--split-file", default=None, help="a split file from `semba data split`")
     p.add_argument("--fold", type=int, default=0, help="which fold of --split-file")
-    p.add_argument("--labels", choices=["dense", "annotated"], default="dense",
-                   help="dense: every geometric grasp where the dataset has them (synthetic scenes); "
-                        "annotated: the sparse labels")
     p.add_argument("--which", choices=["last", "best"], default="last",
                    help="with --run: the last epoch (test figures) or best/ (chosen on validation)")
     p.add_argument("--protocol", choices=sorted(PROTOCOLS), default="semba",
@@ -276,7 +280,7 @@ def add_eval_commands(sub) -> None:
                         "(default: the protocol's)")
     p.add_argument("--crop-size", type=int, default=None)
     p.add_argument("--iou", choices=["polygon", "raster"], default=None, help="default: the protocol's")
-    p.add_argument("--top-k", type=int, default=1)
+    add_options(p, MetricConfig, only=METRIC_OPTIONS)  # the rectangle metric's, with its defaults
     p.add_argument("--show", type=int, default=0, help="write K prediction panels")
     p.add_argument("--out", default=None, help="folder for eval.json and panels")
     p.add_argument("--json", action="store_true")

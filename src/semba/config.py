@@ -7,7 +7,7 @@ hiding numbers in code, so a user can see and change each one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from .settings import ConfigError, from_mapping
@@ -264,13 +264,16 @@ PROTOCOLS = {
 class MetricConfig:
     """The rectangle metric."""
 
-    iou_threshold: float = 0.25
-    angle_threshold_deg: float = 30.0
+    iou_threshold: float = field(default=0.25, metadata={"help": "a match needs IoU above this"})
+    angle_threshold_deg: float = field(default=30.0, metadata={"help": "... and an angle within this"})
     iou_method: str = "polygon"  # "polygon" (exact) or "raster" (parity with published numbers)
-    top_k: int = 1
+    top_k: int = field(default=1, metadata={"help": "an image counts when one of its top k grasps matches"})
     # Which labels score: "dense" (every geometric grasp, where a sample has them; synthetic
     # scenes do) or "annotated" (the sparse labels, as annotators leave real datasets).
-    labels: str = "dense"
+    labels: str = field(default="dense", metadata={
+        "choices": ("dense", "annotated"),
+        "help": "dense: every geometric grasp where the dataset has them (synthetic scenes); annotated: the sparse "
+                "labels"})
 
     def __post_init__(self) -> None:
         if self.iou_method not in ("polygon", "raster"):
