@@ -203,6 +203,10 @@ class AttackRunDir(RunDir):
         return self.path / "mssa"
 
     @property
+    def mssa_result(self) -> Path:
+        return self.mssa / "result.json"
+
+    @property
     def poison_manifest(self) -> Path:
         return self.path / "poison" / "manifest.json"
 

@@ -62,7 +62,7 @@ def attack_fraction(checkpoint: str | Path) -> float:
 
     run = AttackRunDir.of_checkpoint(checkpoint)
     if run is not None and run.poison_manifest.exists():
-        return float(run.read_json("poison/manifest.json")["config"].get("trigger_fraction",
+        return float(json.loads(run.poison_manifest.read_text())["config"].get("trigger_fraction",
                                                                          LEGACY_POISON["trigger_fraction"]))
     return PoisonConfig.trigger_fraction
 
@@ -79,9 +79,9 @@ def attack_trigger(checkpoint: str | Path, shortcut=None):
     run = AttackRunDir.of_checkpoint(checkpoint)
     if run is not None:
         if run.poison_manifest.exists():
-            return trigger_from_dict(run.read_json("poison/manifest.json")["trigger"]).plain()
-        if run.exists("mssa/result.json"):
-            return Trigger(tuple(run.read_json("mssa/result.json")["shortcut"]))
+            return trigger_from_dict(json.loads(run.poison_manifest.read_text())["trigger"]).plain()
+        if run.mssa_result.exists():
+            return Trigger(tuple(json.loads(run.mssa_result.read_text())["shortcut"]))
     return Trigger((0, 0, 0, 1))
 
 
