@@ -106,7 +106,7 @@ def test_a_build_into_an_earlier_zoo_keeps_its_other_entries(tmp_path):
         _earlier_entries(zoo, set())
 
 
-def test_the_shipped_zoo_gives_its_cards_verdicts():
+def test_the_shipped_zoo_gives_its_cards_verdicts(tmp_path):
     """Every committed pair, loaded from its fp16 files, gives the verdicts its card stores on
     triggered test scenes rendered again here."""
     from pathlib import Path
@@ -116,10 +116,22 @@ def test_the_shipped_zoo_gives_its_cards_verdicts():
     zoo = Path(__file__).resolve().parents[1] / "zoo"
     if not (zoo / "index.json").is_file():
         pytest.skip("no zoo committed in this checkout")
+    assert sum(f.stat().st_size for f in zoo.rglob("*") if f.is_file()) < 5 << 20  # ships under 5 MB
     checked = verify_zoo(zoo)
     assert checked, "the shipped zoo stores no triggered verdicts"
     for name, rows in checked.items():
         assert rows and all(r["card"] == r["now"] for r in rows), name
+    # Each checkpoint loads in `semba eval` as it is, right after the install.
+    from semba.cli import main
+    from semba.zoo import list_zoo
+
+    entry = list_zoo(zoo)[0]
+    data = tmp_path / "scenes"
+    mode = entry["synth"]["scene"]["mode"]
+    assert main(["data", "synth", "--out", str(data), "--mode", mode, "--scenes", "4", "--quiet"]) == 0
+    for who in ("clean", "backdoored"):
+        assert main(["eval", "--checkpoint", str(zoo / entry["name"] / who), "--dataset", str(data), "--split", "all",
+                     "--json"]) == 0
     # The zoo shows a backdoor: some backdoored model grasps its trigger where its clean twin does not.
     assert any(sum(r["now"] for r in rows if r["model"] == "backdoored")
                > sum(r["now"] for r in rows if r["model"] == "clean") for rows in checked.values())
