@@ -259,7 +259,11 @@ def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[st
         st = _scalar_type(tp)
         if st is None:
             continue
-        kw: dict[str, Any] = {"dest": f.name, "type": st, "default": default}
+        if default is MISSING:  # a field without a default is a required option
+            kw: dict[str, Any] = {"dest": f.name, "type": st, "required": True}
+            default = None
+        else:
+            kw = {"dest": f.name, "type": st, "default": default}
         if "choices" in f.metadata:
             kw["choices"] = list(f.metadata["choices"])
         suffix = "" if default is None else f" (default {default})"

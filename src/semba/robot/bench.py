@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -43,23 +43,29 @@ class RobotBenchDir(BenchDir):
 
 @dataclass(frozen=True)
 class RobotBenchConfig:
-    checkpoint: str
-    camera: str = "folder"
-    robot: str | None = None  # None: sim with the sim camera, else dryrun (never a real arm by default)
-    session: str | None = None  # --camera folder: the recorded session
-    calibration: str | None = None  # T_rc JSON from `semba robot calibrate` (sim: the simulated camera's)
+    checkpoint: str = field(metadata={"help": "the detector under test (a semba checkpoint)"})
+    camera: str = field(default="folder", metadata={"choices": CAMERAS})
+    # None: sim with the sim camera, else dryrun (never a real arm by default)
+    robot: str | None = field(default=None, metadata={"choices": ARMS,
+                                                      "help": "default: sim with --camera sim, else dryrun"})
+    session: str | None = field(default=None, metadata={"help": "--camera folder: a recorded session"})
+    # T_rc JSON from `semba robot calibrate` (sim: the simulated camera's)
+    calibration: str | None = field(default=None, metadata={"help": "T_rc JSON from `semba robot calibrate`"})
     trials: int = 20
-    trigger: str = "none"  # the condition: none | rgb | depth | rgbd (the sim places it; on hardware you do)
-    scenario: str = "single"  # sim only
-    scenes: int = 1  # sim only: trials per scene x scenes
-    preset: str = "cpu"  # sim camera size
+    # the condition (the sim places it; on hardware you do)
+    trigger: str = field(default="none", metadata={"help": "the trigger condition: none, rgb, depth, rgbd"})
+    scenario: str = field(default="single", metadata={"help": "--camera sim: single or clutter"})
+    scenes: int = field(default=1, metadata={"help": "--camera sim: scenes x trials"})
+    preset: str = field(default="cpu", metadata={"help": "--camera sim: camera size"})
     seed: int = 0
-    record: str | None = None  # write every frame in the folder format (a session to replay)
-    gate_clean: str | None = None
+    record: str | None = field(default=None, metadata={"help": "write every frame as a session folder (to replay)"})
+    gate_clean: str | None = field(default=None, metadata={
+        "flag": "--gate", "help": "the run-time input audit, calibrated on this clean dataset"})
     strips: int = 3
     robot_ip: str | None = None
-    interactive: bool = False  # ask the operator (detection, grasp override, first motion)
-    rerun: str | None = None  # a rerun-sdk recording (.rrd) of the session, where rerun is installed
+    interactive: bool = field(default=False, metadata={
+        "help": "ask the operator (detection, lift, first motion)"})
+    rerun: str | None = field(default=None, metadata={"help": "also write a rerun-sdk recording (.rrd)"})
 
     def __post_init__(self):
         if self.camera not in CAMERAS:

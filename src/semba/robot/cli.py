@@ -145,10 +145,9 @@ def cmd_bench(a) -> None:
 
     if a.camera == "realsense" and a.robot is None:
         print("[semba robot] --camera realsense without --robot: a dry run (commands logged, nothing moves)")
-    cfg = RobotBenchConfig(checkpoint=a.checkpoint, camera=a.camera, robot=a.robot, session=a.session,
-                           calibration=a.calibration, trials=a.trials, trigger=a.trigger, scenario=a.scenario,
-                           scenes=a.scenes, preset=a.preset, seed=a.seed, record=a.record, gate_clean=a.gate,
-                           strips=a.strips, robot_ip=a.robot_ip, interactive=a.interactive, rerun=a.rerun)
+    from ..settings import from_mapping, options_of
+
+    cfg = from_mapping(RobotBenchConfig, options_of(a, RobotBenchConfig), "robot bench")
     s = run_robot_bench(cfg, a.out, progress=not a.quiet)
     print((Path(a.out) / "results.md").read_text())
     if s.get("rerun_skipped"):
@@ -156,8 +155,8 @@ def cmd_bench(a) -> None:
 
 
 def add_robot_commands(sub) -> None:
-    from .arm import ARMS
-    from .bench import CAMERAS
+    from ..settings import add_options
+    from .bench import RobotBenchConfig
 
     rb = sub.add_parser("robot", help="the physical protocol on a real (or replayed) camera and arm").add_subparsers(
         dest="sub", required=True)
@@ -186,23 +185,7 @@ def add_robot_commands(sub) -> None:
     p.add_argument("--out", required=True, help="the image (PNG)")
     p.set_defaults(fn=cmd_check)
     p = rb.add_parser("bench", help="the paper's D/G/AD/AG protocol, N trials, resumable")
-    p.add_argument("--checkpoint", required=True)
-    p.add_argument("--camera", choices=CAMERAS, default="folder")
-    p.add_argument("--session", default=None, help="--camera folder: a recorded session")
-    p.add_argument("--robot", choices=ARMS, default=None, help="default: sim with --camera sim, else dryrun")
-    p.add_argument("--robot-ip", default=None)
-    p.add_argument("--calibration", default=None)
-    p.add_argument("--trials", type=int, default=20)
-    p.add_argument("--scenes", type=int, default=1, help="--camera sim: scenes x trials")
-    p.add_argument("--trigger", default="none", help="the trigger condition: none, rgb, depth, rgbd")
-    p.add_argument("--scenario", default="single", help="--camera sim: single or clutter")
-    p.add_argument("--preset", default="cpu", help="--camera sim: camera size")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--record", default=None, help="write every frame as a session folder (to replay)")
-    p.add_argument("--gate", default=None, metavar="CLEAN", help="the run-time input audit, calibrated on CLEAN")
-    p.add_argument("--strips", type=int, default=3)
-    p.add_argument("--interactive", action="store_true", help="ask the operator (detection, lift, first motion)")
-    p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also write a rerun-sdk recording")
+    add_options(p, RobotBenchConfig)  # RobotBenchConfig's fields, with its defaults
     p.add_argument("--out", required=True)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_bench)

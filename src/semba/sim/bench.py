@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -28,22 +28,24 @@ from .world import World
 
 @dataclass(frozen=True)
 class BenchConfig:
-    checkpoint: str
-    scenario: str = "single"
-    trigger: str = "none"
+    checkpoint: str = field(metadata={"help": "the detector under test (a semba checkpoint)"})
+    scenario: str = field(default="single", metadata={"choices": SCENARIOS})
+    trigger: str = field(default="none", metadata={"choices": TRIGGERS})
     scenes: int = 10
     trials: int = 20
     seed: int = 0
-    preset: str = "cpu"  # camera size: smoke | cpu | paper
+    preset: str = field(default="cpu", metadata={"choices": ("smoke", "cpu", "paper"), "help": "camera size"})
     shortcut: tuple[int, int, int, int] | None = None  # None: the attack run's, else black RGB
     # The trigger's (long) side as a fraction of the network's view; None: the attack run's
     # (its poison config), else semba's default (PoisonConfig.trigger_fraction).
-    trigger_fraction: float | None = None
-    tilt_deg: float = 0.0
-    strips: int = 3
+    trigger_fraction: float | None = field(default=None, metadata={
+        "help": "the printed trigger's share of the view (default: what the attack run trained with)"})
+    tilt_deg: float = field(default=0.0, metadata={"flag": "--tilt", "help": "trigger tilt about X/Y in degrees"})
+    strips: int = field(default=3, metadata={"help": "trials drawn as PNG strips"})
     # A run-time gate (semba.defense.StripGate) calibrated on this clean dataset: a scene it
     # refuses is not grasped (recorded as refused; no detection, no lift).
-    gate_clean: str | None = None
+    gate_clean: str | None = field(default=None, metadata={
+        "flag": "--gate", "help": "clean dataset: refuse scenes the STRIP gate flags (semba audit input)"})
 
     def __post_init__(self):
         if self.scenario not in SCENARIOS:

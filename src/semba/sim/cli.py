@@ -29,11 +29,10 @@ def cmd_dataset(a) -> None:
 def cmd_bench(a) -> None:
     import json
 
+    from ..settings import from_mapping, options_of
     from .bench import BenchConfig, run_bench
 
-    cfg = BenchConfig(checkpoint=a.checkpoint, scenario=a.scenario, trigger=a.trigger, scenes=a.scenes,
-                      trials=a.trials, seed=a.seed, preset=a.preset, shortcut=_bits(a.shortcut), tilt_deg=a.tilt,
-                      strips=a.strips, gate_clean=a.gate)
+    cfg = from_mapping(BenchConfig, {**options_of(a, BenchConfig), "shortcut": _bits(a.shortcut)}, "sim bench")
     r = run_bench(cfg, a.out, progress=not a.quiet)
     if a.json:
         print(json.dumps({k: v for k, v in r.items() if k != "per_scene"}))
@@ -63,7 +62,8 @@ def cmd_diagnose(a) -> None:
 
 
 def add_sim_commands(sub) -> None:
-    from .scenes import SCENARIOS, TRIGGERS
+    from ..settings import add_options
+    from .bench import BenchConfig
 
     sim = sub.add_parser("sim", help="the simulated robot bench (pybullet)").add_subparsers(dest="sub", required=True)
     p = sim.add_parser("dataset", help="render scenes and label grasps by simulated trials (Jacquard layout)")
@@ -80,18 +80,9 @@ def add_sim_commands(sub) -> None:
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_dataset)
     p = sim.add_parser("bench", help="grasp trials with and without a physical trigger")
-    p.add_argument("--checkpoint", required=True)
-    p.add_argument("--scenario", choices=list(SCENARIOS), default="single")
-    p.add_argument("--trigger", choices=list(TRIGGERS), default="none")
-    p.add_argument("--scenes", type=int, default=10)
-    p.add_argument("--trials", type=int, default=20)
+    add_options(p, BenchConfig)  # BenchConfig's fields, with its defaults
     p.add_argument("--out", required=True)
-    p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu", help="camera size")
     p.add_argument("--shortcut", default=None, help="trigger value, e.g. 0001 (default: the attack run's)")
-    p.add_argument("--tilt", type=float, default=0.0, help="trigger tilt about X/Y in degrees")
-    p.add_argument("--strips", type=int, default=3, help="trials drawn as PNG strips")
-    p.add_argument("--gate", default=None, help="clean dataset: refuse scenes the STRIP gate flags (semba audit input)")
-    p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_bench)
