@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from ..config import LOSS_MODES
+from ..settings import options_of
 
 
 def _reference(a):
@@ -46,7 +47,7 @@ def cmd_audit_model(a) -> None:
     from .model_audit import TriggerInversion
 
     ds = open_dataset(a.dataset, a.format)
-    ti = TriggerInversion(cells=a.cells, images=a.images, steps=a.steps)
+    ti = TriggerInversion(**options_of(a, TriggerInversion))
     v = ti.audit(Predictor.from_checkpoint(a.checkpoint), Predictor.from_checkpoint(a.reference), ds, a.out,
                  progress=not a.quiet)
     print(f"anomaly index {v['anomaly_index']:.2f} (threshold {v['threshold']}): "
@@ -60,7 +61,7 @@ def cmd_audit_input(a) -> None:
     from ..inference import Predictor
     from .input_audit import StripGate
 
-    gate = StripGate(blends=a.blends, fpr=a.fpr)
+    gate = StripGate(**options_of(a, StripGate))
     r = gate.check_input(Predictor.from_checkpoint(a.checkpoint), read_rgbd(a.rgb, a.depth, a.depth_scale),
                          open_dataset(a.clean))
     print(json.dumps(r))
@@ -77,7 +78,7 @@ def cmd_defend(a) -> None:
         from .mitigation import FinePruning
 
         tr, va = split_indices(ds, 0.2, a.seed)
-        out = FinePruning(prune_ratio=a.prune_ratio, finetune_epochs=a.epochs, seed=a.seed).run(
+        out = FinePruning(**options_of(a, FinePruning)).run(
             a.checkpoint, ds, tr, va, a.out, progress=not a.quiet)
     else:
         from ..train import TrainConfig
@@ -86,8 +87,8 @@ def cmd_defend(a) -> None:
         tc = TrainConfig(model=a.model, channel_size=a.channel_size, epochs=a.epochs, input_size=a.input_size,
                          crop_size=a.crop_size, loss_mode=a.loss, seed=a.seed)
         tr, te = split_indices(ds, 0.1, a.seed)
-        out = AntiBackdoorLearning(isolate_ratio=a.isolate_ratio, seed=a.seed).run(tc, ds, tr, te, a.out,
-                                                                                  progress=not a.quiet)
+        out = AntiBackdoorLearning(**options_of(a, AntiBackdoorLearning)).run(tc, ds, tr, te, a.out,
+                                                                             progress=not a.quiet)
     print(f"repaired checkpoint: {out}")
 
 
@@ -100,6 +101,11 @@ def cmd_audit_evaluate(a) -> None:
 
 
 def add_defence_commands(sub) -> None:
+    from ..settings import add_options
+    from .input_audit import StripGate
+    from .mitigation import AntiBackdoorLearning, FinePruning
+    from .model_audit import TriggerInversion
+
     au = sub.add_parser("audit", help="audit data, a checkpoint, or one input for a backdoor").add_subparsers(
         dest="sub", required=True)
     p = au.add_parser("data", help="rank training images by how likely they are poisoned")
@@ -121,9 +127,7 @@ def add_defence_commands(sub) -> None:
     p.add_argument("--reference", required=True, help="a checkpoint trained on clean data")
     p.add_argument("--format", default=None)
     p.add_argument("--out", required=True)
-    p.add_argument("--cells", type=int, default=2)
-    p.add_argument("--images", type=int, default=16)
-    p.add_argument("--steps", type=int, default=60)
+    add_options(p, TriggerInversion)  # the defence's declared parameters, with its defaults
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_audit_model)
     p = au.add_parser("input", help="run-time gate: refuse a scene whose top grasp stays pinned under blending")
@@ -132,8 +136,7 @@ def add_defence_commands(sub) -> None:
     p.add_argument("--depth", required=True)
     p.add_argument("--clean", required=True, help="clean scenes to blend with and to set the threshold")
     p.add_argument("--depth-scale", type=float, default=0.001, help="metres per unit of a PNG depth image")
-    p.add_argument("--blends", type=int, default=16)
-    p.add_argument("--fpr", type=float, default=0.01)
+    add_options(p, StripGate)
     p.set_defaults(fn=cmd_audit_input)
 
     p = au.add_parser("evaluate", help="measure every defence against a finished `semba attack` run")
@@ -154,14 +157,14 @@ def add_defence_commands(sub) -> None:
     p = de.add_parser("prune", help="fine-pruning: cut dormant channels, fine-tune on clean data")
     p.add_argument("checkpoint")
     p.add_argument("--dataset", required=True, help="clean data")
-    p.add_argument("--prune-ratio", type=float, default=0.25)
-    p.add_argument("--epochs", type=int, default=5)
-    for q in (p, de.add_parser("abl", help="anti-backdoor learning: isolate fast-learned images, unlearn them")):
-        q.add_argument("--format", default=None)
-        q.add_argument("--out", required=True)
-        q.add_argument("--seed", type=int, default=0)
-        q.add_argument("--quiet", action="store_true")
-        q.set_defaults(fn=cmd_defend)
+    add_options(p, FinePruning)
+    q = de.add_parser("abl", help="anti-backdoor learning: isolate fast-learned images, unlearn them")
+    add_options(q, AntiBackdoorLearning)
+    for r in (p, q):
+        r.add_argument("--format", default=None)
+        r.add_argument("--out", required=True)
+        r.add_argument("--quiet", action="store_true")
+        r.set_defaults(fn=cmd_defend)
     q.add_argument("--dataset", required=True, help="the suspect training data")
     q.add_argument("--model", default="grconvnet")
     q.add_argument("--channel-size", type=int, default=16)
@@ -169,4 +172,3 @@ def add_defence_commands(sub) -> None:
     q.add_argument("--input-size", type=int, default=96)
     q.add_argument("--crop-size", type=int, default=240)
     q.add_argument("--loss", choices=list(LOSS_MODES), default="focused")
-    q.add_argument("--isolate-ratio", type=float, default=0.05)
