@@ -17,10 +17,10 @@ def _bits(s: str | None):
 
 
 def cmd_dataset(a) -> None:
+    from ..settings import from_mapping, options_of
     from .dataset import SimDatasetConfig, make_dataset
 
-    cfg = SimDatasetConfig(scenes=a.scenes, mode=a.mode, seed=a.seed, preset=a.preset,
-                           candidates_per_object=a.candidates, view_px=a.view)
+    cfg = from_mapping(SimDatasetConfig, options_of(a, SimDatasetConfig), "sim dataset")
     out = make_dataset(cfg, a.out, progress=not a.quiet)
     n = sum(1 for _ in out.glob("scene*/0_scene*_grasps.txt"))
     print(f"{out}: {n} of {a.scenes} scenes written (Jacquard layout)")
@@ -64,19 +64,12 @@ def cmd_diagnose(a) -> None:
 def add_sim_commands(sub) -> None:
     from ..settings import add_options
     from .bench import BenchConfig
+    from .dataset import SimDatasetConfig
 
     sim = sub.add_parser("sim", help="the simulated robot bench (pybullet)").add_subparsers(dest="sub", required=True)
     p = sim.add_parser("dataset", help="render scenes and label grasps by simulated trials (Jacquard layout)")
-    p.add_argument("--scenes", type=int, required=True)
-    p.add_argument("--mode", choices=["single", "clutter", "mixed"], default="clutter",
-                   help="mixed: even scenes single objects, odd scenes piles")
+    add_options(p, SimDatasetConfig)  # SimDatasetConfig's fields, with its defaults
     p.add_argument("--out", required=True)
-    p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu", help="camera size")
-    p.add_argument("--candidates", type=int, default=10, help="grasp candidates tried per object")
-    p.add_argument("--view", type=int, default=None,
-                   help="side in camera pixels of the centre square the detector will crop; objects are laid out "
-                        "in it (default: the image's height)")
-    p.add_argument("--seed", type=int, default=0)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_dataset)
     p = sim.add_parser("bench", help="grasp trials with and without a physical trigger")

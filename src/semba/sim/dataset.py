@@ -10,7 +10,7 @@ already written are skipped.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,13 +29,17 @@ from .world import World
 @dataclass(frozen=True)
 class SimDatasetConfig:
     scenes: int = 100
-    mode: str = "clutter"  # single | clutter | mixed (even scenes single, odd scenes piles)
+    mode: str = field(default="clutter", metadata={
+        "choices": ("single", "clutter", "mixed"), "help": "mixed: even scenes single objects, odd scenes piles"})
     seed: int = 0
-    preset: str = "cpu"
-    candidates_per_object: int = 10
+    preset: str = field(default="cpu", metadata={"choices": ("smoke", "cpu", "paper"), "help": "camera size"})
+    candidates_per_object: int = field(default=10, metadata={
+        "flag": "--candidates", "help": "grasp candidates tried per object"})
     max_tries_per_scene: int = 3  # re-lay a scene whose every candidate failed
     # The square the detector will crop (SimConfig.view_px): objects are laid out inside it.
-    view_px: int | None = None
+    view_px: int | None = field(default=None, metadata={
+        "flag": "--view", "help": "side in camera pixels of the centre square the detector will crop; objects are "
+                                  "laid out in it (default: the image's height)"})
 
     def __post_init__(self):
         if self.mode not in ("single", "clutter", "mixed"):
