@@ -326,7 +326,7 @@ def test_every_claim_reads_cells_and_metrics_its_grids_print():
     from semba.experiments.results_page import PageRecipe
 
     recipe = PageRecipe.load(Path(__file__).resolve().parents[1] / "configs" / "results_page.yaml")
-    grids = {g.folder: g for g in [*recipe.grids, recipe.real.grid]}
+    grids = {g.folder: g for g in recipe.all_grids()}
     for cl in CLAIMS:
         for folder, cell in cl.cells:
             g = grids[folder]  # a grid the page builds

@@ -56,9 +56,9 @@ CLAIMS: tuple[Claim, ...] = (
           (("poison-rate-single", "rate-0.01"), ("poison-rate-single", "rate-0"))),
     Claim("clutter", "The attack is stronger in clutter than on single objects, at the same 5 % rate",
           "OCID A-Acc 97.2 (5 %) against Jacquard 87.2 (5 %)", "order", "a_acc",
-          # Table V's searched RGB-D cell in clutter is the 5 % run (Table IX's RGB-D row shares
-          # it, but prints Average A-Acc only).
-          (("positions-clutter", "searched-rgbd"), ("poison-rate-single", "rate-0.05"))),
+          # semba's defaults at 5 %, 3 seeds each: clutter-rate's 5 % cell (the trigger recipe's
+          # default in clutter) against single objects at the same rate.
+          (("clutter-rate-clutter", "rate-0.05"), ("poison-rate-single-v2", "rate-0.05"))),
     Claim("clean-kept", "Clean accuracy is kept: C-Acc of the poisoned model is level with O-Acc of the clean one",
           "97.7 / 91.0 (GR-ConvNet RGB-D, Cornell)", "kept", "o_acc",
           (("models-single", "grconvnet-rgbd"),), metric_b="c_acc"),

@@ -102,6 +102,11 @@ class PageRecipe:
     real: RealImages = field(default_factory=RealImages)
     measured: list[GridSection] = field(default_factory=list)  # after the recipe, before real images
 
+    def all_grids(self) -> list[GridEntry]:
+        """Every grid the page shows (the paper's tables, the recipe, semba's measurements, real images)."""
+        return [*self.grids, *self.recipe.grids, *(g for m in self.measured for g in m.grids),
+                *([self.real.grid] if self.real.grid else [])]
+
     @classmethod
     def load(cls, path: str | Path) -> PageRecipe:
         path = Path(path)
@@ -395,12 +400,11 @@ def _recipe_headline(recipe: PageRecipe, cells: dict[str, list[Cell]]) -> list[s
 def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -> str:
     """The page's markdown; with draw, each grid's figures are redrawn from its finished runs."""
     root = repo / recipe.grids_root
-    grids = {g.folder: grid_cells(root / g.folder, g) for g in recipe.grids}
-    ours = {g.folder: grid_cells(root / g.folder, g) for g in recipe.recipe.grids}
-    real = grid_cells(root / recipe.real.grid.folder, recipe.real.grid) if recipe.real.grid else None
-    by_name = {g: {c.name: c for c in cells} for g, cells in grids.items()}
-    if real is not None:
-        by_name[recipe.real.grid.folder] = {c.name: c for c in real}
+    every = {g.folder: grid_cells(root / g.folder, g) for g in recipe.all_grids()}
+    grids = {g.folder: every[g.folder] for g in recipe.grids}
+    ours = {g.folder: every[g.folder] for g in recipe.recipe.grids}
+    real = every[recipe.real.grid.folder] if recipe.real.grid else None
+    by_name = {g: {c.name: c for c in cells} for g, cells in every.items()}
     verdicts = [(cl, *verdict(cl, by_name)) for cl in CLAIMS]
     counts = {v: sum(1 for _, vv, _ in verdicts if vv == v) for v in {v for _, v, _ in verdicts}}
     try:
@@ -415,9 +419,12 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
     if recipe.recipe.headline:
         lines += ["semba's defaults (the trigger recipe below):", "", *_recipe_headline(recipe, ours), ""]
     real_keys = {cl.key for cl in CLAIMS if recipe.real.grid and cl.cells[0][0] == recipe.real.grid.folder}
-    lines += [f"Of the {len(CLAIMS)} claims ({len(CLAIMS) - len(real_keys)} of the paper's tables at the cpu preset, "
-              "measured with the earlier recipe" + (f", and {len(real_keys)} on real images with semba's defaults"
-                                                   if real_keys else "") + "): "
+    tables = {g.folder for g in recipe.grids}
+    earlier = {cl.key for cl in CLAIMS if all(f in tables for f, _ in cl.cells)}
+    new = len(CLAIMS) - len(earlier) - len(real_keys)
+    lines += [f"Of the {len(CLAIMS)} claims ({len(earlier)} of the paper's tables at the cpu preset, "
+              "measured with the earlier recipe" + (f", {new} at the cpu preset with semba's defaults" if new else "")
+              + (f", and {len(real_keys)} on real images with semba's defaults" if real_keys else "") + "): "
               + ", ".join(f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: kv[0])) + ". The grids' attack "
               f"runs so far sum to {sum(c.time_s for cs in grids.values() for c in cs) / 3600:.1f} run hours (each run's "
               "wall time, counted once, clean models apart; most ran two at a time, sharing the 2 cores).", ""]
@@ -434,8 +441,7 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
             lines += [m.intro.strip(), ""]
         for g in m.grids:
             exp = get_experiment(g.experiment)
-            lines += _grid_section(g, grid_cells(root / g.folder, g), recipe, root, page, draw,
-                                   f"{exp.title} ({g.synth} scenes)")
+            lines += _grid_section(g, every[g.folder], recipe, root, page, draw, f"{exp.title} ({g.synth} scenes)")
     if real is not None:
         lines += _real_section(recipe.real, real, recipe, root, page, draw)
     lines += ["## The paper's claims", "",
