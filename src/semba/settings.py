@@ -237,7 +237,18 @@ def load_preset(name: str) -> dict:
 def _scalar_type(tp):
     args = [a for a in typing.get_args(tp) if a is not type(None)] or [tp]
     a = args[0]
+    if typing.get_origin(a) is list and typing.get_args(a) and typing.get_args(a)[0] in (int, float, str):
+        return _comma_list(typing.get_args(a)[0])
     return a if a in (int, float, str) else None
+
+
+def _comma_list(item: type):
+    """An option holding a list: comma-separated values (--seeds 0,1,2)."""
+    def parse(text: str) -> list:
+        return [item(v.strip()) for v in text.split(",") if v.strip()]
+
+    parse.__name__ = f"comma-separated {item.__name__}"  # argparse names it in its error
+    return parse
 
 
 def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[str, ...] = ()) -> None:

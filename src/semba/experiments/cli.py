@@ -27,11 +27,10 @@ def cmd_run(a) -> None:
         if not isinstance(base, dict):
             raise ConfigError(f"{p}: a config is a mapping of attack options")
         base.pop("preset", None)  # --preset decides
-    r = run_experiment(a.name, a.preset, a.dataset, a.out, a.executor, a.jobs, a.synth, a.format, base,
-                       progress=not a.quiet, ray_address=a.ray_address,
-                       only=a.only.split(",") if a.only else None, clean_root=a.clean_root,
-                     seeds=_seeds(a.seeds), share_root=a.share_root,
-                       inits=a.init.split(",") if a.init else None)
+    from ..settings import options_of
+    from .runner import GridRequest
+
+    r = run_experiment(**{**options_of(a, GridRequest), "base": base, "progress": not a.quiet})
     print(r.table_path.read_text())
     print(f"table: {r.table_path}  csv: {r.out / 'table.csv'}")
     if r.failed:
@@ -51,20 +50,10 @@ def cmd_report(a) -> None:
         print(f"wrote {a.out} ({len(page.splitlines())} lines)")
 
 
-def _seeds(text: str | None) -> list[int] | None:
-    from ..config import ConfigError
-
-    if text is None:
-        return None
-    try:
-        return [int(x) for x in text.split(",")]
-    except ValueError:
-        raise ConfigError(f"--seeds takes comma-separated integers, e.g. 0,1,2; got {text!r}") from None
-
-
 def add_experiment_commands(sub) -> None:
+    from ..settings import add_options
     from .catalog import EXPERIMENTS
-    from .executors import EXECUTORS
+    from .runner import GridRequest
 
     ex = sub.add_parser("experiment", help="the paper's experiments (Tables I-IX, Figs. 9-10)").add_subparsers(
         dest="sub", required=True)
@@ -72,23 +61,9 @@ def add_experiment_commands(sub) -> None:
     p.set_defaults(fn=cmd_list)
     p = ex.add_parser("run", help="run (or finish) one experiment; finished runs are skipped")
     p.add_argument("name", choices=list(EXPERIMENTS))
-    p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu")
-    p.add_argument("--dataset", default=None, help="a dataset folder (default: synthetic data generated once)")
-    p.add_argument("--format", default=None, help="the dataset's format (default: detected)")
-    p.add_argument("--synth", choices=["single", "clutter"], default="clutter", help="synthetic scene kind")
+    # GridRequest's fields, with its defaults (the name is positional; --config fills `base`).
+    add_options(p, GridRequest, skip=("name", "base", "progress"))
     p.add_argument("--config", default=None, help="YAML of attack options applied to every run")
-    p.add_argument("--out", default=None)
-    p.add_argument("--executor", choices=list(EXECUTORS), default="local")
-    p.add_argument("--jobs", type=int, default=1, help="runs at a time")
-    p.add_argument("--ray-address", default=None, help="an existing Ray cluster (default: start a local one)")
-    p.add_argument("--only", default=None, help="comma-separated words: run only the cells whose name has one")
-    p.add_argument("--clean-root", default=None, help="a folder of clean models shared between experiments")
-    p.add_argument("--share-root", default=None,
-                   help="a folder of other grids: a run identical to a finished one there takes its results")
-    p.add_argument("--seeds", default=None,
-                   help="comma-separated seeds: every cell once per seed, the table gives mean +- sd")
-    p.add_argument("--init", default=None,
-                   help="comma-separated semba checkpoints an experiment fine-tunes (real-images)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_run)
     p = ex.add_parser("report", help="build the results page from the run folders its recipe names")

@@ -14,7 +14,7 @@ import csv
 import json
 import re
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..attack.config import AttackConfig, normalise
@@ -27,7 +27,7 @@ from ..runs import AttackRunDir, ExperimentDir, TrainRunDir
 from ..settings import deep_merge, to_mapping
 from .aggregate import fold, points_per_image
 from .catalog import EXPERIMENTS, METRIC_NAMES, Context, Experiment, RunSpec, get_experiment
-from .executors import Outcome, Task, execute
+from .executors import EXECUTORS, Outcome, Task, execute
 
 
 @dataclass
@@ -111,22 +111,32 @@ class GridRequest:
     an experiment that fine-tunes starts from (real-images).
     """
 
+    # The fields' metadata makes `semba experiment run`'s options (settings.add_options).
     name: str
-    preset: str = "cpu"
-    dataset: str | None = None
-    out: str | Path | None = None
-    executor: str = "local"
-    jobs: int = 1
-    synth_mode: str = "clutter"
-    fmt: str | None = None
-    base: dict | None = None
+    preset: str = field(default="cpu", metadata={"choices": ("smoke", "cpu", "paper")})
+    dataset: str | None = field(default=None, metadata={"help": "a dataset folder (default: synthetic data "
+                                                                "generated once)"})
+    out: str | None = None
+    executor: str = field(default="local", metadata={"choices": tuple(EXECUTORS)})
+    jobs: int = field(default=1, metadata={"help": "runs at a time"})
+    synth_mode: str = field(default="clutter", metadata={"flag": "--synth", "choices": ("single", "clutter"),
+                                                         "help": "synthetic scene kind"})
+    fmt: str | None = field(default=None, metadata={"flag": "--format", "help": "the dataset's format "
+                                                                                "(default: detected)"})
+    base: dict | None = None  # attack options applied to every run (the command's --config file)
     progress: bool = True
-    ray_address: str | None = None
-    only: list[str] | None = None
-    clean_root: str | Path | None = None
-    seeds: list[int] | None = None
-    share_root: str | Path | None = None
-    inits: list[str] | None = None
+    ray_address: str | None = field(default=None, metadata={"help": "an existing Ray cluster (default: start a "
+                                                                    "local one)"})
+    only: list[str] | None = field(default=None, metadata={
+        "help": "comma-separated words: run only the cells whose name has one"})
+    clean_root: str | None = field(default=None, metadata={"help": "a folder of clean models shared between "
+                                                                   "experiments"})
+    seeds: list[int] | None = field(default=None, metadata={
+        "help": "comma-separated seeds: every cell once per seed, the table gives mean +- sd"})
+    share_root: str | None = field(default=None, metadata={
+        "help": "a folder of other grids: a run identical to a finished one there takes its results"})
+    inits: list[str] | None = field(default=None, metadata={
+        "flag": "--init", "help": "comma-separated semba checkpoints an experiment fine-tunes (real-images)"})
 
     def check(self, exp: Experiment) -> None:
         """Options that cannot work, refused before anything is written."""
