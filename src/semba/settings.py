@@ -235,17 +235,18 @@ def load_preset(name: str) -> dict:
 
 # -- command-line options from dataclass fields ------------------------------------------------
 def _scalar_type(tp):
-    args = [a for a in typing.get_args(tp) if a is not type(None)] or [tp]
-    a = args[0]
-    if typing.get_origin(a) is list and typing.get_args(a) and typing.get_args(a)[0] in (int, float, str):
-        return _comma_list(typing.get_args(a)[0])
+    union = typing.get_origin(tp) in (typing.Union, types.UnionType)
+    a = next(x for x in typing.get_args(tp) if x is not type(None)) if union else tp  # X | None -> X
+    origin, items = typing.get_origin(a), typing.get_args(a)
+    if origin in (list, tuple) and items and items[0] in (int, float, str) and (origin is list or items[1:] == (...,)):
+        return _comma_list(items[0], origin)
     return a if a in (int, float, str) else None
 
 
-def _comma_list(item: type):
-    """An option holding a list: comma-separated values (--seeds 0,1,2)."""
-    def parse(text: str) -> list:
-        return [item(v.strip()) for v in text.split(",") if v.strip()]
+def _comma_list(item: type, kind: type = list):
+    """An option holding a list (or a tuple of any length): comma-separated values (--seeds 0,1,2)."""
+    def parse(text: str):
+        return kind(item(v.strip()) for v in text.split(",") if v.strip())
 
     parse.__name__ = f"comma-separated {item.__name__}"  # argparse names it in its error
     return parse
@@ -277,7 +278,8 @@ def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[st
             kw = {"dest": f.name, "type": st, "default": default}
         if "choices" in f.metadata:
             kw["choices"] = list(f.metadata["choices"])
-        suffix = "" if default is None else f" (default {default})"
+        shown = ",".join(map(str, default)) if isinstance(default, (list, tuple)) else default
+        suffix = "" if default is None else f" (default {shown})"
         parser.add_argument(flag, help=(help_ + suffix).strip(), **kw)
 
 

@@ -33,8 +33,7 @@ def cmd_audit_data(a) -> None:
         from ..inference import Predictor
 
         pred = Predictor.from_checkpoint(a.checkpoint)
-    methods = tuple(a.methods.split(","))
-    r = DataAudit(fpr=a.fpr, methods=methods).run(ds, _reference(a), a.out, pred, progress=not a.quiet)
+    r = DataAudit(**options_of(a, DataAudit)).run(ds, _reference(a), a.out, pred, progress=not a.quiet)
     for row in r["images"][: a.top]:
         flag = "FLAG" if row["flagged"] else "    "
         print(f"{row['rank']:4d} {flag} {row['id']:20s} {row['score']:7.2f}  {'; '.join(row['reasons'])}")
@@ -102,6 +101,7 @@ def cmd_audit_evaluate(a) -> None:
 
 def add_defence_commands(sub) -> None:
     from ..settings import add_options
+    from .data_audit import DataAudit
     from .input_audit import StripGate
     from .mitigation import AntiBackdoorLearning, FinePruning
     from .model_audit import TriggerInversion
@@ -116,8 +116,7 @@ def add_defence_commands(sub) -> None:
     p.add_argument("--reference-mode", choices=["single", "clutter"], default="clutter")
     p.add_argument("--reference-scenes", type=int, default=300)
     p.add_argument("--checkpoint", default=None, help="a model trained on the data (enables the spectral audit)")
-    p.add_argument("--methods", default="patch,spectral")
-    p.add_argument("--fpr", type=float, default=0.01)
+    add_options(p, DataAudit)  # the audit's declared parameters (--methods patch,spectral), with its defaults
     p.add_argument("--top", type=int, default=10)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_audit_data)
