@@ -339,5 +339,9 @@ class EvaluationDir(RunDir):
     settings_file = "evaluation.json"
     kind = "defence evaluation"
 
+    @property
+    def page(self) -> Path:
+        return self.path / "evaluation.md"
+
 
 __all__ = ["AttackRunDir", "BenchDir", "EvaluationDir", "ExperimentDir", "RunDir", "TrainRunDir"]

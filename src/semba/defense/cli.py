@@ -92,15 +92,19 @@ def cmd_defend(a) -> None:
 
 
 def cmd_audit_evaluate(a) -> None:
+    from ..runs import EvaluationDir
+    from .config import DefenceEvaluationConfig
     from .evaluation import run_evaluation
 
-    run_evaluation(a.attack_run, a.out, tuple(a.parts.split(",")), a.models, a.model_epochs, a.reference,
-                   not a.quiet, clean_models=a.clean_models or (), poisoned_runs=a.poisoned_runs or ())
-    print((Path(a.out) / "evaluation.md").read_text())
+    ev = DefenceEvaluationConfig(**options_of(a, DefenceEvaluationConfig))
+    run_evaluation(a.attack_run, a.out, tuple(a.parts.split(",")), None, a.model_epochs, a.reference,
+                   not a.quiet, clean_models=a.clean_models or (), poisoned_runs=a.poisoned_runs or (), ev=ev)
+    print(EvaluationDir(a.out).page.read_text())
 
 
 def add_defence_commands(sub) -> None:
     from ..settings import add_options
+    from .config import DefenceEvaluationConfig
     from .data_audit import DataAudit
     from .input_audit import StripGate
     from .mitigation import AntiBackdoorLearning, FinePruning
@@ -142,7 +146,7 @@ def add_defence_commands(sub) -> None:
     p.add_argument("--attack-run", required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--parts", default="data,model,mitigation")
-    p.add_argument("--models", type=int, default=5, help="clean and poisoned models for the model audit")
+    add_options(p, DefenceEvaluationConfig)  # how the defences are measured, with its defaults
     p.add_argument("--model-epochs", type=int, default=None, help="their epochs (default: the run's)")
     p.add_argument("--reference", default=None, help="clean data of the same kind for the data audit's thresholds")
     p.add_argument("--clean-models", nargs="+", default=None, metavar="TRAIN_RUN",

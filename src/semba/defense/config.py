@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass(frozen=True)
@@ -12,7 +12,7 @@ class DefenceEvaluationConfig:
     rates: tuple[float, ...] = (0.01, 0.05, 0.25)  # data audit: D' rebuilt at each of these poison rates
     reference_scenes: int = 300  # clean synthetic reference scenes generated for a synthetic run
     reference_seed: int = 90_001  # their seed (never the run's own)
-    models: int = 5  # model audit: this many clean and this many poisoned models
+    models: int = field(default=5, metadata={"help": "clean and poisoned models for the model audit"})
     inversion_images: int = 8  # trigger inversion: clean images and steps per target cell
     inversion_steps: int = 40
     trusted_fraction: float = 0.2  # mitigation: the defender's trusted share of the clean training images

@@ -214,7 +214,7 @@ def mitigation(run: Path, out: Path, progress: bool = True, ev: DefenceEvaluatio
 
 def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mitigation"), n_models: int | None = None,
                    model_epochs: int | None = None, reference: str | None = None, progress: bool = True,
-                   clean_models=(), poisoned_runs=()) -> dict:
+                   clean_models=(), poisoned_runs=(), ev: DefenceEvaluationConfig = DefenceEvaluationConfig()) -> dict:
     run, out = Path(run), Path(out)
     ed = EvaluationDir(out).mkdir()
     res = ed.settings() if ed.exists(ed.settings_file) else {}
@@ -224,15 +224,15 @@ def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mi
             continue  # finished earlier
         t0 = time.perf_counter()
         if part == "data":
-            res["data"] = data_audit_rates(run, out, reference=reference, progress=progress)
+            res["data"] = data_audit_rates(run, out, reference=reference, progress=progress, ev=ev)
         elif part == "model":
-            res["model"] = model_audit(run, out, n_models, model_epochs, progress, clean_models=clean_models,
+            res["model"] = model_audit(run, out, n_models, model_epochs, progress, ev, clean_models=clean_models,
                                        poisoned_runs=poisoned_runs)
         elif part == "mitigation":
-            res["mitigation"] = mitigation(run, out, progress=progress)
+            res["mitigation"] = mitigation(run, out, progress=progress, ev=ev)
         res[f"{part}_time_s"] = time.perf_counter() - t0
         ed.write_json(ed.settings_file, res)
-    (out / "evaluation.md").write_text(markdown(res))
+    ed.page.write_text(markdown(res))
     return res
 
 
