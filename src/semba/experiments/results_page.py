@@ -229,7 +229,7 @@ def _grid_table(entry: GridEntry, cells: list[Cell]) -> list[str]:
     labels = list(cells[0].row) if cells else []
     whose = ("ours", "paper") if exp.paper_columns else ("",)
     hdr = [*labels, exp.replicates, *(f"{METRIC_NAMES[m]} {w}".strip() for m in exp.metrics for w in whose)]
-    hdr += ["wall time a run, min"] if entry.time else []
+    hdr += ["attack run, min (clean model apart)"] if entry.time else []
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
     for c in cells:
         vals = [str(c.row[k]) for k in labels] + [",".join(map(str, sorted(c.seeds))) or
