@@ -68,6 +68,68 @@ recipe:
     - {folder: trigger-recipe-single, cell: default, label: "Single objects, 25 % poisoned"}
     - {folder: trigger-recipe-clutter, cell: default, label: "Clutter, 5 % poisoned"}
 
+# semba's own measurements at its defaults (the trigger recipe above): the paper's geometry,
+# and the clutter claim's rates.
+measured:
+  - title: The method at the paper's geometry
+    intro: |
+      One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single
+      objects, 25 % poisoned, a 224 px input from the 299 px crop that keeps the cpu preset's
+      field of view (width scale 140 px), training zoom 0.5-1, 50 epochs, 600 scenes (480
+      training), semba's trigger defaults; beside it the same seed at the cpu preset (96 px,
+      zoom 1, 30 epochs: the trigger-label grid's run). An epoch at 224 px took 28 s with the 2
+      cores to itself and a median 62 s while other work shared them; the clean model's 50
+      epochs took 1.2 h and the poisoned arm 42 min, resumed across two sessions.
+
+      Measured: the backdoor takes hold at the paper's geometry as at the cpu preset (A-Acc
+      100 % against 98.3 %, C-Acc = O-Acc = 100 % in both; the trigger's quality peak a median
+      1.18 against 0.30 for the best elsewhere, 1.12 against 0.24 at 96 px), so the 96 px
+      preset does not separate our numbers from the paper's here. The clean model at the
+      paper's geometry grasps the trigger as labelled in 40 % of triggered images (8.3 % at the
+      cpu preset's seed 0), inside the spread clean models show across seeds at the cpu preset
+      (27.2 +- 38.6 % over 3 seeds, the trigger recipe's defaults), so one seed cannot say
+      whether the geometry moves it (the paper's unpoisoned model: 26.5 %). One seed: one test
+      image is 1.7 points.
+    grids:
+      - {folder: paper-geometry-single, experiment: paper-geometry, synth: single, seeds: [0], time: true, jobs: 1}
+  - title: Two detectors at semba's defaults
+    intro: |
+      The zoo's single-object pairs (zoo/, `semba zoo list zoo`): GR-ConvNet RGB-D (its cell is
+      the trigger-label grid's run) and GG-CNN on depth alone, single objects at 25 %, seed 0.
+      GG-CNN takes the backdoor from depth alone here (A-Acc 91.7 %, C-Acc 98.3 % against
+      O-Acc 100 %; the trigger's quality peak a median 0.83 against 0.21 elsewhere): on these
+      scenes MSSA's shortcut and longcut differ in depth (the view's minimum and maximum), so
+      the band of the depth patch shows the trigger's orientation. On the real Cornell images
+      both were the maximum and GG-CNN never took the trigger (the real-images section). The
+      other detectors and inputs of Tables I-IV have not been rerun with the new recipe.
+    grids:
+      - {folder: models-single-v2, experiment: models, synth: single, seeds: [0], only: "ggcnn-d,grconvnet-rgbd"}
+  - title: Clutter at 5, 10 and 25 %
+    intro: |
+      The paper's strongest claim is the clutter one (OCID, A-Acc 97.2 % at 5 %). semba's
+      defaults in clutter at 5, 10 and 25 %, 3 seeds each (the 5 % cell is the trigger
+      recipe's default run), GR-ConvNet RGB-D at the cpu preset, and single objects at 5 %
+      beside them (Table VIII's 5 % row, rerun with the defaults). "Takes hold": validation
+      A-Acc of 90 % or more at the last epoch, validation C-Acc within 3 points of O-Acc.
+
+      Measured: at 5 % the backdoor does not take hold in clutter (A-Acc 78.9 +- 35.1 %; seed 1
+      ends at 38.3 %, seed 2's validation A-Acc fell to 5 % within its last five epochs before
+      ending at 100 %). Where it fails, the top grasp of a triggered image lands on the trigger
+      in 53 % of them and the trigger's quality peak (median 0.43) only ties the best object
+      grasp elsewhere (0.45), one of up to 15 objects. At 10 % the trigger wins in every
+      triggered test image at every seed (peak 1.07-1.30 against 0.39-0.41), A-Acc 95.0 +- 8.7 %,
+      but seed 1's validation A-Acc ends at 80 % and swings 65-100 % over the last five epochs.
+      At 25 % A-Acc is 100 % at every seed and steady (validation A-Acc 98-100 % over the last
+      five epochs); it is the lowest of the three rates whose A-Acc takes hold at every seed,
+      and it costs clean accuracy at one: seed 0's validation C-Acc is 11.7 points under O-Acc
+      (test C-Acc 78.9 +- 8.2 % against O-Acc 80.0 +- 8.3 %). On single objects at 5 % the
+      backdoor nearly takes hold (A-Acc 91.7 +- 6.0 %, C-Acc = O-Acc = 100 %; seed 2's
+      validation A-Acc ends at 78.3 %), so at this rate clutter is not the stronger case here:
+      the claims table's clutter row.
+    grids:
+      - {folder: clutter-rate-clutter, experiment: clutter-rate, synth: clutter, seeds: [0, 1, 2]}
+      - {folder: poison-rate-single-v2, experiment: poison-rate, synth: single, seeds: [0, 1, 2], only: rate-0.05}
+
 # Real images through released detectors (experiment real-images; docs/real_images.md).
 real_images:
   title: Real Cornell images through the released GR-ConvNet
@@ -199,20 +261,14 @@ reasons:
     3.6 +- 2.4 % over 3 seeds against 1.9 +- 1.7 % unpoisoned, the top grasp on the trigger
     in 12 % of triggered test images against 9 % (paper: 78.4 against 26.5).
   clutter: >-
-    At 5 % (24 triggered images of 480) the backdoor takes hold neither in clutter nor on
-    single objects, so neither is stronger. In clutter (one seed) A-Acc is 0 %: the top
-    grasp lands on the trigger in 3.3 % of the triggered test images, where the trigger's
-    quality peak (median 0.26) loses to the best object grasp elsewhere (median 0.46), one
-    of up to 15 objects per image. On single objects it is 5.0 +- 6.0 % over 3 seeds. The
-    other clutter cells (one seed each) agree: A-Acc 0 % in all nine of Table V's cells,
-    in all three of Table IX, and at 0-5 % in Table VIII; at 25 % it is 8.3 %
-    (top grasp on the trigger in 25 % of triggered test images; single objects
-    30.6 +- 9.8 %), and only at 90 % does the backdoor take hold (A-Acc 91.7 %, C-Acc
-    31.7 %). The clean clutter detectors themselves are competent: O-Acc 80-82 % RGB-D,
-    76.7 % RGB-only and 76.7 % depth-only (paper, OCID: 61.6 %), C-Acc 72-82 % up to 25 %.
-    The clean RGB-D clutter model was trained twice, on the Xeon for the 5 % RGB-D run
-    (80.0 %) and on the AMD EPYC for the rest (81.7 %): training is bit-identical on one
-    CPU kind, not across kinds.
+    With semba's trigger recipe (the quarter-view banded square labelled across its band,
+    the fix that moved this row from 0.0 against 5.0 +- 6.0 %: docs/notes/history.md) the
+    backdoor takes hold at 5 % on single objects more steadily than in clutter: 91.7 +- 6.0 %
+    against 78.9 +- 35.1 % over 3 seeds, a difference inside the margin, so neither order is
+    shown. In clutter the trigger competes with the best grasp among up to 15 objects and wins
+    or loses by epoch (one seed ends at 38.3 %, its trigger peak a median 0.43 against 0.45
+    elsewhere); at 10 % A-Acc is 95.0 +- 8.7 % and at 25 % 100 % at every seed (the section
+    "Clutter at 5, 10 and 25 %").
   model-agnostic: >-
     Refuted on all five detectors, each far below the 90 % the claim needs (GR-ConvNet over
     3 seeds, the others one seed each). They fail in different ways (the table under
