@@ -156,3 +156,25 @@ def test_tensorboard_log_beside_metrics(tmp_path):
     assert [e.step for e in ea.Scalars("train_loss")] == [1, 2]
     img = ea.Images("quality")[0]  # the two validation images side by side
     assert (img.height, img.width) == (32, 64) and len(ea.Images("quality")) == 2
+
+
+def test_two_processes_writing_one_json_file_do_not_collide(tmp_path):
+    """Two invocations of one grid record the same experiment.json at once: each stages its own copy."""
+    import multiprocessing as mp
+
+    target = tmp_path / "experiment.json"
+    ctx = mp.get_context("spawn")
+    procs = [ctx.Process(target=_write_many, args=(str(target), k)) for k in range(2)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(60)
+    assert [p.exitcode for p in procs] == [0, 0]
+    assert json.loads(target.read_text())["n"] in (0, 1) and not list(tmp_path.glob("*.tmp"))
+
+
+def _write_many(path: str, n: int) -> None:
+    from semba.jsonio import write_json
+
+    for _ in range(300):
+        write_json(path, {"n": n, "pad": "x" * 20000})

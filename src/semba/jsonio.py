@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 
 def write_json(path: str | Path, obj, sort_keys: bool = False) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
+    # One staging file per process: two processes writing the same file (two invocations of
+    # one grid starting together) must not rename each other's half-written copy.
+    tmp = path.with_suffix(f"{path.suffix}.{os.getpid()}.tmp")
     tmp.write_text(json.dumps(obj, indent=2, sort_keys=sort_keys))
     tmp.replace(path)
     return path
