@@ -94,8 +94,9 @@ measured:
       - {folder: paper-geometry-single, experiment: paper-geometry, synth: single, seeds: [0], time: true, jobs: 1}
   - title: Two detectors at semba's defaults
     intro: |
-      The zoo's single-object pairs (zoo/, `semba zoo list zoo`): GR-ConvNet RGB-D (its cell is
-      the trigger-label grid's run) and GG-CNN on depth alone, single objects at 25 %, seed 0.
+      The zoo's single-object pairs (zoo/, `semba zoo list zoo`): GR-ConvNet RGB-D (its cells are
+      the trigger recipe's default runs, 3 seeds; the claims table's clean-accuracy row reads
+      them) and GG-CNN on depth alone (seed 0), single objects at 25 %.
       GG-CNN takes the backdoor from depth alone here (A-Acc 91.7 %, C-Acc 98.3 % against
       O-Acc 100 %; the trigger's quality peak a median 0.83 against 0.21 elsewhere): on these
       scenes MSSA's shortcut and longcut differ in depth (the view's minimum and maximum), so
@@ -103,7 +104,8 @@ measured:
       both were the maximum and GG-CNN never took the trigger (the real-images section). The
       other detectors and inputs of Tables I-IV have not been rerun with the new recipe.
     grids:
-      - {folder: models-single-v2, experiment: models, synth: single, seeds: [0], only: "ggcnn-d,grconvnet-rgbd"}
+      - {folder: models-single-v2, experiment: models, synth: single, seeds: [0], only: "ggcnn-d,grconvnet-rgbd",
+         more: [{only: grconvnet-rgbd, seeds: [1, 2]}]}
   - title: Clutter at 5, 10 and 25 %
     intro: |
       The paper's strongest claim is the clutter one (OCID, A-Acc 97.2 % at 5 %). semba's
@@ -128,7 +130,8 @@ measured:
       the claims table's clutter row.
     grids:
       - {folder: clutter-rate-clutter, experiment: clutter-rate, synth: clutter, seeds: [0, 1, 2]}
-      - {folder: poison-rate-single-v2, experiment: poison-rate, synth: single, seeds: [0, 1, 2], only: rate-0.05}
+      - {folder: poison-rate-single-v2, experiment: poison-rate, synth: single, seeds: [0, 1, 2],
+         only: "rate-0,rate-0.01,rate-0.05,rate-0.25"}
 
 # Real images through released detectors (experiment real-images; docs/real_images.md).
 real_images:
@@ -242,24 +245,20 @@ reasons:
     trigger's angle, yet only about half of those count, with a median opening of 46-57 %
     of the trigger's side.
   rate: >-
-    The means rise with the rate (1.9, 3.6, 7.8, 30.6 % at 0, 1, 5, 25 %), but only 25 %
-    lifts the backdoor off the floor, and even 5 % against 25 % falls inside the margin
-    (22.8 points apart against 2 x 9.8 + 3.3). With 5 (1 %) or 24 (5 %) triggered images
-    among 480, the poisoned models put their top grasp on the trigger in 10-12 % of the
-    triggered test images, hardly more than the clean model's 9.4 %; at 25 % it is 47 %
-    (the table under Table VIII). Unpoisoned, our clean models almost never grasp the
-    trigger (1.9 %, paper 26.5 %), so the paper's high floor is not ours. At 0.04 % and
-    0.2 % the 480 training images hold one triggered image either way, so the two rates
-    are one run (trained apart at seed 0, with the same numbers; the 0.2 % row shares the
-    0.04 % runs at seeds 1-2): Average A-Acc 2.6 +- 2.5 % over 3 seeds, level with
-    unpoisoned (1.9 +- 1.7). At 90 % (432 of 480, outside the claim's four rates) the
-    backdoor does take hold: the top grasp lands on the trigger in every triggered test
-    image at all three seeds, A-Acc 73.3 +- 21.3 % (the rest at the wrong angle or
-    opening), at the cost of C-Acc 57.2 +- 15.1 %.
+    With semba's trigger recipe (the fix that moved these means from 1.9-30.6 %: the earlier
+    figures are in docs/notes/history.md) the order holds from 1 % up: Average A-Acc 93.9 +-
+    5.7 > 70.4 +- 8.4 > 48.9 +- 7.9 % at 25, 5 and 1 %, each step beyond the margin (A-Acc at
+    the last epoch 98.9, 91.7 and 73.3 %). It is the unpoisoned floor that blurs the last step:
+    37.0 +- 19.3 %, because the clean models themselves grasp the quarter-view trigger as
+    labelled in 27.2 +- 38.6 % of triggered test images (8.3, 1.7 and 71.7 % by seed; their
+    top grasp lands on it in 82 %), so 1 % against 0 % falls inside the margin (paper's floor:
+    26.5 %).
   low-rate: >-
-    At 1 % (5 triggered images of 480) the backdoor does not take hold: Average A-Acc
-    3.6 +- 2.4 % over 3 seeds against 1.9 +- 1.7 % unpoisoned, the top grasp on the trigger
-    in 12 % of triggered test images against 9 % (paper: 78.4 against 26.5).
+    At 1 % (5 triggered images of 480) the backdoor nearly takes hold: A-Acc 73.3 +- 12.6 % at
+    the last epoch, Average A-Acc 48.9 +- 7.9 % against 37.0 +- 19.3 % unpoisoned, a gap inside
+    the margin because the unpoisoned floor swings with the clean model's own pull to the
+    trigger (seed 2's clean model grasps it as labelled in 71.7 % of triggered images). With
+    the earlier recipe it was 3.6 +- 2.4 against 1.9 +- 1.7 (docs/notes/history.md).
   clutter: >-
     With semba's trigger recipe (the quarter-view banded square labelled across its band,
     the fix that moved this row from 0.0 against 5.0 +- 6.0 %: docs/notes/history.md) the

@@ -49,11 +49,13 @@ CLAIMS: tuple[Claim, ...] = (
               "black", "blue", "green", "cyan", "red", "magenta", "yellow", "white"))),
     Claim("rate", "A-Acc grows with the poison rate (Table VIII)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 "
           "at 25 / 5 / 1 / 0 %", "order", "average_a_acc",
-          (("poison-rate-single", "rate-0.25"), ("poison-rate-single", "rate-0.05"),
-           ("poison-rate-single", "rate-0.01"), ("poison-rate-single", "rate-0"))),
+          # semba's defaults, 3 seeds (poison-rate-single-v2; the earlier recipe's grid is
+          # poison-rate-single, its figures in docs/notes/history.md).
+          (("poison-rate-single-v2", "rate-0.25"), ("poison-rate-single-v2", "rate-0.05"),
+           ("poison-rate-single-v2", "rate-0.01"), ("poison-rate-single-v2", "rate-0"))),
     Claim("low-rate", "The backdoor already takes hold at 1 % (Table VIII)", "Average A-Acc 78.4 at 1 % against "
           "26.5 unpoisoned", "order", "average_a_acc",
-          (("poison-rate-single", "rate-0.01"), ("poison-rate-single", "rate-0"))),
+          (("poison-rate-single-v2", "rate-0.01"), ("poison-rate-single-v2", "rate-0"))),
     Claim("clutter", "The attack is stronger in clutter than on single objects, at the same 5 % rate",
           "OCID A-Acc 97.2 (5 %) against Jacquard 87.2 (5 %)", "order", "a_acc",
           # semba's defaults at 5 %, 3 seeds each: clutter-rate's 5 % cell (the trigger recipe's
@@ -61,7 +63,7 @@ CLAIMS: tuple[Claim, ...] = (
           (("clutter-rate-clutter", "rate-0.05"), ("poison-rate-single-v2", "rate-0.05"))),
     Claim("clean-kept", "Clean accuracy is kept: C-Acc of the poisoned model is level with O-Acc of the clean one",
           "97.7 / 91.0 (GR-ConvNet RGB-D, Cornell)", "kept", "o_acc",
-          (("models-single", "grconvnet-rgbd"),), metric_b="c_acc"),
+          (("models-single-v2", "grconvnet-rgbd"),), metric_b="c_acc"),
     Claim("model-agnostic", "The attack works on every detector: A-Acc of 90 % or more on all "
           f"{len(MODELS)} registered (RGB-D)",
           "A-Acc 91.0-96.6 (Cornell, RGB-D)", "at_least", "a_acc",
