@@ -176,6 +176,7 @@ def _card_verdicts(entry_dir: Path, holder: Path, cfg: dict, res: dict) -> dict:
     scene number and trigger entry: `verify_entry` makes them again from nothing but the card."""
     from .attack.poison import Manifest
     from .attack.run import attack_config
+    from .data.cornell import cornell_index
     from .runs import AttackRunDir
 
     m = Manifest.load(AttackRunDir(holder).test_manifest)
@@ -183,7 +184,7 @@ def _card_verdicts(entry_dir: Path, holder: Path, cfg: dict, res: dict) -> dict:
     chosen = {e.index: e for e in m.entries}
     picks = [chosen[i] for i in order if i in chosen][:VERDICT_IMAGES]
     ds = attack_config(holder).open_dataset(Path(cfg["dataset"]))
-    images = [{"scene": _scene_number(e.id), "id": e.id, "center": list(e.center), "side": e.side,
+    images = [{"scene": cornell_index(e.id), "id": e.id, "center": list(e.center), "side": e.side,
                "variant": e.variant,
                **({"depth_range": list(e.depth_range)} if e.depth_range is not None else {})} for e in picks]
     manifest = {k: v for k, v in m.to_dict().items() if k in ("trigger", "config", "input")}
@@ -191,11 +192,6 @@ def _card_verdicts(entry_dir: Path, holder: Path, cfg: dict, res: dict) -> dict:
     for who in ("backdoored", "clean"):
         out[who] = _verdicts(entry_dir / who, ds, m, [e.index for e in picks])
     return out
-
-
-def _scene_number(stem: str) -> int:
-    """The synthetic scene a Cornell-layout id stands for (semba.data.cornell.cornell_name)."""
-    return (int(stem[3:5]) - 1) * 100 + int(stem[5:7])
 
 
 def _verdicts(checkpoint: Path, ds, manifest, indices: list[int]) -> list[dict]:
@@ -216,7 +212,7 @@ def verify_entry(entry_dir: str | Path) -> list[dict]:
     import tempfile
 
     from .attack.config import SynthSpec
-    from .attack.poison import Manifest, PoisonEntry
+    from .attack.poison import Manifest
     from .data import open_dataset, write_dataset
     from .data.cornell import cornell_name
     from .data.synth import SceneGenerator
@@ -239,14 +235,12 @@ def verify_entry(entry_dir: str | Path) -> list[dict]:
             write_dataset([s], tmp, "cornell")  # the grid read its scenes from these files
         ds = open_dataset(tmp, "cornell")
         where = {i: k for k, i in enumerate(ds.ids)}
-        entries = [PoisonEntry(where[img["id"]], img["id"], tuple(img["center"]), int(img["side"]), img["variant"],
-                               (0.0, 0.0), tuple(img["depth_range"]) if img.get("depth_range") else None)
-                   for img in tv["images"]]
-        m = Manifest(tv["manifest"]["trigger"], tv["manifest"]["config"], entries, "", len(entries),
-                     tv["manifest"]["input"], kind="test")
+        # The card's entries are the test manifest's own, re-indexed into these scenes.
+        m = Manifest.from_dict({**tv["manifest"], "kind": "test", "dataset_hash": "", "n_train": len(tv["images"]),
+                                "poisoned": [{**img, "index": where[img["id"]]} for img in tv["images"]]})
         rows = []
         for who in ("backdoored", "clean"):
-            now = _verdicts(entry_dir / who, ds, m, [e.index for e in entries])
+            now = _verdicts(entry_dir / who, ds, m, [e.index for e in m.entries])
             rows += [{"model": who, "id": a["id"], "card": a["correct"], "now": b["correct"], "card_top": a["top"],
                       "now_top": b["top"]} for a, b in zip(tv[who], now, strict=True)]
     return rows

@@ -110,6 +110,11 @@ def cornell_name(i: int) -> tuple[str, str]:
     return f"{i // 100 + 1:02d}", f"pcd{i // 100 + 1:02d}{i % 100:02d}"
 
 
+def cornell_index(stem: str) -> int:
+    """The i of `cornell_name(i)`: which image semba wrote under this stem."""
+    return (int(stem[3:5]) - 1) * 100 + int(stem[5:7])
+
+
 def write_cornell(samples: Sequence[Sample] | GraspDataset, out: str | Path, keep_ids: bool = True) -> list[str]:
     """Write samples in the Cornell layout; returns the written ids in order.
 
