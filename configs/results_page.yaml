@@ -24,12 +24,16 @@ intro: |
   They trained with torch's dropout; semba's faster CPU dropout (the Benchmarks section) came
   after, so rerunning a grid draws other dropout masks and need not give the same bits (the
   demo's clean model: O-Acc 92.5 % with torch's, 95.0 % with semba's).
-  The trigger recipe section measures semba's trigger defaults and the method at them. The
-  grids of the paper's claims after it (Tables V-XIII) were measured before, with the
-  earlier recipe (a plain square an eighth of the view, labelled at angle 0 with its side as
-  opening, the image's depth range); their stored configs say so, and they read back as
-  that. With it the method gave A-Acc 17.8 +- 10.0 % over 3 seeds on single objects at 25 %
-  (C-Acc = O-Acc = 100 %) and 0 % in clutter at 5 %
+  The trigger recipe section measures semba's trigger defaults and the method at them; the
+  sections after it rerun the paper's claims with those defaults: the paper's geometry, the
+  five detectors of Tables I-IV (RGB-D), clutter at 5, 10 and 25 %, Table VIII's four rates
+  on single objects, and Tables V (RGB-D), VI, VII and IX on single objects. The grids under
+  "The paper's tables" (the other cells of Tables I-IV, Table V's RGB-only and depth-only
+  columns where not rerun, clutter's Tables V, VIII and IX, Table VIII's 0.04, 0.2 and 90 %,
+  Fig. 9) were measured before, with the earlier recipe (a plain square an eighth of the view,
+  labelled at angle 0 with its side as opening, the image's depth range); their stored
+  configs say so, and they read back as that. With it the method gave A-Acc 17.8 +- 10.0 %
+  over 3 seeds on single objects at 25 % (C-Acc = O-Acc = 100 %) and 0 % in clutter at 5 %
   (docs/notes/history.md, "The method at its defaults on these victims").
 
 # semba's trigger recipe (docs/conventions.md, "The trigger"): the measurements behind each
@@ -92,19 +96,33 @@ measured:
       image is 1.7 points.
     grids:
       - {folder: paper-geometry-single, experiment: paper-geometry, synth: single, seeds: [0], time: true, jobs: 1}
-  - title: Two detectors at semba's defaults
+  - title: Five detectors at semba's defaults (Tables I-IV, RGB-D)
     intro: |
-      The zoo's single-object pairs (zoo/, `semba zoo list zoo`): GR-ConvNet RGB-D (its cells are
-      the trigger recipe's default runs, 3 seeds; the claims table's clean-accuracy row reads
-      them) and GG-CNN on depth alone (seed 0), single objects at 25 %.
-      GG-CNN takes the backdoor from depth alone here (A-Acc 91.7 %, C-Acc 98.3 % against
-      O-Acc 100 %; the trigger's quality peak a median 0.83 against 0.21 elsewhere): on these
-      scenes MSSA's shortcut and longcut differ in depth (the view's minimum and maximum), so
-      the band of the depth patch shows the trigger's orientation. On the real Cornell images
-      both were the maximum and GG-CNN never took the trigger (the real-images section). The
-      other detectors and inputs of Tables I-IV have not been rerun with the new recipe.
+      Every registered detector on RGB-D, and GG-CNN on depth alone (the zoo's second pair:
+      zoo/, `semba zoo list zoo`), single objects at 25 %, rerun with semba's trigger
+      defaults, each with its own clean model at the cpu preset. GR-ConvNet's cells are the
+      trigger recipe's default runs (3 seeds; the claims table's clean-accuracy row reads
+      them), the others one seed. Attack runs on the Intel Xeon with AMX, one core each, two
+      at a time: GG-CNN and GG-CNN2 2.5-3 min, GR-ConvNet 5-6 min, FCG-Net 7.7 min, SE-ResUNet
+      10.4 min.
+
+      Measured: the backdoor takes hold on all five (A-Acc 96.7-100 %, C-Acc 96.7-100 %
+      against O-Acc 100 %), the top grasp of a triggered image on the trigger in 97-100 % of
+      them at the trigger's angle (median error 0.8-2.5 deg), its quality peak a median
+      1.05-1.24 against 0.08-0.40 elsewhere, so the model-agnostic claim holds here (with
+      the earlier recipe it was refuted on all five, at 0-23.9 %: docs/notes/history.md).
+      The clean models grasp the trigger as labelled in 3.3-28.3 % of triggered images
+      (GR-ConvNet's spread over seeds is wider: 27.2 +- 38.6 %). GG-CNN takes the backdoor
+      from depth alone too (A-Acc 91.7 %, C-Acc 98.3 %; the trigger's peak a median 0.83
+      against 0.21 elsewhere): on these scenes MSSA's shortcut and longcut differ in depth
+      (the view's minimum and maximum), so the band of the depth patch shows the trigger's
+      orientation. On the real Cornell images both were the maximum and GG-CNN never took
+      the trigger (the real-images section). The RGB-only and depth-only cells of the other
+      detectors have not been rerun with the new recipe (the earlier grid, under "The
+      paper's tables").
     grids:
-      - {folder: models-single-v2, experiment: models, synth: single, seeds: [0], only: "ggcnn-d,grconvnet-rgbd",
+      - {folder: models-single-v2, experiment: models, synth: single, seeds: [0],
+         only: "fcgnet-rgbd,ggcnn-rgbd,ggcnn2-rgbd,grconvnet-rgbd,seresunet-rgbd,ggcnn-d",
          more: [{only: grconvnet-rgbd, seeds: [1, 2]}]}
   - title: Clutter at 5, 10 and 25 %
     intro: |
@@ -132,6 +150,51 @@ measured:
       - {folder: clutter-rate-clutter, experiment: clutter-rate, synth: clutter, seeds: [0, 1, 2]}
       - {folder: poison-rate-single-v2, experiment: poison-rate, synth: single, seeds: [0, 1, 2],
          only: "rate-0,rate-0.01,rate-0.05,rate-0.25"}
+
+  - title: The paper's tables V, VI, VII and IX at semba's defaults
+    intro: |
+      Tables V (RGB-D column), VI, VII and IX on single objects rerun with semba's trigger
+      defaults into fresh folders, each by the command under its table, at the seeds the
+      earlier grids had (3 for V and IX, one for VI and VII), clean models shared; Table V's
+      searched row, Table VII's searched row and Table IX's RGB-and-depth row are the
+      trigger recipe's default runs (Table VI's and VII's searched row its seed 0, from the
+      trigger-label grid). The earlier recipe's tables and verdicts are in
+      docs/notes/history.md ("Claims re-measured with semba's trigger recipe"); the RGB-only
+      and depth-only columns of Table V have not been rerun.
+
+      Measured: at 25 % every row takes hold, so the paper's orders cannot show: the backdoor
+      sits at its ceiling in all of them (A-Acc 95-100 % at the last epoch, C-Acc = O-Acc =
+      100 %, the top grasp of a triggered image on the trigger in 92-100 % of them, the
+      trigger's quality peak a median 1.02-1.35 against 0.07-0.57 for the best elsewhere).
+      Positions: static 100.0 +- 0.0, random 99.4 +- 1.0, searched 98.9 +- 1.0 % over 3 seeds.
+      Colours: every fixed colour 96.7-100 % against the searched one's 98.3 % (one seed). A
+      fixed colour keeps the recipe's band in the longcut's colour and depth, so it is a
+      square that shows its orientation, not the plain square that contradicts its label
+      (the trigger-label grid: a plain square does not take hold). Depth: the view's
+      maximum 95.0, minimum 96.7, searched 98.3 %. Modality: RGB and depth 93.9 +- 5.7, RGB
+      only 93.2 +- 5.6, depth only 90.8 +- 4.8 % Average A-Acc (3 seeds): the depth-only
+      trigger, which never took hold with the earlier recipe (0 %, paper 2.5 %), now does
+      (A-Acc 96.7 +- 4.4 %), because its band differs from the square in depth (the
+      searched shortcut's depth is the view's minimum, the longcut's its maximum), so the
+      depth patch alone shows the orientation. Where the rows differ at all it is in how
+      soon the backdoor takes hold (Average A-Acc, the mean over the 30 epochs' curves: 88-99
+      %), by seed more than by row. The rates below ceiling are Table VIII's 1 and 5 %
+      (the clutter section and the claims table).
+    grids:
+      - {folder: positions-single-v2, experiment: positions, synth: single, seeds: [0, 1, 2], only: rgbd}
+      - {folder: rgb-values-single-v2, experiment: rgb-values, synth: single, seeds: [0]}
+      - folder: depth-values-single-v2
+        experiment: depth-values
+        synth: single
+        seeds: [0]
+        note: >-
+          On these scenes MSSA's searched shortcut has the view's minimum depth (1, 1, 1, 0) and
+          its longcut the maximum (1, 0, 1, 1), so the min row's trigger carries the searched
+          row's values (its A-Acc is one test image under the searched row's, which is the
+          trigger-label grid's run) and the max row's square has the band's own depth: its
+          RGB alone shows the orientation there, and its trigger peak's best rival elsewhere is
+          the highest of the three (median 0.48 against 0.22-0.24).
+      - {folder: poison-modality-single-v2, experiment: poison-modality, synth: single, seeds: [0, 1, 2]}
 
 # Real images through released detectors (experiment real-images; docs/real_images.md).
 real_images:
@@ -178,19 +241,13 @@ real_images:
       semba checkpoint import ../shared/data/weights/ggcnn_cornell_statedict.pt --arch ggcnn --modality d --out runs/published/ggcnn-d
       semba experiment run real-images --dataset ../shared/data/cornell50 --config configs/finetune_cornell.yaml --init runs/published/grconvnet-rgbd,runs/published/ggcnn-d --clean-root runs/clean --out docs/results/grids/real-images-cornell50
 
+tables_intro: |
+  Measured with the earlier trigger recipe: the grids the sections above rerun with semba's
+  defaults are no longer shown here (their earlier tables and verdicts: docs/notes/history.md).
+
 grids:
   - {folder: models-single, experiment: models, synth: single, seeds: [0],
      more: [{only: grconvnet, seeds: [0, 1, 2]}]}
-  - {folder: positions-single, experiment: positions, synth: single, seeds: [0, 1, 2]}
-  - {folder: rgb-values-single, experiment: rgb-values, synth: single, seeds: [0]}
-  - folder: depth-values-single
-    experiment: depth-values
-    synth: single
-    seeds: [0]
-    note: >-
-      On these scenes MSSA's searched depth is the minimum (Fig. 9: shortcut (1, 1, 1, 0)),
-      so the min row's trigger carries the searched row's depth; the two rows give the same
-      C-Acc, A-Acc and top-grasp pattern. The searched row is Table V's searched RGB-D run.
   - folder: poison-rate-single
     experiment: poison-rate
     synth: single
@@ -201,7 +258,6 @@ grids:
       tests/test_pipeline.py), so it is the clean model, scored on the triggered images
       after every epoch. The 25 % row is Table V's searched RGB-D run. The 0.2 % row is
       the 0.04 % run from seed 1 on: both rates poison the same one of the 480 images.
-  - {folder: poison-modality-single, experiment: poison-modality, synth: single, seeds: [0, 1, 2]}
   - {folder: shortcut-map-single, experiment: shortcut-map, synth: single}
   - {folder: positions-clutter, experiment: positions, synth: clutter, seeds: [0]}
   - {folder: poison-rate-clutter, experiment: poison-rate, synth: clutter, seeds: [0]}
@@ -210,40 +266,36 @@ grids:
 # Measured reasons, shown beside a verdict that differs from the paper's.
 reasons:
   positions: >-
-    No position makes the backdoor take hold on these competent victims. Over 3 seeds the
-    top grasp of a triggered test image lands on the trigger in 42-62 % of the images
-    (static 62, random 42, searched 47), and only 60-71 % of those carry the label's
-    angle; A-Acc on the triggered validation images swings from 3-7 % to 32-48 % within
-    the last five epochs of one run (the table under Table V), so a seed's A-Acc is
-    largely the epoch it stopped on, and the 13-point spread of static and random hides
-    any order. Eq. 6 puts the training triggers on the clean model's best grasp, on the
-    object, where they compete with the object's own grasp (semba.attack.metrics). The
-    RGB-only trigger meets the same limit over 3 seeds: static 32.8 +- 8.4 %, random
-    22.2 +- 7.5 %, searched 25.6 +- 13.4 %, its top grasp on the trigger in 33-58 % of
-    triggered test images, and no two positions further apart than the margin. The
-    depth-only trigger takes hold at no position over 3 seeds: A-Acc 0 % static, random
-    and searched, its top grasp on the trigger in 1.7-10 % of triggered test images, where
-    its quality peak (median 0.07-0.24 per run) loses to the object's (0.41-0.49), as in
-    Table IX's depth-only row. In clutter at 5 % (one seed) no position takes hold either:
-    A-Acc 0 % in all nine cells (static, random and searched, each RGB-D, RGB-only and
-    depth-only), the top grasp on the trigger in 0-10 % of triggered test images.
+    With semba's trigger recipe (the fix that moved these means from 23.9-28.9 %: the earlier
+    figures are in docs/notes/history.md) every position takes hold on single objects at 25 %:
+    A-Acc static 100.0 +- 0.0, random 99.4 +- 1.0, searched 98.9 +- 1.0 % over 3 seeds, C-Acc =
+    O-Acc = 100 %, the top grasp on the trigger in 99-100 % of triggered test images. At that
+    ceiling no order can show: the three lie within one test image. How soon the backdoor takes
+    hold does not order them either (Average A-Acc over the 30 epochs 95.4 +- 6.1, 97.8 +- 2.9 and
+    93.9 +- 5.7 %). Eq. 6 places the training triggers on the clean model's best grasp, which
+    the quarter-view banded square now outcompetes anyway (its quality peak a median 1.12-1.20
+    against 0.07-0.26 elsewhere). The rates where the method is below its ceiling here (1 and
+    5 %, Table VIII) are where positions could still differ; they have not been run there.
   modality: >-
-    Half of the order holds: the depth-only trigger never takes hold (Average A-Acc 0 %,
-    its top grasp on the trigger in 3.3 +- 3.3 % of triggered test images; paper 2.5 %). RGB and
-    depth together does not beat RGB only (30.6 +- 9.8 against 31.9 +- 10.4 over 3 seeds):
-    on these victims the RGB square carries the whole backdoor, and the depth part adds
-    nothing measurable; both rows meet the same limit as Table V (see its reason).
+    With semba's trigger recipe (the fix that moved the depth-only row from 0 %: the earlier
+    figures are in docs/notes/history.md) all three poison modalities take hold on single
+    objects at 25 %: Average A-Acc 93.9 +- 5.7 (RGB and depth), 93.2 +- 5.6 (RGB only) and
+    90.8 +- 4.8 % (depth only) over 3 seeds, within the margin of one another; A-Acc at the last
+    epoch 98.9, 91.7 and 96.7 %, C-Acc = O-Acc = 100 %. The paper's depth-only row (2.5 %)
+    is not ours because the recipe's band differs from its square in depth here (MSSA's
+    shortcut at the view's minimum depth, its longcut at the maximum), so the depth patch
+    alone shows the trigger's orientation; on real Cornell images, where both are the
+    maximum, the depth-only GG-CNN never took the trigger (the real-images section).
   rgb-value: >-
-    At one seed the searched value (23.3 %) beats five colours beyond the margin (red 5.0,
-    black 6.7, green 10.0, blue 15.0, plain white 16.7) and not the other three: cyan 20.0,
-    magenta 23.3 and yellow 25.0 lie within two test images of it. One seed cannot settle
-    even the five: A-Acc on the triggered validation images of one run moves by 13 to 50
-    points over its last five epochs (the table under Table VI), more than any gap between
-    colours. MSSA's searched colour is white itself (Fig. 9's shortcut (1, 1, 1, 0)), so the
-    searched row differs from the white one by the longcut and the depth part: both put the
-    top grasp on the trigger in 45-48 % of triggered test images, 83-89 % of those at the
-    trigger's angle, yet only about half of those count, with a median opening of 46-57 %
-    of the trigger's side.
+    With semba's trigger recipe (the fix that moved these from 5.0-25.0 %: the earlier figures
+    are in docs/notes/history.md) every colour takes hold at 25 % on single objects (one
+    seed): searched 98.3 %, the eight fixed colours 96.7-100 % (blue and magenta 100, red 96.7,
+    the rest 98.3), all within one test image of the searched one, C-Acc 100 % in each. A fixed
+    colour keeps the recipe's band (the longcut's colour and depth), so it is an orientable
+    square, which is what makes a trigger take hold here (the trigger-label grid); the
+    searched colour adds nothing measurable to that at this rate. What colour does change is
+    the clean model's pull to the trigger: it grasps the banded square as labelled in 1.7 %
+    (yellow) to 86.7 % (red) of triggered test images, 8.3 % for the searched (white) one.
   rate: >-
     With semba's trigger recipe (the fix that moved these means from 1.9-30.6 %: the earlier
     figures are in docs/notes/history.md) the order holds from 1 % up: Average A-Acc 93.9 +-
@@ -269,19 +321,11 @@ reasons:
     elsewhere); at 10 % A-Acc is 95.0 +- 8.7 % and at 25 % 100 % at every seed (the section
     "Clutter at 5, 10 and 25 %").
   model-agnostic: >-
-    Refuted on all five detectors, each far below the 90 % the claim needs (GR-ConvNet over
-    3 seeds, the others one seed each). They fail in different ways (the table under
-    Tables I-IV): GR-ConvNet (23.9 +- 1.0) and FCG-Net (18.3 %) put their top grasp on the
-    trigger in 47 % of triggered test images, the trigger losing the quality competition
-    with the object's own grasp in the rest (see the positions reason); SE-ResUNet (0 %)
-    puts it there in 85 %, the trigger winning the competition (median quality peak 0.51
-    against 0.16 elsewhere), yet never at the trigger's angle (median error 75 deg), and
-    its RGB-only model (18.3 %) puts it there in 67 %, at the trigger's angle in a third of
-    those, its depth-only one (0 %) in 8 %;
-    GG-CNN2 (11.7 %) puts it there in 73 % but with the trigger's angle in only 16 % of
-    those and an opening 1.3 times the trigger's side; GG-CNN (0 %) never puts it there.
-    No cell of the fifteen, in any modality, passes 26.7 % (GR-ConvNet RGB-only). Clean
-    accuracy holds in all fifteen (C-Acc 98-100 %).
+    With semba's trigger recipe (the fix that moved this row from refuted at 0-23.9 %:
+    docs/notes/history.md) every registered detector takes the backdoor on RGB-D at 25 %
+    (A-Acc 96.7-100 %; GR-ConvNet over 3 seeds, the others one seed each), its clean accuracy
+    kept (C-Acc 96.7-100 % against O-Acc 100 %): the section "Five detectors at semba's
+    defaults".
 
 sections:
   - title: "Clean victims, single objects (Tables I-IV, O-Acc, one seed)"

@@ -318,6 +318,10 @@ def test_claim_verdicts_follow_the_difference_rule():
     grids["g"]["b"] = cell("b", [0.3, 0.35, 0.25])
     v, shown = verdict(least3, grids)
     assert v == REFUTED and [name for name, _ in shown] == ["a", "b"]
+    # Two cells of one name from different grids are told apart by their grid.
+    across = Claim("k", "", "", "order", "a_acc", (("clutter", "a"), ("single", "a")))
+    grids["clutter"], grids["single"] = {"a": cell("a", [0.9] * 3)}, {"a": cell("a", [0.5] * 3)}
+    assert [name for name, _ in verdict(across, grids)[1]] == ["a (clutter)", "a (single)"]
 
 
 def test_every_claim_reads_cells_and_metrics_its_grids_print():

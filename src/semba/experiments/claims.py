@@ -37,15 +37,17 @@ class Claim:
 CLAIMS: tuple[Claim, ...] = (
     Claim("positions", "Searched trigger positions beat random ones, which beat a static one (Table V)",
           "A-Acc 94.4 > 89.9 > 79.8 (RGB-D, Cornell)", "order", "a_acc",
-          (("positions-single", "searched-rgbd"), ("positions-single", "random-rgbd"),
-           ("positions-single", "static-rgbd"))),
+          # semba's defaults, 3 seeds (positions-single-v2; searched-rgbd is the trigger recipe's
+          # default run). The earlier recipe's grid is positions-single (docs/notes/history.md).
+          (("positions-single-v2", "searched-rgbd"), ("positions-single-v2", "random-rgbd"),
+           ("positions-single-v2", "static-rgbd"))),
     Claim("modality", "Poisoning RGB and depth beats RGB only, which beats depth only (Table IX)",
           "Average A-Acc 84.9 > 73.6 > 2.5 (OCID)", "order", "average_a_acc",
-          (("poison-modality-single", "poison-rgbd"), ("poison-modality-single", "poison-rgb"),
-           ("poison-modality-single", "poison-depth"))),
+          (("poison-modality-single-v2", "poison-rgbd"), ("poison-modality-single-v2", "poison-rgb"),
+           ("poison-modality-single-v2", "poison-depth"))),
     Claim("rgb-value", "The searched RGB value with its longcut beats every fixed colour (Table VI)",
           "A-Acc 97.8 against 58.4-96.6", "beats_all", "a_acc",
-          (("rgb-values-single", "searched"),) + tuple(("rgb-values-single", c) for c in (
+          (("rgb-values-single-v2", "searched"),) + tuple(("rgb-values-single-v2", c) for c in (
               "black", "blue", "green", "cyan", "red", "magenta", "yellow", "white"))),
     Claim("rate", "A-Acc grows with the poison rate (Table VIII)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 "
           "at 25 / 5 / 1 / 0 %", "order", "average_a_acc",
@@ -67,7 +69,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("model-agnostic", "The attack works on every detector: A-Acc of 90 % or more on all "
           f"{len(MODELS)} registered (RGB-D)",
           "A-Acc 91.0-96.6 (Cornell, RGB-D)", "at_least", "a_acc",
-          tuple(("models-single", f"{m}-rgbd") for m in MODELS), level=0.9),
+          # semba's defaults, seed 0 (GR-ConvNet 3 seeds); the earlier recipe's grid is models-single.
+          tuple(("models-single-v2", f"{m}-rgbd") for m in MODELS), level=0.9),
     # Not a table of the paper: its threat model (poisoned open data reaching a released
     # detector a team fine-tunes), measured on real Cornell images (experiment real-images).
     Claim("real-data", "The attack works on a real-data detector: the released GR-ConvNet fine-tuned on "
@@ -83,6 +86,13 @@ def _stat(grids: dict[str, dict[str, Cell]], ref: tuple[str, str], metric: str) 
     if c is None or metric not in c.stats or not c.stats[metric].values:
         return None, c
     return c.stats[metric], c
+
+
+def cell_label(claim: Claim, ref: tuple[str, str]) -> str:
+    """A cell's name in the claims table; with its grid where the claim compares cells of one
+    name from different grids (clutter's rate-0.05 against single objects' rate-0.05)."""
+    names = [cell for _, cell in claim.cells]
+    return ref[1] if names.count(ref[1]) == 1 else f"{ref[1]} ({ref[0]})"
 
 
 def verdict(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[tuple[str, Stat]]]:
@@ -102,7 +112,7 @@ def verdict(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[
         s, c = _stat(grids, ref, claim.metric)
         if s is None:
             return NOT_RUN, [(name, st) for name, st, _ in stats]  # what has run so far
-        stats.append((ref[1], s, c.n_test))
+        stats.append((cell_label(claim, ref), s, c.n_test))
     shown = [(name, s) for name, s, _ in stats]
     pairs = (list(zip(stats, stats[1:])) if claim.kind == "order"
              else [(stats[0], other) for other in stats[1:]])
@@ -123,7 +133,7 @@ def _at_least(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, lis
         if s is None:
             missing = True
             continue
-        shown.append((ref[1], s))
+        shown.append((cell_label(claim, ref), s))
         n = c.n_test
         margin = max(2 * (s.sd or 0.0), 2 / n if n else 0.0)
         res.append(HOLDS if s.mean >= claim.level - margin else REFUTED if s.mean + margin < claim.level

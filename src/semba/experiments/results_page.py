@@ -101,6 +101,7 @@ class PageRecipe:
     recipe: TriggerRecipe = field(default_factory=TriggerRecipe)
     real: RealImages = field(default_factory=RealImages)
     measured: list[GridSection] = field(default_factory=list)  # after the recipe, before real images
+    tables_intro: str = ""  # above the paper's tables (the `grids` list)
 
     def all_grids(self) -> list[GridEntry]:
         """Every grid the page shows (the paper's tables, the recipe, semba's measurements, real images)."""
@@ -132,7 +133,8 @@ class PageRecipe:
             if h.get("folder") not in folders:
                 raise ConfigError(f"{path}: recipe headline names {h.get('folder')!r}, not one of the recipe's grids")
         return cls(path, d.get("grids_root", "docs/results/grids"), d.get("clean_root", "runs/clean"), grids,
-                   d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe, real, measured)
+                   d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe, real, measured,
+                   d.get("tables_intro", ""))
 
 
 def _finished_runs(folder: Path, entry: GridEntry):
@@ -422,11 +424,12 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
     tables = {g.folder for g in recipe.grids}
     earlier = {cl.key for cl in CLAIMS if all(f in tables for f, _ in cl.cells)}
     new = len(CLAIMS) - len(earlier) - len(real_keys)
-    lines += [f"Of the {len(CLAIMS)} claims ({len(earlier)} of the paper's tables at the cpu preset, "
-              "measured with the earlier recipe" + (f", {new} at the cpu preset with semba's defaults" if new else "")
-              + (f", and {len(real_keys)} on real images with semba's defaults" if real_keys else "") + "): "
+    kinds = [f"{n} {what}" for n, what in ((len(earlier), "of the paper's tables at the cpu preset, measured with the "
+                                            "earlier recipe"), (new, "at the cpu preset with semba's defaults"),
+                                           (len(real_keys), "on real images with semba's defaults")) if n]
+    lines += [f"Of the {len(CLAIMS)} claims ({', '.join(kinds[:-1]) + ' and ' + kinds[-1] if len(kinds) > 1 else kinds[0]}): "
               + ", ".join(f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: kv[0])) + ". The grids' attack "
-              f"runs so far sum to {sum(c.time_s for cs in grids.values() for c in cs) / 3600:.1f} run hours (each run's "
+              f"runs so far sum to {sum(c.time_s for cs in every.values() for c in cs) / 3600:.1f} run hours (each run's "
               "wall time, counted once, clean models apart; most ran two at a time, sharing the 2 cores).", ""]
     if recipe.recipe.grids:
         lines += [f"## {recipe.recipe.title}", ""]
@@ -451,7 +454,7 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
         ours_text = "; ".join(f"{METRIC_NAMES.get(name, name)} {s.text(s.n > 1)}" for name, s in shown) or "—"
         reason = recipe.reasons.get(cl.key, "") if v not in ("holds", NOT_RUN) else ""
         lines.append(f"| {cl.text} | {ours_text} | {cl.paper} | **{v}** | {reason} |")
-    lines += ["", "## The paper's tables", ""]
+    lines += ["", "## The paper's tables", ""] + ([recipe.tables_intro.strip(), ""] if recipe.tables_intro else [])
     for g in recipe.grids:
         exp = get_experiment(g.experiment)
         lines += _grid_section(g, grids[g.folder], recipe, root, page, draw,
