@@ -155,18 +155,22 @@ measured:
     intro: |
       Tables V (RGB-D column), VI, VII and IX on single objects rerun with semba's trigger
       defaults into fresh folders, each by the command under its table, at the seeds the
-      earlier grids had (3 for V and IX, one for VI and VII), clean models shared; Table V's
-      searched row, Table VII's searched row and Table IX's RGB-and-depth row are the
-      trigger recipe's default runs (Table VI's and VII's searched row its seed 0, from the
-      trigger-label grid). The earlier recipe's tables and verdicts are in
-      docs/notes/history.md ("Claims re-measured with semba's trigger recipe"); the RGB-only
-      and depth-only columns of Table V have not been rerun.
+      earlier grids had (3 for V and IX, one for VI and VII), clean models shared. Table V's
+      searched RGB-D row and Table IX's RGB-and-depth row are the trigger recipe's default
+      runs (3 seeds); Table VI's and VII's searched rows are its seed 0 (the trigger-label
+      grid's run of the same config). Table V's RGB-only and depth-only columns (detectors
+      trained on RGB or depth alone, each with its own clean model) ran at seeds 0 and 1 only:
+      the third seed did not fit this session. The earlier recipe's tables and verdicts are
+      in docs/notes/history.md ("Claims re-measured with semba's trigger recipe").
 
       Measured: at 25 % every row takes hold, so the paper's orders cannot show: the backdoor
-      sits at its ceiling in all of them (A-Acc 95-100 % at the last epoch, C-Acc = O-Acc =
-      100 %, the top grasp of a triggered image on the trigger in 92-100 % of them, the
-      trigger's quality peak a median 1.02-1.35 against 0.07-0.57 for the best elsewhere).
-      Positions: static 100.0 +- 0.0, random 99.4 +- 1.0, searched 98.9 +- 1.0 % over 3 seeds.
+      sits at its ceiling in all of them (A-Acc 91.7-100 % at the last epoch, C-Acc 98.3-100 %
+      against O-Acc 100 %, the top grasp of a triggered image on the trigger in 92-100 % of them, the
+      trigger's quality peak a median 1.02-1.35 against 0.05-0.57 for the best elsewhere).
+      Positions: static 100.0 +- 0.0, random 99.4 +- 1.0, searched 98.9 +- 1.0 % over 3 seeds
+      (RGB-D); detectors on RGB alone static 97.5 +- 1.2, random 100.0 +- 0.0, searched 95.8
+      +- 3.5 %, on depth alone 99.2 +- 1.2 % at every position (2 seeds), the depth trigger's
+      peak (median 1.14-1.31) far above anything else in the depth image (0.05-0.09).
       Colours: every fixed colour 96.7-100 % against the searched one's 98.3 % (one seed). A
       fixed colour keeps the recipe's band in the longcut's colour and depth, so it is a
       square that shows its orientation, not the plain square that contradicts its label
@@ -181,7 +185,8 @@ measured:
       %), by seed more than by row. The rates below ceiling are Table VIII's 1 and 5 %
       (the clutter section and the claims table).
     grids:
-      - {folder: positions-single-v2, experiment: positions, synth: single, seeds: [0, 1, 2], only: rgbd}
+      - {folder: positions-single-v2, experiment: positions, synth: single, seeds: [0, 1, 2], only: rgbd,
+         more: [{only: "static-rgb,random-rgb,searched-rgb,static-d,random-d,searched-d", seeds: [0, 1]}]}
       - {folder: rgb-values-single-v2, experiment: rgb-values, synth: single, seeds: [0]}
       - folder: depth-values-single-v2
         experiment: depth-values
@@ -268,11 +273,13 @@ reasons:
   positions: >-
     With semba's trigger recipe (the fix that moved these means from 23.9-28.9 %: the earlier
     figures are in docs/notes/history.md) every position takes hold on single objects at 25 %:
-    A-Acc static 100.0 +- 0.0, random 99.4 +- 1.0, searched 98.9 +- 1.0 % over 3 seeds, C-Acc =
-    O-Acc = 100 %, the top grasp on the trigger in 99-100 % of triggered test images. At that
+    A-Acc static 100.0 +- 0.0, random 99.4 +- 1.0, searched 98.9 +- 1.0 % over 3 seeds, C-Acc
+    99.4-100 % against O-Acc 100 %, the top grasp on the trigger in 99-100 % of triggered test images. At that
     ceiling no order can show: the three lie within one test image. How soon the backdoor takes
     hold does not order them either (Average A-Acc over the 30 epochs 95.4 +- 6.1, 97.8 +- 2.9 and
-    93.9 +- 5.7 %). Eq. 6 places the training triggers on the clean model's best grasp, which
+    93.9 +- 5.7 %). Detectors on RGB alone or depth alone show the same at 2 seeds (RGB: static
+    97.5, random 100.0, searched 95.8 %; depth: 99.2 % at each position). Eq. 6 places the
+    training triggers on the clean model's best grasp, which
     the quarter-view banded square now outcompetes anyway (its quality peak a median 1.12-1.20
     against 0.07-0.26 elsewhere). The rates where the method is below its ceiling here (1 and
     5 %, Table VIII) are where positions could still differ; they have not been run there.
