@@ -117,13 +117,15 @@ measured:
       against 0.21 elsewhere): on these scenes MSSA's shortcut and longcut differ in depth
       (the view's minimum and maximum), so the band of the depth patch shows the trigger's
       orientation. On the real Cornell images both were the maximum and GG-CNN never took
-      the trigger (the real-images section). The RGB-only and depth-only cells of the other
+      the trigger (the real-images section). GR-ConvNet on RGB alone and on depth alone (seeds
+      0 and 1; the same runs as Table V's searched RGB-only and depth-only rows) takes it too:
+      A-Acc 95.8 +- 3.5 and 99.2 +- 1.2 %. The RGB-only and depth-only cells of the other
       detectors have not been rerun with the new recipe (the earlier grid, under "The
       paper's tables").
     grids:
       - {folder: models-single-v2, experiment: models, synth: single, seeds: [0],
          only: "fcgnet-rgbd,ggcnn-rgbd,ggcnn2-rgbd,grconvnet-rgbd,seresunet-rgbd,ggcnn-d",
-         more: [{only: grconvnet-rgbd, seeds: [1, 2]}]}
+         more: [{only: grconvnet-rgbd, seeds: [1, 2]}, {only: "grconvnet-rgb,grconvnet-d", seeds: [0, 1]}]}
   - title: Clutter at 5, 10 and 25 %
     intro: |
       The paper's strongest claim is the clutter one (OCID, A-Acc 97.2 % at 5 %). semba's
