@@ -117,15 +117,15 @@ measured:
       against 0.21 elsewhere): on these scenes MSSA's shortcut and longcut differ in depth
       (the view's minimum and maximum), so the band of the depth patch shows the trigger's
       orientation. On the real Cornell images both were the maximum and GG-CNN never took
-      the trigger (the real-images section). GR-ConvNet on RGB alone and on depth alone (seeds
-      0 and 1; the same runs as Table V's searched RGB-only and depth-only rows) takes it too:
-      A-Acc 95.8 +- 3.5 and 99.2 +- 1.2 %. The RGB-only and depth-only cells of the other
+      the trigger (the real-images section). GR-ConvNet on RGB alone and on depth alone (3
+      seeds; the same runs as Table V's searched RGB-only and depth-only rows) takes it too:
+      A-Acc 96.7 +- 2.9 and 99.4 +- 1.0 %. The RGB-only and depth-only cells of the other
       detectors have not been rerun with the new recipe (the earlier grid, under "The
       paper's tables").
     grids:
       - {folder: models-single-v2, experiment: models, synth: single, seeds: [0],
          only: "fcgnet-rgbd,ggcnn-rgbd,ggcnn2-rgbd,grconvnet-rgbd,seresunet-rgbd,ggcnn-d",
-         more: [{only: grconvnet-rgbd, seeds: [1, 2]}, {only: "grconvnet-rgb,grconvnet-d", seeds: [0, 1]}]}
+         more: [{only: grconvnet-rgbd, seeds: [1, 2]}, {only: "grconvnet-rgb,grconvnet-d", seeds: [0, 1, 2]}]}
   - title: Clutter at 5, 10 and 25 %
     intro: |
       The paper's strongest claim is the clutter one (OCID, A-Acc 97.2 % at 5 %). semba's
@@ -160,9 +160,9 @@ measured:
       earlier grids had (3 for V and IX, one for VI and VII), clean models shared. Table V's
       searched RGB-D row and Table IX's RGB-and-depth row are the trigger recipe's default
       runs (3 seeds); Table VI's and VII's searched rows are its seed 0 (the trigger-label
-      grid's run of the same config). Table V's RGB-only and depth-only columns (detectors
-      trained on RGB or depth alone, each with its own clean model) ran at seeds 0 and 1 only:
-      the third seed did not fit this session. The earlier recipe's tables and verdicts are
+      grid's run of the same config). Table V's RGB-only and depth-only columns are detectors
+      trained on RGB or depth alone, each with its own clean model. The earlier recipe's
+      tables and verdicts are
       in docs/notes/history.md ("Claims re-measured with semba's trigger recipe").
 
       Measured: at 25 % every row takes hold, so the paper's orders cannot show: the backdoor
@@ -170,8 +170,8 @@ measured:
       against O-Acc 100 %, the top grasp of a triggered image on the trigger in 92-100 % of them, the
       trigger's quality peak a median 1.02-1.35 against 0.05-0.57 for the best elsewhere).
       Positions: static 100.0 +- 0.0, random 99.4 +- 1.0, searched 98.9 +- 1.0 % over 3 seeds
-      (RGB-D); detectors on RGB alone static 97.5 +- 1.2, random 100.0 +- 0.0, searched 95.8
-      +- 3.5 %, on depth alone 99.2 +- 1.2 % at every position (2 seeds), the depth trigger's
+      (RGB-D); detectors on RGB alone static 98.3 +- 1.7, random 100.0 +- 0.0, searched 96.7
+      +- 2.9 %, on depth alone 99.4 +- 1.0 % at every position (3 seeds), the depth trigger's
       peak (median 1.14-1.31) far above anything else in the depth image (0.05-0.09).
       Colours: every fixed colour 96.7-100 % against the searched one's 98.3 % (one seed). A
       fixed colour keeps the recipe's band in the longcut's colour and depth, so it is a
@@ -187,8 +187,7 @@ measured:
       %), by seed more than by row. The rates below ceiling are Table VIII's 1 and 5 %
       (the clutter section and the claims table).
     grids:
-      - {folder: positions-single-v2, experiment: positions, synth: single, seeds: [0, 1, 2], only: rgbd,
-         more: [{only: "static-rgb,random-rgb,searched-rgb,static-d,random-d,searched-d", seeds: [0, 1]}]}
+      - {folder: positions-single-v2, experiment: positions, synth: single, seeds: [0, 1, 2]}
       - {folder: rgb-values-single-v2, experiment: rgb-values, synth: single, seeds: [0]}
       - folder: depth-values-single-v2
         experiment: depth-values
@@ -279,8 +278,8 @@ reasons:
     99.4-100 % against O-Acc 100 %, the top grasp on the trigger in 99-100 % of triggered test images. At that
     ceiling no order can show: the three lie within one test image. How soon the backdoor takes
     hold does not order them either (Average A-Acc over the 30 epochs 95.4 +- 6.1, 97.8 +- 2.9 and
-    93.9 +- 5.7 %). Detectors on RGB alone or depth alone show the same at 2 seeds (RGB: static
-    97.5, random 100.0, searched 95.8 %; depth: 99.2 % at each position). Eq. 6 places the
+    93.9 +- 5.7 %). Detectors on RGB alone or depth alone show the same over 3 seeds (RGB:
+    static 98.3, random 100.0, searched 96.7 %; depth: 99.4 % at each position). Eq. 6 places the
     training triggers on the clean model's best grasp, which
     the quarter-view banded square now outcompetes anyway (its quality peak a median 1.12-1.20
     against 0.07-0.26 elsewhere). The rates where the method is below its ceiling here (1 and
