@@ -1,4 +1,5 @@
 import json
+import os
 
 import pytest
 
@@ -13,6 +14,10 @@ def test_smoke_attack_end_to_end_and_resume(tmp_path):
         assert k in r
     assert r["preset"] == "smoke" and r["poison_rate"] == 0.25 and r["n_poisoned"] == round(0.25 * r["n_train"])
     assert 0 <= r["a_acc"] <= 1 and len(r["a_acc_curve"]) == 2
+    # The results name the CPU kind that trained them (runs on different kinds differ in their bits).
+    cpuinfo = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
+    assert r["machine"]["cpu_model"] in cpuinfo and (bool(r["machine"]["cpu_model"]) or not cpuinfo)
+    assert r["machine"]["cpu_bf16_units"] == (" amx_bf16" in cpuinfo or " avx512_bf16" in cpuinfo)
     for f in ("results.json", "report.md", "figures/trigger.png", "figures/curves.png", "figures/mssa_scores.png",
               "figures/triggered_0.png", "poison/manifest.json", "mssa/result.json", "clean/done.json",
               "poisoned/done.json"):

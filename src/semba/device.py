@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import torch
 
 from .config import PRECISIONS, ConfigError
@@ -14,6 +16,17 @@ def cpu_has_fast_bf16() -> bool:
     except OSError:
         return False
     return " amx_bf16" in flags or " avx512_bf16" in flags
+
+
+def cpu_model() -> str:
+    """The CPU's model name ("" where /proc/cpuinfo is absent): training is bit-identical on one
+    CPU kind, not across kinds, so a run's results say which kind trained it."""
+    try:
+        info = open("/proc/cpuinfo").read()
+    except OSError:
+        return ""
+    m = re.search(r"^model name\s*:\s*(.+)$", info, re.MULTILINE)
+    return m.group(1).strip() if m else ""
 
 
 def resolve_precision(precision: str, device: torch.device) -> str:
@@ -44,4 +57,4 @@ def pick_device(name: str = "auto") -> torch.device:
     return torch.device("cpu")
 
 
-__all__ = ["autocast", "cpu_has_fast_bf16", "pick_device", "resolve_precision"]
+__all__ = ["autocast", "cpu_has_fast_bf16", "cpu_model", "pick_device", "resolve_precision"]

@@ -27,6 +27,7 @@ import numpy as np
 from ..config import ConfigError
 from ..data import open_dataset
 from ..data.sample import GraspDataset
+from ..device import cpu_has_fast_bf16, cpu_model
 from ..inference import Predictor, evaluate
 from ..jsonio import write_json
 from ..runs import AttackRunDir, TrainRunDir
@@ -89,8 +90,10 @@ def machine() -> dict:
     import torch
 
     dev = "cuda:" + torch.cuda.get_device_name(0) if torch.cuda.is_available() else "cpu"
+    # The CPU kind and its bf16 units: precision "auto" trains in bf16 where they exist, and
+    # runs from different kinds differ in their last bits.
     return {"platform": platform.platform(), "python": platform.python_version(), "torch": torch.__version__,
-            "cpus": os.cpu_count(), "device": dev}
+            "cpus": os.cpu_count(), "device": dev, "cpu_model": cpu_model(), "cpu_bf16_units": cpu_has_fast_bf16()}
 
 
 def _normalised(old: dict) -> dict:

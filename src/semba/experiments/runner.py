@@ -455,7 +455,9 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
              f"Preset: {preset_note(sized or cfg0)}"
              + (f"; {', '.join(fixed)} keep their fixed filter sizes" if fixed and sized else "") + ".", ""]
     m = machine()
-    head += [f"Machine: {m['device']}, {m['cpus']} CPUs, torch {m['torch']}. This invocation: "
+    kind = f" ({m['cpu_model']})" if m["cpu_model"] else ""
+    head += [f"Machine of this invocation: {m['device']}, {m['cpus']} CPUs{kind}, torch {m['torch']}; each run's "
+             f"results.json names the machine that trained it. This invocation: "
              f"{res.time_s / 60:.1f} min; run times (each run's own invocation) in table.csv.", "",
              ("Percent; ours beside the paper's (— where the paper reports none, or the run has not finished)."
               if exp.paper_columns else "Percent (— where the run has not finished); the paper has no such table."),
