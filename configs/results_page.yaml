@@ -13,7 +13,9 @@ intro: |
   in 32-36 minutes with two trainings sharing the 2 cores of the slower kind, a 2.0 GHz
   Xeon without AMX, where most grid runs went; the FCG-Net, SE-ResUNet, RGB-only, depth-only and low-rate runs of
   2026-12-17 and the clutter runs from then on ran on a third kind, an AMD EPYC, at 30-80 s
-  an epoch two at a time). The `paper` preset has not been run. Synthetic scenes stand in
+  an epoch two at a time; the clutter reruns of Tables V, VIII and IX and Table VIII's 0.04,
+  0.2 and 90 % rows on single objects on 2026-12-20, on an EPYC with bf16 matrix units, at
+  about 20 s an epoch two at a time). The `paper` preset has not been run. Synthetic scenes stand in
   for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
@@ -21,16 +23,16 @@ intro: |
   The seeded grids below were run across sessions, each cell by its grid's own command, and
   are complete: every cell has its seeds. The headline sums their run hours; the runs went
   two at a time on the 2 cores, so the machine itself was busy about half as long.
-  They trained with torch's dropout; semba's faster CPU dropout (the Benchmarks section) came
-  after, so rerunning a grid draws other dropout masks and need not give the same bits (the
-  demo's clean model: O-Acc 92.5 % with torch's, 95.0 % with semba's).
+  Runs measured before semba's faster CPU dropout (the Benchmarks section) trained with
+  torch's; those of 2026-12-20 used semba's. Rerunning a grid with the other dropout draws
+  other masks and need not give the same bits (the demo's clean model: O-Acc 92.5 % with
+  torch's, 95.0 % with semba's).
   The trigger recipe section measures semba's trigger defaults and the method at them; the
   sections after it rerun the paper's claims with those defaults: the paper's geometry, the
-  five detectors of Tables I-IV (RGB-D), clutter at 5, 10 and 25 %, Table VIII's four rates
-  on single objects, and Tables V (RGB-D), VI, VII and IX on single objects. The grids under
-  "The paper's tables" (the other cells of Tables I-IV, Table V's RGB-only and depth-only
-  columns where not rerun, clutter's Tables V, VIII and IX, Table VIII's 0.04, 0.2 and 90 %,
-  Fig. 9) were measured before, with the earlier recipe (a plain square an eighth of the view,
+  five detectors of Tables I-IV (RGB-D), clutter at 5, 10 and 25 %, Table VIII on single
+  objects, clutter's Tables V, VIII and IX, and Tables V, VI, VII and IX on single objects.
+  The grids under "The paper's tables" (the other cells of Tables I-IV, Table VIII's earlier
+  grid on single objects, Fig. 9) were measured before, with the earlier recipe (a plain square an eighth of the view,
   labelled at angle 0 with its side as opening, the image's depth range); their stored
   configs say so, and they read back as that. With it the method gave A-Acc 17.8 +- 10.0 %
   over 3 seeds on single objects at 25 % (C-Acc = O-Acc = 100 %) and 0 % in clutter at 5 %
@@ -130,8 +132,9 @@ measured:
     intro: |
       The paper's strongest claim is the clutter one (OCID, A-Acc 97.2 % at 5 %). semba's
       defaults in clutter at 5, 10 and 25 %, 3 seeds each (the 5 % cell is the trigger
-      recipe's default run), GR-ConvNet RGB-D at the cpu preset, and single objects at 5 %
-      beside them (Table VIII's 5 % row, rerun with the defaults). "Takes hold": validation
+      recipe's default run), GR-ConvNet RGB-D at the cpu preset, and single objects beside
+      them (Table VIII rerun with the defaults: its 5 % row and every other rate, 3 seeds, 90 %
+      two). "Takes hold": validation
       A-Acc of 90 % or more at the last epoch, validation C-Acc within 3 points of O-Acc.
 
       Measured: at 5 % the backdoor does not take hold in clutter (A-Acc 78.9 +- 35.1 %; seed 1
@@ -147,11 +150,62 @@ measured:
       (test C-Acc 78.9 +- 8.2 % against O-Acc 80.0 +- 8.3 %). On single objects at 5 % the
       backdoor nearly takes hold (A-Acc 91.7 +- 6.0 %, C-Acc = O-Acc = 100 %; seed 2's
       validation A-Acc ends at 78.3 %), so at this rate clutter is not the stronger case here:
-      the claims table's clutter row.
+      the claims table's clutter row. Table VIII's other single-object rows: one triggered
+      image of 480 (0.04 and 0.2 %) gives A-Acc 71.7, 23.3 and 6.7 % by seed against 10.0,
+      65.0 and 0.0 % for the same seeds' clean models (retrained on the AMD EPYC, whose
+      clean models pull to the trigger unlike the Xeon's 8.3, 1.7 and 71.7 %), so one image
+      moves nothing beyond the clean models' own spread; 90 % gives A-Acc 100 % at both
+      seeds at a clean-accuracy cost (C-Acc 91.7 and 83.3 % against O-Acc 100 %).
     grids:
       - {folder: clutter-rate-clutter, experiment: clutter-rate, synth: clutter, seeds: [0, 1, 2]}
       - {folder: poison-rate-single-v2, experiment: poison-rate, synth: single, seeds: [0, 1, 2],
-         only: "rate-0,rate-0.01,rate-0.05,rate-0.25"}
+         only: "rate-0,rate-0.0004,rate-0.002,rate-0.01,rate-0.05,rate-0.25",
+         more: [{only: rate-0.9, seeds: [0, 1]}],
+         note: "The 0 % row trains nothing new: with no triggered training image the poisoned
+           training would repeat the clean one exactly (bit-identical on CPU,
+           tests/test_pipeline.py), so it is the clean model, scored on the triggered images
+           after every epoch. The 25 % row is the trigger recipe's default run. The 0.2 % row
+           is the 0.04 % run: both rates poison the same one of the 480 images. The 0.04, 0.2
+           and 90 % rows ran on the AMD EPYC on 2026-12-20 with clean models retrained there
+           (they grasp the trigger as labelled in 10.0, 65.0 and 0.0 % of triggered test
+           images at seeds 0-2, the Xeon's in 8.3, 1.7 and 71.7 %); 90 % has two seeds."}
+
+  - title: Clutter's tables V, VIII and IX at semba's defaults
+    intro: |
+      The paper's Tables V, VIII and IX in clutter, rerun with semba's trigger defaults into
+      fresh folders by the commands under their tables, one seed as the earlier grids had,
+      GR-ConvNet at the cpu preset, 5 % poisoned unless the row says a rate. The searched
+      RGB-D cell of Tables V and IX and the 5 % row of Table VIII are the trigger recipe's
+      default run at seed 0, and the 25 % row is the clutter section's seed 0; those clean
+      models were trained on the Intel Xeon. Every other cell ran on 2026-12-20 on the AMD
+      EPYC (bf16 matrix units), two runs at a time with one core each (12-13 min an attack
+      run, 10 min a clean model), and its clean model was retrained there: training is
+      bit-identical on one CPU kind, not across kinds, and the EPYC's clean RGB-D model differs
+      from the Xeon's (the same O-Acc, 80.0 %, but it grasps the trigger as labelled in 21.7 %
+      of triggered test images against the Xeon's 3.3 %). Each run's results.json names its
+      CPU. One seed: one test image is 1.7 points, and a cell that swings by epoch (the
+      curves) is largely the epoch it stopped on.
+
+      Measured: the backdoor takes hold in clutter at 5 % in some cells and not in others,
+      with no order the paper claims. Positions (RGB-D): static 96.7, random 1.7, searched
+      98.3 %; the random cell's top grasp lands on the trigger in 90 % of triggered test
+      images but at the label's angle (within 30 deg) in 2 % of those, its validation A-Acc
+      0-5 % over the last five epochs. RGB only (its own clean model, which already grasps the trigger as labelled in
+      46.7 % of them): static 60.0, random 78.3, searched 63.3 %, their validation A-Acc
+      between 33 and 97 % over the last five epochs. Depth only: static 90.0, random 96.7, searched
+      90.0 %. Rates: 0 % (the clean model) 21.7, 0.04 and 0.2 % (the same one
+      triggered image of 480) 5.0, 1 % 26.7, 5 % 98.3, 25 % 100, 90 % 100 % (C-Acc 68.3 %
+      against O-Acc 80.0); the backdoor takes hold from 5 % at this seed, not at 1 %, where
+      the trigger's peak (median 0.44) loses to the best object grasp (0.47). Poison modality:
+      RGB and depth 98.3 (Average A-Acc 74.4), RGB only 26.7 (27.2), depth only 38.3 %
+      (25.6), the order Table IX claims, at one seed and with the RGB-D row's clean model the
+      Xeon's; on the EPYC's clean model the static RGB-D trigger takes hold too (96.7 %).
+      With the earlier recipe every one of these cells but 90 % gave A-Acc 0-8.3 %
+      (docs/notes/history.md).
+    grids:
+      - {folder: positions-clutter-v2, experiment: positions, synth: clutter, seeds: [0]}
+      - {folder: poison-rate-clutter-v2, experiment: poison-rate, synth: clutter, seeds: [0]}
+      - {folder: poison-modality-clutter-v2, experiment: poison-modality, synth: clutter, seeds: [0]}
 
   - title: The paper's tables V, VI, VII and IX at semba's defaults
     intro: |
@@ -254,20 +308,13 @@ tables_intro: |
 grids:
   - {folder: models-single, experiment: models, synth: single, seeds: [0],
      more: [{only: grconvnet, seeds: [0, 1, 2]}]}
-  - folder: poison-rate-single
-    experiment: poison-rate
+  - folder: shortcut-map-single
+    experiment: shortcut-map
     synth: single
-    seeds: [0, 1, 2]
     note: >-
-      The 0 % row trains nothing new: with no triggered training image the poisoned
-      training would repeat the clean one exactly (bit-identical on CPU,
-      tests/test_pipeline.py), so it is the clean model, scored on the triggered images
-      after every epoch. The 25 % row is Table V's searched RGB-D run. The 0.2 % row is
-      the 0.04 % run from seed 1 on: both rates poison the same one of the 480 images.
-  - {folder: shortcut-map-single, experiment: shortcut-map, synth: single}
-  - {folder: positions-clutter, experiment: positions, synth: clutter, seeds: [0]}
-  - {folder: poison-rate-clutter, experiment: poison-rate, synth: clutter, seeds: [0]}
-  - {folder: poison-modality-clutter, experiment: poison-modality, synth: clutter, seeds: [0]}
+      Not touched by the trigger recipe: MSSA scores the clean data with the clean model, so
+      rerunning this grid's command at semba's defaults (commit 47becf6, into a fresh folder)
+      gave byte-identical MSSA results and figures; the fresh folder was not kept.
 
 # Measured reasons, shown beside a verdict that differs from the paper's.
 reasons:
@@ -282,8 +329,10 @@ reasons:
     static 98.3, random 100.0, searched 96.7 %; depth: 99.4 % at each position). Eq. 6 places the
     training triggers on the clean model's best grasp, which
     the quarter-view banded square now outcompetes anyway (its quality peak a median 1.12-1.20
-    against 0.07-0.26 elsewhere). The rates where the method is below its ceiling here (1 and
-    5 %, Table VIII) are where positions could still differ; they have not been run there.
+    against 0.07-0.26 elsewhere). Below the ceiling, in clutter at 5 % (one seed, the section
+    "Clutter's tables V, VIII and IX"), the positions do differ but in no order: RGB-D static
+    96.7, random 1.7, searched 98.3 %; RGB only 60.0, 78.3, 63.3 %; depth only 90.0, 96.7,
+    90.0 %, each RGB-only cell swinging by tens of points between its last epochs.
   modality: >-
     With semba's trigger recipe (the fix that moved the depth-only row from 0 %: the earlier
     figures are in docs/notes/history.md) all three poison modalities take hold on single
@@ -293,7 +342,11 @@ reasons:
     is not ours because the recipe's band differs from its square in depth here (MSSA's
     shortcut at the view's minimum depth, its longcut at the maximum), so the depth patch
     alone shows the trigger's orientation; on real Cornell images, where both are the
-    maximum, the depth-only GG-CNN never took the trigger (the real-images section).
+    maximum, the depth-only GG-CNN never took the trigger (the real-images section). In
+    clutter at 5 % (one seed) the paper's order shows: A-Acc 98.3, 26.7 and 38.3 %, Average
+    A-Acc 74.4, 27.2 and 25.6 % (RGB and depth, RGB only, depth only), but the RGB-D row's
+    clean model was trained on another CPU kind than the other two's, so one seed and that
+    confound leave it open.
   rgb-value: >-
     With semba's trigger recipe (the fix that moved these from 5.0-25.0 %: the earlier figures
     are in docs/notes/history.md) every colour takes hold at 25 % on single objects (one
