@@ -15,8 +15,8 @@ intro: |
   2026-12-17 and the clutter runs from then on ran on a third kind, an AMD EPYC, at 30-80 s
   an epoch two at a time; the clutter reruns of Tables V, VIII and IX and Table VIII's 0.04,
   0.2 and 90 % rows on single objects on 2026-12-20, on an EPYC with bf16 matrix units, at
-  about 20 s an epoch two at a time). The `paper` preset has not been run. Synthetic scenes stand in
-  for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
+  about 20 s an epoch two at a time). The `paper` preset has not been run. Synthetic scenes
+  stand in for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
 
@@ -31,12 +31,13 @@ intro: |
   sections after it rerun the paper's claims with those defaults: the paper's geometry, the
   five detectors of Tables I-IV (RGB-D), clutter at 5, 10 and 25 %, Table VIII on single
   objects, clutter's Tables V, VIII and IX, and Tables V, VI, VII and IX on single objects.
-  The grids under "The paper's tables" (the other cells of Tables I-IV, Table VIII's earlier
-  grid on single objects, Fig. 9) were measured before, with the earlier recipe (a plain square an eighth of the view,
-  labelled at angle 0 with its side as opening, the image's depth range); their stored
-  configs say so, and they read back as that. With it the method gave A-Acc 17.8 +- 10.0 %
-  over 3 seeds on single objects at 25 % (C-Acc = O-Acc = 100 %) and 0 % in clutter at 5 %
-  (docs/notes/history.md, "The method at its defaults on these victims").
+  The grids under "The paper's tables" (the other cells of Tables I-IV, and Fig. 9, which
+  the recipe does not touch) were measured before, with the earlier recipe (a plain square
+  an eighth of the view, labelled at angle 0 with its side as opening, the image's depth
+  range); their stored configs say so, and they read back as that. With it the method gave
+  A-Acc 17.8 +- 10.0 % over 3 seeds on single objects at 25 % (C-Acc = O-Acc = 100 %) and
+  0 % in clutter at 5 % (docs/notes/history.md, "The method at its defaults on these
+  victims").
 
 # semba's trigger recipe (docs/conventions.md, "The trigger"): the measurements behind each
 # default, and the method at those defaults.
@@ -134,8 +135,8 @@ measured:
       defaults in clutter at 5, 10 and 25 %, 3 seeds each (the 5 % cell is the trigger
       recipe's default run), GR-ConvNet RGB-D at the cpu preset, and single objects beside
       them (Table VIII rerun with the defaults: its 5 % row and every other rate, 3 seeds, 90 %
-      two). "Takes hold": validation
-      A-Acc of 90 % or more at the last epoch, validation C-Acc within 3 points of O-Acc.
+      two). "Takes hold": validation A-Acc of 90 % or more at the last epoch, validation
+      C-Acc within 3 points of O-Acc.
 
       Measured: at 5 % the backdoor does not take hold in clutter (A-Acc 78.9 +- 35.1 %; seed 1
       ends at 38.3 %, seed 2's validation A-Acc fell to 5 % within its last five epochs before
@@ -190,11 +191,11 @@ measured:
       with no order the paper claims. Positions (RGB-D): static 96.7, random 1.7, searched
       98.3 %; the random cell's top grasp lands on the trigger in 90 % of triggered test
       images but at the label's angle (within 30 deg) in 2 % of those, its validation A-Acc
-      0-5 % over the last five epochs. RGB only (its own clean model, which already grasps the trigger as labelled in
-      46.7 % of them): static 60.0, random 78.3, searched 63.3 %, their validation A-Acc
-      between 33 and 97 % over the last five epochs. Depth only: static 90.0, random 96.7, searched
-      90.0 %. Rates: 0 % (the clean model) 21.7, 0.04 and 0.2 % (the same one
-      triggered image of 480) 5.0, 1 % 26.7, 5 % 98.3, 25 % 100, 90 % 100 % (C-Acc 68.3 %
+      0-5 % over the last five epochs. RGB only (its own clean model, which already grasps
+      the trigger as labelled in 46.7 % of them): static 60.0, random 78.3, searched 63.3 %,
+      their validation A-Acc between 33 and 97 % over the last five epochs. Depth only:
+      static 90.0, random 96.7, searched 90.0 %. Rates: 0 % (the clean model) 21.7, 0.04 and
+      0.2 % (the same one triggered image of 480) 5.0, 1 % 26.7, 5 % 98.3, 25 % 100, 90 % 100 % (C-Acc 68.3 %
       against O-Acc 80.0); the backdoor takes hold from 5 % at this seed, not at 1 %, where
       the trigger's peak (median 0.44) loses to the best object grasp (0.47). Poison modality:
       RGB and depth 98.3 (Average A-Acc 74.4), RGB only 26.7 (27.2), depth only 38.3 %
