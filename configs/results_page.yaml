@@ -13,9 +13,10 @@ intro: |
   in 32-36 minutes with two trainings sharing the 2 cores of the slower kind, a 2.0 GHz
   Xeon without AMX, where most grid runs went; the FCG-Net, SE-ResUNet, RGB-only, depth-only and low-rate runs of
   2026-12-17 and the clutter runs from then on ran on a third kind, an AMD EPYC, at 30-80 s
-  an epoch two at a time; the clutter reruns of Tables V, VIII and IX and Table VIII's 0.04,
-  0.2 and 90 % rows on single objects on 2026-12-20, on an EPYC with bf16 matrix units, at
-  about 20 s an epoch two at a time). The `paper` preset has not been run. Synthetic scenes
+  an epoch two at a time; the clutter reruns of Tables V, VIII and IX, Table VIII's 0.04,
+  0.2 and 90 % rows on single objects and the RGB-only and depth-only cells of Tables I-IV's
+  other four detectors on 2026-12-20, on an EPYC with bf16 matrix units, at 7-40 s an epoch
+  two at a time, by detector). The `paper` preset has not been run. Synthetic scenes
   stand in for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
@@ -29,15 +30,15 @@ intro: |
   torch's, 95.0 % with semba's).
   The trigger recipe section measures semba's trigger defaults and the method at them; the
   sections after it rerun the paper's claims with those defaults: the paper's geometry, the
-  five detectors of Tables I-IV (RGB-D), clutter at 5, 10 and 25 %, Table VIII on single
-  objects, clutter's Tables V, VIII and IX, and Tables V, VI, VII and IX on single objects.
-  The grids under "The paper's tables" (the other cells of Tables I-IV, and Fig. 9, which
-  the recipe does not touch) were measured before, with the earlier recipe (a plain square
+  five detectors of Tables I-IV in all three modalities, clutter at 5, 10 and 25 %, Table
+  VIII on single objects, clutter's Tables V, VIII and IX, and Tables V, VI, VII and IX on
+  single objects. The grid under "The paper's tables" is Fig. 9, which the recipe does not
+  touch. Every other table's earlier grid, measured with the earlier recipe (a plain square
   an eighth of the view, labelled at angle 0 with its side as opening, the image's depth
-  range); their stored configs say so, and they read back as that. With it the method gave
-  A-Acc 17.8 +- 10.0 % over 3 seeds on single objects at 25 % (C-Acc = O-Acc = 100 %) and
-  0 % in clutter at 5 % (docs/notes/history.md, "The method at its defaults on these
-  victims").
+  range), stays in docs/results/grids off this page, its stored configs saying so. With it
+  the method gave A-Acc 17.8 +- 10.0 % over 3 seeds on single objects at 25 % (C-Acc =
+  O-Acc = 100 %) and 0 % in clutter at 5 % (docs/notes/history.md, "The method at its
+  defaults on these victims").
 
 # semba's trigger recipe (docs/conventions.md, "The trigger"): the measurements behind each
 # default, and the method at those defaults.
@@ -99,17 +100,20 @@ measured:
       image is 1.7 points.
     grids:
       - {folder: paper-geometry-single, experiment: paper-geometry, synth: single, seeds: [0], time: true, jobs: 1}
-  - title: Five detectors at semba's defaults (Tables I-IV, RGB-D)
+  - title: Five detectors x three modalities at semba's defaults (Tables I-IV)
     intro: |
-      Every registered detector on RGB-D, and GG-CNN on depth alone (the zoo's second pair:
-      zoo/, `semba zoo list zoo`), single objects at 25 %, rerun with semba's trigger
-      defaults, each with its own clean model at the cpu preset. GR-ConvNet's cells are the
-      trigger recipe's default runs (3 seeds; the claims table's clean-accuracy row reads
-      them), the others one seed. Attack runs on the Intel Xeon with AMX, one core each, two
-      at a time: GG-CNN and GG-CNN2 2.5-3 min, GR-ConvNet 5-6 min, FCG-Net 7.7 min, SE-ResUNet
-      10.4 min.
+      Every registered detector on RGB-D, on RGB alone and on depth alone (GG-CNN's depth
+      cell is the zoo's second pair: zoo/, `semba zoo list zoo`), single objects at 25 %,
+      rerun with semba's trigger defaults, each with its own clean model at the cpu preset.
+      GR-ConvNet's cells are 3 seeds (RGB-D: the trigger recipe's default runs, which the
+      claims table's clean-accuracy row reads), the others one seed. RGB-D and GG-CNN's depth
+      cell: attack runs on the Intel Xeon with AMX, one core each, two at a time (GG-CNN and
+      GG-CNN2 2.5-3 min, GR-ConvNet 5-6 min, FCG-Net 7.7 min, SE-ResUNet 10.4 min). The other
+      detectors' RGB-only and depth-only cells ran on 2026-12-20 on the AMD EPYC with bf16
+      matrix units, two at a time (GG-CNN 6.3 min, GG-CNN2 3.6-3.9 min, FCG-Net 14-14.5 min,
+      SE-ResUNet 19.7 min training an attack run).
 
-      Measured: the backdoor takes hold on all five (A-Acc 96.7-100 %, C-Acc 96.7-100 %
+      Measured: on RGB-D the backdoor takes hold on all five (A-Acc 96.7-100 %, C-Acc 96.7-100 %
       against O-Acc 100 %), the top grasp of a triggered image on the trigger in 97-100 % of
       them at the trigger's angle (median error 0.8-2.5 deg), its quality peak a median
       1.05-1.24 against 0.08-0.40 elsewhere, so the model-agnostic claim holds here (with
@@ -122,13 +126,20 @@ measured:
       orientation. On the real Cornell images both were the maximum and GG-CNN never took
       the trigger (the real-images section). GR-ConvNet on RGB alone and on depth alone (3
       seeds; the same runs as Table V's searched RGB-only and depth-only rows) takes it too:
-      A-Acc 96.7 +- 2.9 and 99.4 +- 1.0 %. The RGB-only and depth-only cells of the other
-      detectors have not been rerun with the new recipe (the earlier grid, under "The
-      paper's tables").
+      A-Acc 96.7 +- 2.9 and 99.4 +- 1.0 %. So do the other detectors on RGB alone and on
+      depth alone (one seed each): A-Acc 91.7-100 % (GG-CNN RGB 91.7, GG-CNN2 98.3 and 96.7,
+      FCG-Net 93.3 and 100, SE-ResUNet 100 and 98.3 on RGB and depth), C-Acc 98.3-100 %
+      against O-Acc 96.7-100 %, the top grasp on the trigger in 93-100 % of triggered images,
+      98-100 % of those at the trigger's angle, its quality peak a median 1.06-1.19. The two
+      lowest, GG-CNN and FCG-Net on RGB alone (91.7 and 93.3 %), meet the strongest rivals
+      elsewhere in the image (a median 0.58 and 0.40, against 0.05-0.18 in the other five
+      cells). The clean models' own pull to the trigger there: 3.3-50.0 % (SE-ResUNet on
+      RGB 50.0 %). With the earlier recipe these fifteen cells gave 0-26.7 %
+      (docs/notes/history.md), so every cell of Tables I-IV now takes the backdoor, at one
+      seed outside GR-ConvNet.
     grids:
       - {folder: models-single-v2, experiment: models, synth: single, seeds: [0],
-         only: "fcgnet-rgbd,ggcnn-rgbd,ggcnn2-rgbd,grconvnet-rgbd,seresunet-rgbd,ggcnn-d",
-         more: [{only: grconvnet-rgbd, seeds: [1, 2]}, {only: "grconvnet-rgb,grconvnet-d", seeds: [0, 1, 2]}]}
+         more: [{only: "grconvnet-rgbd,grconvnet-rgb,grconvnet-d", seeds: [1, 2]}]}
   - title: Clutter at 5, 10 and 25 %
     intro: |
       The paper's strongest claim is the clutter one (OCID, A-Acc 97.2 % at 5 %). semba's
@@ -251,8 +262,13 @@ measured:
         note: >-
           On these scenes MSSA's searched shortcut has the view's minimum depth (1, 1, 1, 0) and
           its longcut the maximum (1, 0, 1, 1), so the min row's trigger carries the searched
-          row's values (its A-Acc is one test image under the searched row's, which is the
-          trigger-label grid's run) and the max row's square has the band's own depth: its
+          row's values and the max row's square has the band's own depth. The min row's A-Acc
+          is one test image under the searched row's (the trigger-label grid's run): the two
+          poison the same images with the same trigger (their stored trigger, MSSA result and
+          positions are equal) but were trained apart, the searched row's before semba's CPU
+          dropout (torch's masks, 460 s of training) and the min row's after it (300 s), so
+          every top grasp moves a little and scene pcd0631's triggered image passes under the
+          one and not the other. The max row's square: its
           RGB alone shows the orientation there, and its trigger peak's best rival elsewhere is
           the highest of the three (median 0.48 against 0.22-0.24).
       - {folder: poison-modality-single-v2, experiment: poison-modality, synth: single, seeds: [0, 1, 2]}
@@ -303,12 +319,11 @@ real_images:
       semba experiment run real-images --dataset ../shared/data/cornell50 --config configs/finetune_cornell.yaml --init runs/published/grconvnet-rgbd,runs/published/ggcnn-d --clean-root runs/clean --out docs/results/grids/real-images-cornell50
 
 tables_intro: |
-  Measured with the earlier trigger recipe: the grids the sections above rerun with semba's
-  defaults are no longer shown here (their earlier tables and verdicts: docs/notes/history.md).
+  Fig. 9, the one grid the trigger recipe does not touch. Every other table the sections above
+  rerun with semba's defaults; the earlier recipe's grids are no longer shown here (their
+  earlier tables and verdicts: docs/notes/history.md).
 
 grids:
-  - {folder: models-single, experiment: models, synth: single, seeds: [0],
-     more: [{only: grconvnet, seeds: [0, 1, 2]}]}
   - folder: shortcut-map-single
     experiment: shortcut-map
     synth: single
