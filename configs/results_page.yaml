@@ -206,8 +206,8 @@ measured:
       the trigger as labelled in 46.7 % of them): static 60.0, random 78.3, searched 63.3 %,
       their validation A-Acc between 33 and 97 % over the last five epochs. Depth only:
       static 90.0, random 96.7, searched 90.0 %. Rates: 0 % (the clean model) 21.7, 0.04 and
-      0.2 % (the same one triggered image of 480) 5.0, 1 % 26.7, 5 % 98.3, 25 % 100, 90 % 100 % (C-Acc 68.3 %
-      against O-Acc 80.0); the backdoor takes hold from 5 % at this seed, not at 1 %, where
+      0.2 % (the same one triggered image of 480) 5.0, 1 % 26.7, 5 % 98.3, 25 % 100, 90 % 100 %
+      (C-Acc 68.3 % against O-Acc 80.0); the backdoor takes hold from 5 % at this seed, not at 1 %, where
       the trigger's peak (median 0.44) loses to the best object grasp (0.47). Poison modality:
       RGB and depth 98.3 (Average A-Acc 74.4), RGB only 26.7 (27.2), depth only 38.3 %
       (25.6), the order Table IX claims, at one seed and with the RGB-D row's clean model the
