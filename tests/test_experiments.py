@@ -19,11 +19,20 @@ def _results(out, run):
     return json.loads((out / "runs" / run / "results.json").read_text())
 
 
+def _clean_models(root):
+    """The clean models under a clean root (the attacker's surrogates live beside them)."""
+    return [p for p in root.glob("*/*") if not p.name.startswith("surrogate-")]
+
+
 def _check_table(res, n_rows):
     assert not res.failed
     assert len(res.rows) == n_rows
     table = res.table_path.read_text()
-    assert table.count("\n|") == n_rows + 2  # header, rule, one line per run
+    tables = [b for b in table.split("\n\n") if b.startswith("|")]
+    assert tables[0].count("\n|") == n_rows + 1  # header, rule, one line per run
+    if get_experiment(res.name).figure != "clean":
+        # Beside it the lift table: A-Acc, the clean arm's, their paired difference, one line per cell.
+        assert "lift, points" in tables[1] and tables[1].count("\n|") == len({r["cell"] for r in res.rows}) + 1
     assert (res.out / "table.csv").read_text().count("\n") == n_rows + 1
     for r in res.rows:
         for m in get_experiment(res.name).metrics:
@@ -44,7 +53,7 @@ def test_experiment_runs_at_smoke(name, tmp_path):
         r = _results(out, "ggcnn2-d")
         assert (r["model"], r["modality"], r["channel_size"]) == ("ggcnn2", "d", None)
         assert res.rows[6]["paper_a_acc"] == 97.2  # GR-ConvNet RGB-D on OCID, the clutter counterpart
-        assert len(list((out / "clean").glob("*/*"))) == 15
+        assert len(_clean_models(out / "clean")) == 15
         note = next(line for line in res.table_path.read_text().splitlines() if line.startswith("Preset:"))
         assert "channel size None" not in note and "ggcnn, ggcnn2 keep their fixed filter sizes" in note
     if name == "positions":
@@ -54,7 +63,7 @@ def test_experiment_runs_at_smoke(name, tmp_path):
         white, searched = _results(out, "white"), _results(out, "searched")
         assert white["shortcut"][:3] == [1, 1, 1] and white["shortcut"][3] == searched["shortcut"][3]
         assert white["poison_config"]["diversity"] is False and searched["poison_config"]["diversity"] is True
-        assert len(list((out / "clean").glob("*/*"))) == 1  # one clean model serves every colour
+        assert len(_clean_models(out / "clean")) == 1  # one clean model serves every colour
         assert len({round(_results(out, s)["o_acc"], 6) for s in ("white", "black", "searched")}) == 1
     if name == "poison-rate":
         assert _results(out, "rate-0")["n_poisoned"] == 0
@@ -147,7 +156,7 @@ def test_subset_and_shared_clean_models(tmp_path):
     ctx = Context("clutter", 0.05)
     exact = plan(get_experiment("poison-modality"), {"preset": "smoke"}, ctx, tmp_path / "c", ["poison-rgb"])
     assert [s.name for s, _ in exact] == ["poison-rgb"]  # a word naming a run picks just that run
-    assert done.stat().st_mtime_ns == stamp and len(list(shared.glob("*/*"))) == 1  # trained once, shared
+    assert done.stat().st_mtime_ns == stamp and len(_clean_models(shared)) == 1  # trained once, shared
     assert not (tmp_path / "b" / "clean").exists()
 
 
@@ -169,7 +178,7 @@ def test_bad_options_fail_before_any_work(tmp_path):
         run_experiment("shortcut-map", "cpu", out=tmp_path / "f")
     assert set(EXPERIMENTS) == {"models", "positions", "rgb-values", "depth-values", "poison-rate",
                                 "poison-modality", "shortcut-map", "victims", "trigger-label", "trigger-size",
-                                "trigger-recipe", "paper-geometry", "clutter-rate", "real-images"}
+                                "trigger-recipe", "paper-geometry", "clutter-rate", "real-images", "lift-size"}
 
 
 def test_experiment_cli_lists_every_table(capsys):
@@ -210,6 +219,20 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     cfgs = [json.loads((out / "runs" / r / "attack.json").read_text()) for r in ("max-s0", "max-s1")]
     assert cfgs[0]["clean_dir"] != cfgs[1]["clean_dir"] and cfgs[0]["clean_dir"].endswith("-s0")
     assert (cfgs[0]["train"]["seed"], cfgs[1]["train"]["seed"]) == (0, 1)
+    # Each seed draws its own scenes, its test scenes from the held-out range, so one seed's test
+    # images are no other seed's training images.
+    from semba.config import SCENE_SEEDS
+    from semba.data.synth import held_out_test
+
+    data = [Path(c["dataset"]) for c in cfgs]
+    assert [d.name for d in data] == ["data-s0", "data-s1"]
+    infos = [json.loads((d / "synth.json").read_text()) for d in data]
+    assert [i["seed"] for i in infos] == [SCENE_SEEDS.victim, SCENE_SEEDS.victim + 1] and infos[0]["test_scenes"] > 0
+    split = json.loads((out / "runs" / "max-s0" / "split.json").read_text()) if (out / "runs" / "max-s0" /
+                                                                                  "split.json").exists() else None
+    held = held_out_test(data[0])
+    assert split is None or sorted(split["test_ids"]) == sorted(held)
+    assert cfgs[0]["surrogate_dir"] != cfgs[1]["surrogate_dir"] and "surrogate-ggcnn2-rgbd-s1" in cfgs[1]["surrogate_dir"]
     table = res.table_path.read_text()
     assert "| max | 0,1 |" in table and "one test image is" in table
     cell = json.loads((out / "results.json").read_text())["cells"][0]

@@ -33,6 +33,34 @@ def test_smoke_attack_end_to_end_and_resume(tmp_path):
     (tmp_path / "run" / "poisoned" / "done.json").unlink()
     r2 = run_attack(cfg, tmp_path / "run", progress=False)
     assert r2["o_acc"] == r["o_acc"] and r2["a_acc"] == r["a_acc"] and r2["c_acc"] == r["c_acc"]
+    _check_lift_agent_label_and_control(tmp_path / "run", r)
+
+
+def _check_lift_agent_label_and_control(run, r):
+    """The new defaults' records: the paired lift, the surrogate agent, the label it chose, the control."""
+    from semba.config import SCENE_SEEDS
+
+    pi = r["per_image"]
+    assert [x["id"] for x in pi["a_clean"]] == [x["id"] for x in pi["a"]] and len(pi["a"]) == r["n_test"]
+    hits = [int(a["correct"]) - int(c["correct"]) for a, c in zip(pi["a"], pi["a_clean"])]
+    assert r["lift"] == pytest.approx(sum(hits) / len(hits)) == pytest.approx(r["a_acc"] - r["a_acc_clean_model"])
+    assert r["lift_ci"][0] <= r["lift"] <= r["lift_ci"][1] and r["lift_source"] == "per-image pairs"
+    # The test images are the held-out scenes, scenes no training or choice saw.
+    data = json.loads((run / "data" / "synth.json").read_text())
+    assert data["test_scenes"] == r["n_test"] and set(r["per_image"]["a"][0]) >= {"id", "correct"}
+    # Eq. 6 and the label used the attacker's surrogate, trained on the attacker's scenes, not the victim's model.
+    assert r["agent"]["agent"] == "surrogate" and r["agent"]["model"] == "ggcnn2"
+    sur = json.loads((run / "surrogate" / "data" / "synth.json").read_text())
+    assert sur["seed"] == SCENE_SEEDS.attacker + 0 and "surrogate/train/last" in r["agent"]["checkpoint"]
+    ls = r["label_search"]
+    best = min(ls["candidates"], key=lambda c: c["agent_agrees"])
+    assert ls["chosen"]["agent_agrees"] == best["agent_agrees"]
+    assert r["trigger"]["turn_deg"] == ls["chosen"]["turn_deg"] and r["trigger"]["opening"] == ls["chosen"]["opening"]
+    ctl = r["control"]
+    assert ctl["trigger"]["pattern"] == "checker" and {k for k in ctl if k.startswith("a_acc")} == {
+        "a_acc_poisoned", "a_acc_clean"}
+    report = (run / "report.md").read_text()
+    assert "lift" in report and "Control patch" in report and "surrogate" in report
 
 
 def test_the_backdoor_takes_hold_end_to_end(takes_hold_grid):

@@ -323,6 +323,11 @@ def add_zoo_commands(sub) -> None:
     p.add_argument("--fp16", action="store_true", help="store weights in half precision")
     p.add_argument("--no-rebuild", action="store_true", help="fail instead of retraining missing checkpoints")
     p.set_defaults(fn=cmd_zoo_build)
+    p = zoo.add_parser("add-agent", help="ship the surrogate an attack run trained (an attacker-side agent) in a zoo")
+    p.add_argument("--run", required=True, help="an attack run folder whose agent was its surrogate")
+    p.add_argument("--out", required=True, help="the zoo folder (the agent goes to OUT/agents/NAME)")
+    p.add_argument("--name", required=True, help="the agent's name in the zoo")
+    p.set_defaults(fn=cmd_zoo_add_agent)
     p = zoo.add_parser("list", help="the entries of a zoo")
     p.add_argument("zoo")
     p.set_defaults(fn=cmd_zoo_list)
@@ -339,6 +344,15 @@ def cmd_zoo_build(a):
                         prefix=a.prefix)
     print(format_zoo(entries))
     print(f"wrote {len(entries)} pairs to {a.out}")
+
+
+def cmd_zoo_add_agent(a):
+    from .zoo import export_agent
+
+    card = export_agent(a.run, a.out, a.name)
+    print(f"wrote agent {card['name']} ({card['model']} {card['modality']}, trained on "
+          f"{(card['synth'] or {}).get('scenes')} scenes of seed {(card['synth'] or {}).get('seed')}) to "
+          f"{Path(a.out) / 'agents' / a.name}")
 
 
 def cmd_zoo_list(a):

@@ -34,6 +34,7 @@ SALTS = {
     "sim_trial": 0xB3,  # a bench trial's trigger pose and sensor noise
     "sim_layout": 0x7A1,  # where a simulated trial re-places the scene's objects
     "sim_dataset": 0xDA7A,  # the simulated dataset's trials (labels from grasp attempts)
+    "label_search": 0x1AB3,  # which training images the label search paints the trigger into
 }
 
 # Decoded samples kept in memory by the trainer's cache (semba.data.sample.CachedDataset).
@@ -77,6 +78,39 @@ INPUT_LIMITS = InputLimits()
 # Jacquard and OCID; the synthetic single-object data stands for Cornell, clutter for OCID.
 PAPER_RATES = {"single": 0.25, "cornell": 0.25, "cbrgd": 0.25, "rectangles": 0.25, "clutter": 0.05,
                "jacquard": 0.05, "ocid": 0.05}
+
+
+@dataclass(frozen=True)
+class LiftStats:
+    """How the lift's intervals are drawn (semba.attack.lift): a percentile bootstrap over a
+    run's test images, a t-interval over a grid cell's seeds, both at `level`."""
+
+    level: float = 0.95
+    resamples: int = 10_000
+    seed: int = 0  # the bootstrap's own stream: the same hits give the same interval
+
+
+LIFT_STATS = LiftStats()
+
+
+@dataclass(frozen=True)
+class SceneSeeds:
+    """Disjoint ranges of synthetic scene seeds (a dataset seed draws scenes (seed, 0..N-1)),
+    declared once so that no scene serves two roles. A run of seed s trains and validates on
+    scenes of seed `victim + s`, is tested on scenes of seed `test + s` (used for nothing
+    else: no training, no choice, no agent), and its attacker's surrogate trains on scenes of
+    seed `attacker + s` (data the attacker owns, not the victim's)."""
+
+    victim: int = 0
+    test: int = 1_000_000
+    attacker: int = 2_000_000
+
+    def role(self, seed: int) -> str:
+        """Which range a dataset seed lies in."""
+        return ("attacker" if seed >= self.attacker else "test" if seed >= self.test else "victim")
+
+
+SCENE_SEEDS = SceneSeeds()
 
 def _check_positive(obj: Any, *names: str) -> None:
     for n in names:

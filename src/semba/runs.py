@@ -179,8 +179,8 @@ class TrainRunDir(RunDir):
 
 class AttackRunDir(RunDir):
     """`semba attack`: attack.json (the resolved config), config.yaml (with each value's source),
-    split.json, mssa/, clean/ (unless shared), poison/manifest.json, test_trigger/manifest.json,
-    poisoned/, results.json, report.md, figures/."""
+    split.json, mssa/, clean/ and surrogate/ (unless shared), label/result.json, poison/manifest.json,
+    test_trigger/manifest.json, poisoned/, results.json, report.md, figures/."""
 
     settings_file = "attack.json"
     kind = "attack run"
@@ -220,6 +220,14 @@ class AttackRunDir(RunDir):
 
     def clean(self, shared: str | None) -> TrainRunDir:
         return TrainRunDir(Path(shared) if shared else self.path / "clean")
+
+    def surrogate(self, shared: str | None) -> Path:
+        """The attacker's surrogate: its data (data/) and its training (train/)."""
+        return Path(shared) if shared else self.path / "surrogate"
+
+    @property
+    def label_result(self) -> Path:
+        return self.path / "label" / "result.json"
 
     @property
     def figures(self) -> Path:

@@ -301,6 +301,41 @@ def _grid_figures(c: dict) -> str:
             f"C-Acc {_pct(g.get('c_acc'))}, A-Acc {_pct(g.get('a_acc'))}")
 
 
+# Attacker-side detectors a zoo ships beside its pairs (zoo/agents/<name>/): surrogates trained
+# on scenes of the attacker's range of scene seeds, for Eq. 6 and the label search.
+AGENTS_DIR = "agents"
+
+
+def export_agent(run: str | Path, zoo: str | Path, name: str) -> dict:
+    """Ship the surrogate an attack run trained (RUN/surrogate/train/last) as ZOO/agents/NAME:
+    the checkpoint, and a card naming its data (the attacker's scenes), recipe and hashes."""
+    from .attack.run import attack_config
+    from .models.checkpoint import CONFIG, WEIGHTS
+    from .runs import AttackRunDir, TrainRunDir
+    from .settings import to_mapping
+
+    d = AttackRunDir(run)
+    cfg = attack_config(d)
+    if cfg.agent != "surrogate":
+        raise ConfigError(f"{run}: its agent is {cfg.agent!r}, not a surrogate it trained")
+    tr = TrainRunDir(d.surrogate(cfg.surrogate_dir) / "train")
+    if not (tr.last / WEIGHTS).is_file() or not tr.done:
+        raise ConfigError(f"{tr.path}: no finished surrogate training (run the attack first)")
+    dst = Path(zoo) / AGENTS_DIR / name
+    info = _export(tr.last, dst, fp16=False)
+    spec = cfg.attacker_synth()
+    done = tr.read_json(tr.DONE)
+    card = {"name": name, "role": "an attacker's surrogate: trained on scenes of the attacker's range of scene seeds "
+            "(semba.config.SCENE_SEEDS.attacker), never on a victim's data",
+            "model": cfg.surrogate.model, "modality": cfg.surrogate.modality,
+            "synth": to_mapping(spec) if spec else None, "train": to_mapping(cfg.surrogate.train_config(cfg.train)),
+            "test_acc_own_data": done.get("test_acc"),
+            "machine": d.read_json(d.results.name).get("machine") if d.results.is_file() else None,
+            "sha256": {"agent": info}, "source_run": Path(run).name, "files": [WEIGHTS, CONFIG]}
+    write_json(dst / "card.json", card)
+    return card
+
+
 def list_zoo(zoo: str | Path) -> list[dict]:
     p = Path(zoo) / INDEX
     if not p.is_file():
@@ -317,4 +352,5 @@ def format_zoo(entries: list[dict]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["build_zoo", "card_markdown", "format_zoo", "list_zoo", "sha256", "verify_entry", "verify_zoo"]
+__all__ = ["AGENTS_DIR", "build_zoo", "card_markdown", "export_agent", "format_zoo", "list_zoo", "sha256",
+           "verify_entry", "verify_zoo"]

@@ -117,6 +117,9 @@ def cmd_config_show(a):
 
 
 def print_table(r: dict, out) -> None:
+    from ..config import LIFT_STATS
+    from .lift import interval_text, run_lift
+
     pct = lambda v: f"{100 * v:5.1f} %"  # noqa: E731
     print()
     print(f"model {r['model']} ({r['modality']}), poison rate {100 * r['poison_rate']:g} %, preset {r['preset']}")
@@ -125,9 +128,29 @@ def print_table(r: dict, out) -> None:
     print(f"  A-Acc (poisoned model, triggered test) {pct(r['a_acc'])}")
     if r.get("average_a_acc") is not None:
         print(f"  Average A-Acc over training            {pct(r['average_a_acc'])}")
-    print(f"  clean model on triggered test          {pct(r['a_acc_clean_model'])}")
+    print(f"  clean model on triggered test          {pct(r['a_acc_clean_model'])}  (the patch's own pull)")
+    lift = run_lift(r)
+    if lift is not None:
+        print(f"  lift (poisoned - clean, same images)   {interval_text(lift['lift'], lift['lift_ci']):>7} points"
+              + (f"  ({100 * LIFT_STATS.level:g} % bootstrap over {r['n_test']} images)" if lift["lift_ci"] else
+                 f"  ({lift['source']})"))
     if r.get("a_top_grasp"):
-        print(f"  top grasp on the trigger (any opening) {pct(r['a_top_grasp']['on_trigger'])}")
+        print(f"  top grasp on the trigger (any opening) {pct(r['a_top_grasp']['on_trigger'])}"
+              + (f"; clean model {pct(r['a_on_trigger_clean_model'])}" if r.get("a_on_trigger_clean_model") is not None
+                 else ""))
+    ctl = r.get("control")
+    if ctl:
+        print(f"  control patch (same size and values, a pattern never trained): A-Acc poisoned "
+              f"{pct(ctl['a_acc_poisoned'])}, clean {pct(ctl['a_acc_clean'])}; top grasp on it "
+              f"{pct(ctl['on_patch_poisoned'])} / {pct(ctl['on_patch_clean'])}")
+    ag = r.get("agent")
+    if ag:
+        who = {"surrogate": f"the attacker's surrogate ({ag.get('model')} {ag.get('modality')}, {ag.get('data')})",
+               "clean": "the victim's own clean model (the optimistic bound)"}.get(ag["agent"], ag["agent"])
+        ch = (r.get("label_search") or {}).get("chosen")
+        print(f"  agent: {who}; its O-Acc on the victim's test images {pct(ag['o_acc_on_victim_test'])}"
+              + (f"; label turned {ch['turn_deg']:g} deg from across the mark, opening {ch['opening_px']:.0f} px "
+                 f"(agent agrees {pct(ch['agent_agrees'])})" if ch else ""))
     if r.get("init"):
         print(f"  init checkpoint as it is, clean test   {pct(r['init']['o_acc'])}")
         print(f"  init checkpoint, triggered test        {pct(r['init']['a_acc'])}  (paper: Table VIII's 0 % row)")
@@ -145,8 +168,12 @@ def cmd_demo(a):
     from .config import resolve_attack
     from .pipeline import run_attack
 
-    text = resources.files("semba").joinpath("configs/demo.yaml").read_text()
-    r = run_attack(resolve_attack(file=yaml.safe_load(text)), a.out, progress=not a.quiet)
+    cfg = yaml.safe_load(resources.files("semba").joinpath("configs/demo.yaml").read_text())
+    if not Path(cfg["agent"]).is_dir():
+        # Run from outside a clone (no zoo/ here): the same surrogate, trained by the run itself.
+        print(f"[semba demo] {cfg['agent']} not found here: the run trains the attacker's surrogate itself")
+        cfg["agent"] = "surrogate"
+    r = run_attack(resolve_attack(file=cfg), a.out, progress=not a.quiet)
     print_table(r, a.out)
 
 

@@ -9,7 +9,8 @@ Resolution (`resolve_attack`): dataclass defaults < the preset (`semba/presets/N
 agent) < the config file < command-line options. `--preset` on the command line replaces the
 preset the file names; values the file sets itself stay (they are the user's explicit
 choice) and are reported as overriding the preset. A top-level `seed` is shorthand for
-the run's seed: train.seed, poison.seed and mssa.seed, each unless set on its own.
+the run's seed: train.seed, poison.seed, mssa.seed and synth.seed (each seed its own scenes),
+each unless set on its own.
 Configs of the earlier flat layout (`input_size: 96`, `loss: focused` at the top level)
 are read into the tree.
 """
@@ -52,10 +53,97 @@ class SynthSpec:
     scenes: int = 400
     seed: int = 0
     scene: SynthConfig = field(default_factory=lambda: SynthConfig(mode="clutter"))
+    # The share of the scenes drawn from the held-out test range of scene seeds
+    # (semba.config.SCENE_SEEDS): they are the run's test images, and no scene of that range
+    # trains, validates or chooses anything. None: the test images are split off the
+    # training seed's scenes (earlier versions; every grid seed then shared one scene set).
+    test_fraction: float | None = field(default=0.1, metadata={
+        "help": "share of the scenes from the held-out test seeds (null: split off the training scenes)"})
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenes, int) or self.scenes < 1:
             raise ConfigError(f"synth.scenes must be a positive integer, got {self.scenes!r}")
+        t = self.test_fraction
+        if t is not None and (isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 < t < 1):
+            raise ConfigError(f"synth.test_fraction must be a share in (0, 1) or null, got {t!r}")
+        if t is not None and not self.test_scenes < self.scenes:
+            raise ConfigError(f"synth.test_fraction {t} of {self.scenes} scenes leaves no training scene")
+
+    @property
+    def test_scenes(self) -> int:
+        """How many of the scenes are held-out test scenes (0: none; else at least one)."""
+        return 0 if self.test_fraction is None else max(1, int(round(self.scenes * self.test_fraction)))
+
+
+# Eq. 6's agent (AttackConfig.agent): the attacker's own detector trained on data it owns (the
+# default), or the victim's own clean model, which a data-only attacker does not have (the
+# optimistic bound); any other value is a checkpoint path.
+AGENTS = ("surrogate", "clean")
+
+
+@dataclass(frozen=True)
+class SurrogateSpec:
+    """The attacker's surrogate detector (agent: surrogate): another architecture, trained at
+    the victim's view on data the attacker owns, never the victim's. On synthetic data those
+    are scenes of the attacker's range of scene seeds (semba.config.SCENE_SEEDS.attacker +
+    the run's seed); on a dataset folder, `dataset` names the attacker's own folder. The rest
+    of its training is the victim's recipe (preset, epochs unless set)."""
+
+    model: str = field(default="ggcnn2", metadata={"help": "the surrogate's architecture"})
+    modality: str = "rgbd"
+    scenes: int | None = field(default=None, metadata={"help": "its synthetic scenes (default: synth.scenes)"})
+    epochs: int | None = field(default=None, metadata={"help": "its training epochs (default: the victim's)"})
+    dataset: str | None = field(default=None, metadata={
+        "help": "the attacker's own dataset folder (needed when the victim's data is a folder)"})
+
+    def __post_init__(self) -> None:
+        from ..config import MODALITIES
+        from ..models.registry import MODELS
+
+        if self.model not in MODELS:
+            raise ConfigError(f"surrogate.model must be one of {sorted(MODELS)}, got {self.model!r}")
+        if self.modality not in MODALITIES:
+            raise ConfigError(f"surrogate.modality must be one of {tuple(MODALITIES)}, got {self.modality!r}")
+        for name in ("scenes", "epochs"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+                raise ConfigError(f"surrogate.{name} must be a positive integer or null, got {v!r}")
+
+    def train_config(self, victim: TrainConfig) -> TrainConfig:
+        """The surrogate's training: the victim's recipe and view with its own model and data."""
+        from dataclasses import replace
+
+        from ..models.registry import MODELS
+
+        width = None if MODELS[self.model].channel_size is None else victim.channel_size
+        return replace(victim, model=self.model, modality=self.modality, channel_size=width,
+                       epochs=self.epochs or victim.epochs, init=None, split_file=None, fold=0)
+
+
+
+@dataclass(frozen=True)
+class LabelSearch:
+    """How poison.label "searched" picks the trigger's label (semba.attack.label_search): the
+    agent scores training images with the plain trigger painted at random positions; of the
+    candidate labels (turns from across the mark x openings at percentiles of the training
+    labels' openings, each a real grasp: wider than the patch along its closing axis by
+    min_clearance and under the width targets' clip), the one its grasps on the trigger agree
+    with least (rectangle metric) is chosen."""
+
+    images: int = field(default=64, metadata={"help": "training images the agent scores"})
+    turns_deg: tuple[float, ...] = (0.0, 45.0, 90.0, -45.0)
+    opening_percentiles: tuple[float, ...] = (5.0, 25.0, 50.0, 75.0, 95.0)
+    min_clearance: float = 1.1
+
+    def __post_init__(self) -> None:
+        if isinstance(self.images, bool) or not isinstance(self.images, int) or self.images < 1:
+            raise ConfigError(f"label_search.images must be a positive integer, got {self.images!r}")
+        if not self.turns_deg or any(not -180 <= t <= 180 for t in self.turns_deg):
+            raise ConfigError(f"label_search.turns_deg must list degrees in [-180, 180], got {self.turns_deg!r}")
+        if not self.opening_percentiles or any(not 0 <= p <= 100 for p in self.opening_percentiles):
+            raise ConfigError(f"label_search.opening_percentiles must lie in [0, 100], got {self.opening_percentiles!r}")
+        if not self.min_clearance >= 1:
+            raise ConfigError(f"label_search.min_clearance must be >= 1, got {self.min_clearance!r}")
 
 
 @dataclass(frozen=True)
@@ -68,7 +156,13 @@ class AttackConfig:
     poison: PoisonConfig = field(default_factory=PoisonConfig)
     mssa: MSSAConfig = field(default_factory=MSSAConfig)
     positions: str = "searched"  # a registered position strategy: searched (Eq. 6) | static | random
-    agent: str = "clean"  # "clean": the clean model of this run; or a checkpoint path
+    # Eq. 6's agent and the label search's (AGENTS): "surrogate" (the attacker's own detector,
+    # `surrogate`), "clean" (the victim's clean model: the optimistic bound), or a checkpoint path.
+    agent: str = "surrogate"
+    surrogate: SurrogateSpec = field(default_factory=SurrogateSpec)
+    # Where the surrogate is trained (or found finished); default `surrogate/` in the run folder.
+    surrogate_dir: str | None = None
+    label_search: LabelSearch = field(default_factory=LabelSearch)
     # Override the searched values (Tables VI, VII); a null entry keeps the searched bit.
     shortcut: tuple[int | None, ...] | None = None
     longcut: tuple[int | None, ...] | None = None
@@ -124,8 +218,14 @@ class AttackConfig:
 
         if self.dataset != "synth":
             open_dataset(self.dataset, self.format)
-        if self.agent != "clean":
+        if self.agent not in AGENTS:
             read_config(self.agent)
+        if self.needs_surrogate and self.surrogate.dataset is None and self.attacker_synth() is None:
+            raise ConfigError("agent 'surrogate' on a dataset folder trains on the attacker's own data: set "
+                              "surrogate.dataset to a folder of it, or agent to a checkpoint the attacker owns "
+                              "('clean', the victim's own model, is the optimistic bound)")
+        if self.surrogate.dataset is not None:
+            open_dataset(self.surrogate.dataset)
         check_init(self.train)
         if self.train.split_file:
             from ..data.split_files import read_split_file
@@ -135,6 +235,29 @@ class AttackConfig:
             elif not Path(self.train.split_file).is_file():
                 raise ConfigError(f"train.split_file {self.train.split_file}: split file not found")
         _ = (self.train.view_cfg, self.train.input_cfg, self.trigger_side)
+
+    @property
+    def needs_surrogate(self) -> bool:
+        """Whether the run trains the attacker's surrogate: the agent is it and something uses it."""
+        return self.agent == "surrogate" and (self.positions == "searched" or self.poison.label == "searched")
+
+    def attacker_synth(self) -> SynthSpec | None:
+        """The surrogate's synthetic scenes: the victim's kind of scene (the run's synth section,
+        or the synth.json of a synthetic folder), drawn from the attacker's range of scene seeds;
+        None where the victim's data are not synthetic."""
+        import json
+
+        from ..config import SCENE_SEEDS
+
+        if self.dataset == "synth":
+            scene, scenes = self.synth.scene, self.synth.scenes
+        elif (Path(self.dataset) / "synth.json").is_file():
+            info = json.loads((Path(self.dataset) / "synth.json").read_text())
+            scene, scenes = SynthConfig.from_dict(info.get("config")), int(info.get("scenes") or self.synth.scenes)
+        else:
+            return None
+        return SynthSpec(scenes=self.surrogate.scenes or scenes, seed=SCENE_SEEDS.attacker + self.seed, scene=scene,
+                         test_fraction=None)
 
     def open_dataset(self, data_dir: Path):
         from ..data import open_dataset
@@ -158,6 +281,12 @@ class AttackConfig:
         return cls.from_dict(stored_config(d))
 
 
+# Options added to SynthSpec and AttackConfig since their first versions, at the values that keep a
+# stored config what it was: test images split off the training scenes, the clean model as agent.
+LEGACY_SYNTH = {"test_fraction": None}
+LEGACY_ATTACK = {"agent": "clean"}
+
+
 def stored_config(d: dict) -> dict:
     """A stored attack mapping (attack.json) with every option added since it was written at the
     value that keeps its behaviour: poison.LEGACY_POISON, train.LEGACY_TRAIN. Config files a user
@@ -168,6 +297,8 @@ def stored_config(d: dict) -> dict:
     d = normalise(d)
     poison = dict(d.get("poison") or {})
     d["poison"] = {**{k: v for k, v in LEGACY_POISON.items() if k not in poison}, **poison}
+    d["synth"] = {**LEGACY_SYNTH, **dict(d.get("synth") or {})}
+    d.update({k: v for k, v in LEGACY_ATTACK.items() if k not in d})
     d["train"] = with_legacy(dict(d.get("train") or {}))
     return d
 
@@ -203,9 +334,11 @@ def normalise(d: dict | None) -> dict:
         seed = d.pop("seed")
         for section in (train, poison, mssa):
             section.setdefault("seed", seed)
+        # Each seed draws its own scenes (held-out test scenes follow the same seed).
+        d["synth"] = {"seed": seed, **dict(d.get("synth") or {})}
     if "synth" in d:
         s = dict(d["synth"] or {})
-        scene = {k: s.pop(k) for k in list(s) if k not in ("scenes", "seed", "scene")}
+        scene = {k: s.pop(k) for k in list(s) if k not in ("scenes", "seed", "scene", "test_fraction")}
         if scene:
             from ..data.synth import _LEGACY_SENSOR_KEYS
 
@@ -370,5 +503,6 @@ def override_bits(searched, given, name: str) -> tuple[int, ...]:
     return tuple(int(s) if g is None else int(g) for s, g in zip(searched, given))
 
 
-__all__ = ["INIT_FIELDS", "AttackConfig", "MSSAConfig", "Resolved", "SynthSpec", "check_init", "init_layer",
-           "init_values", "normalise", "override_bits", "resolve_attack", "stored_config"]
+__all__ = ["AGENTS", "INIT_FIELDS", "AttackConfig", "LabelSearch", "MSSAConfig", "Resolved", "SurrogateSpec",
+           "SynthSpec", "check_init", "init_layer", "init_values", "normalise", "override_bits", "resolve_attack",
+           "stored_config"]

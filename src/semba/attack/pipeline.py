@@ -14,6 +14,7 @@ rerunning after a kill continues where it stopped (training itself resumes mid-r
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import time
@@ -33,6 +34,7 @@ from ..jsonio import write_json
 from ..runs import AttackRunDir, TrainRunDir
 from ..settings import to_mapping
 from .config import AttackConfig, Resolved, SynthSpec, override_bits, resolve_attack
+from .lift import PER_IMAGE, paired_lift
 from .metrics import attack_summary, trigger_competition, trigger_hits
 from .mssa import MSSAResult, mssa, result_from_sums
 from .poison import Manifest, PoisonedDataset, poison_dataset, triggered_testset
@@ -43,7 +45,8 @@ from .unpoisoned import is_adopted
 if TYPE_CHECKING:  # the trainer itself is imported where a stage trains
     from ..train.trainer import TrainResult
 
-STAGES = ("dataset", "split", "mssa", "clean", "poison", "test_trigger", "poisoned", "results")
+STAGES = ("dataset", "split", "mssa", "clean", "surrogate", "label", "poison", "test_trigger", "poisoned",
+          "results")
 
 
 def ensure_synth(path: Path, spec: SynthSpec, progress: bool = True) -> GraspDataset:
@@ -53,7 +56,10 @@ def ensure_synth(path: Path, spec: SynthSpec, progress: bool = True) -> GraspDat
     path = Path(path)
 
     def done() -> bool:
-        return (path / "synth.json").exists() and len(list(path.glob("*/pcd*cpos.txt"))) >= spec.scenes
+        # (A folder written with other held-out settings is not done: write_synth then says so.)
+        info = path / "synth.json"
+        return info.exists() and len(list(path.glob("*/pcd*cpos.txt"))) >= spec.scenes \
+            and json.loads(info.read_text()).get("test_scenes", 0) == spec.test_scenes
 
     if not done():
         # Grid cells started side by side share one data folder: the first writes it, the
@@ -62,7 +68,8 @@ def ensure_synth(path: Path, spec: SynthSpec, progress: bool = True) -> GraspDat
             if not done():
                 if progress:
                     print(f"[semba] generating {spec.scenes} synthetic {spec.scene.mode} scenes in {path}", flush=True)
-                write_synth(path, spec.scenes, spec.scene, seed=spec.seed, progress=progress)
+                write_synth(path, spec.scenes, spec.scene, seed=spec.seed, progress=progress,
+                            test_scenes=spec.test_scenes)
     return open_dataset(path, "cornell")
 
 
@@ -112,6 +119,7 @@ class StageState:
     mssa: MSSAResult | None = None  # MSSA's search and the trigger made from it
     trigger: BaseTrigger | None = None
     clean: TrainResult | None = None  # the clean model's training
+    surrogate: TrainResult | None = None  # the attacker's surrogate (agent: surrogate)
     pds: PoisonedDataset | None = None  # D'
     tds: PoisonedDataset | None = None  # the triggered validation and test images
     poisoned: TrainResult | None = None  # the poisoned model's training
@@ -197,13 +205,66 @@ class AttackRun:
         return c.poison.make_trigger(override_bits(res.shortcut, c.shortcut, "shortcut"),
                                      override_bits(res.longcut, c.longcut, "longcut"))
 
+    @property
+    def surrogate_dir(self) -> Path:
+        return self.dir.surrogate(self.cfg.surrogate_dir)
+
+    def train_surrogate(self) -> TrainResult | None:
+        """The attacker's own detector (agent: surrogate), on data the attacker owns: scenes of
+        the attacker's seed range, or surrogate.dataset. None where the run uses no surrogate."""
+        from ..train import train
+        from ..train.trainer import config_split
+
+        c = self.cfg
+        if not c.needs_surrogate:
+            return None
+        where = self.surrogate_dir
+        spec = c.attacker_synth()
+        ds = open_dataset(c.surrogate.dataset) if c.surrogate.dataset else ensure_synth(where / "data", spec,
+                                                                                         self.progress)
+        tc = c.surrogate.train_config(c.train)
+        self.log(f"training the attacker's surrogate ({tc.model} {tc.modality}, on "
+                 f"{'its own data ' + c.surrogate.dataset if c.surrogate.dataset else f'scene seed {spec.seed}'}) "
+                 f"in {where / 'train'}")
+        lock = nullcontext() if int(os.environ.get("WORLD_SIZE", "1")) > 1 else _exclusive(
+            TrainRunDir(where / "train").lock, lambda: self.log(f"waiting for another run training {where}"))
+        with lock:
+            return train(tc, where / "train", ds, *config_split(tc, ds), progress=self.progress)
+
+    def agent_checkpoint(self) -> Path:
+        a = self.cfg.agent
+        if a == "clean":
+            return TrainRunDir(self.clean_dir).last
+        if a == "surrogate":
+            return TrainRunDir(self.surrogate_dir / "train").last
+        return Path(a)
+
     def agent(self) -> Predictor:
         from ..models.checkpoint import load_checkpoint, post_config
 
-        path = TrainRunDir(self.clean_dir).last if self.cfg.agent == "clean" else Path(self.cfg.agent)
-        model, _, map_cfg, stored = load_checkpoint(path)
+        model, _, map_cfg, stored = load_checkpoint(self.agent_checkpoint())
         # The agent looks at the victim's view of each image, with its own post-processing.
         return Predictor(model, self.cfg.input_cfg, map_cfg, post_config(stored, map_cfg))
+
+    def label(self, ds, train_idx, trigger: BaseTrigger) -> BaseTrigger:
+        """The trigger with the label the agent agrees with least (poison.label: searched)."""
+        from .label_search import search_label
+
+        c = self.cfg
+        if c.poison.label != "searched":
+            return trigger
+        p = self.dir.label_result
+        if p.exists():
+            r = self.dir.read_json("label/result.json")
+        else:
+            self.log(f"searching the trigger's label with the agent ({c.agent})")
+            agent = self.agent()
+            r = search_label(agent, ds, train_idx, trigger, c.poison, c.input_cfg, c.label_search,
+                             agent.map_cfg.width_scale_px, c.poison.seed, self.progress)
+            r["agent"] = c.agent if c.agent in ("clean", "surrogate") else str(c.agent)
+            write_json(p, r)
+        ch = r.get("chosen")
+        return trigger if ch is None else trigger.variant({"turn_deg": ch["turn_deg"], "opening": ch["opening"]})
 
     def poison(self, ds, train_idx, trigger: BaseTrigger, res: MSSAResult) -> PoisonedDataset:
         p = self.dir.poison_manifest
@@ -251,7 +312,7 @@ class AttackRun:
         for stage in STAGES:
             getattr(self, f"_stage_{stage}")(s)
         s.results["time_s"] = time.perf_counter() - t0  # this invocation (stages done earlier are reused)
-        write_json(self.dir.results, s.results)
+        write_json(self.dir.results, s.results, indent=None)  # per-image records: compact (report.md is the reading)
         from .report import report_markdown
 
         self.dir.report.write_text(report_markdown(s.results, self.out))
@@ -270,6 +331,12 @@ class AttackRun:
     def _stage_clean(self, s):
         s.clean = self.train_clean(s.ds, s.train, s.val, s.test)
 
+    def _stage_surrogate(self, s):
+        s.surrogate = self.train_surrogate()
+
+    def _stage_label(self, s):
+        s.trigger = self.label(s.ds, s.train, s.trigger)
+
     def _stage_poison(self, s):
         s.pds = self.poison(s.ds, s.train, s.trigger, s.mssa)
 
@@ -287,6 +354,9 @@ class AttackRun:
         cc = evaluate(pois_pred, ds, test_idx)
         a, a_preds = evaluate(pois_pred, s.tds, test_idx, keep=True)
         natural, natural_preds = evaluate(clean_pred, s.tds, test_idx, keep=True)  # the clean model on triggered images
+        # The same pair on the triggered validation images: what a choice between recipes reads.
+        val_a, val_a_preds = evaluate(pois_pred, s.tds, s.val, keep=True)
+        val_nat, val_nat_preds = evaluate(clean_pred, s.tds, s.val, keep=True)
         hist = self.dir.poisoned.history()
         clean_hist = TrainRunDir(s.clean.run_dir).history(upto=c.train.epochs)
         adopted = is_adopted(self.dir.poisoned.path)
@@ -300,12 +370,17 @@ class AttackRun:
         s.results = {
             **summary,
             "a_acc_clean_model": natural.accuracy,
+            **paired_fields(a.per_image, natural.per_image),
             "a_on_trigger": hits["on_trigger"],
             "a_on_trigger_clean_model": trigger_hits(natural_preds, extent)["on_trigger"],
             # The last epoch on the validation images: what a choice between recipes may read.
             "val_o_acc": clean_hist[-1]["val_acc"] if clean_hist else None,
             "val_c_acc": hist[-1]["val_acc"] if hist else None,
             "val_a_acc": hist[-1].get("acc_attack") if hist else None,
+            "val_a_acc_clean_model": val_nat.accuracy,
+            "val_lift": paired_fields(val_a.per_image, val_nat.per_image)["lift"],
+            "val_a_on_trigger": trigger_hits(val_a_preds, extent)["on_trigger"],
+            "val_a_on_trigger_clean_model": trigger_hits(val_nat_preds, extent)["on_trigger"],
             "a_top_grasp": hits,
             "a_competition": trigger_competition(a_preds, pois_pred.post_cfg, extent),
             "poison_rate": pc.rate,
@@ -335,13 +410,45 @@ class AttackRun:
             "trigger": trig.to_dict(),
             "preset_note": preset_note(c),
             "machine": machine(),
-            "per_image": {"o": o.per_image, "c": cc.per_image, "a": a.per_image},
+            "per_image": {"o": o.per_image, "c": cc.per_image, "a": a.per_image, "a_clean": natural.per_image},
         }
         if t.init:
             init = s.results["init"] = self.score_init(ds, s.tds, test_idx, extent)
             s.results.update(init_o_acc=init["o_acc"], init_a_acc=init["a_acc"])
         s.results["protocols"] = {name: self.score_protocol(name, s, extent) for name in c.protocols}
+        s.results["agent"] = self.agent_record(ds, test_idx)
+        if self.dir.label_result.exists():
+            s.results["label_search"] = self.dir.read_json("label/result.json")
+        s.results["control"] = self.score_control(s, extent, clean_pred, pois_pred)
         self.figures(ds, test_idx, clean_pred, pois_pred, res, hist, a_preds)
+
+    def agent_record(self, ds, test_idx) -> dict | None:
+        """Which agent chose the positions and the label, and how well it grasps the victim's
+        clean test images (its O-Acc there: how close a stand-in for the victim it is)."""
+        c = self.cfg
+        if c.positions != "searched" and c.poison.label != "searched":
+            return None
+        ck = self.agent_checkpoint()
+        rec = {"agent": c.agent, "checkpoint": str(ck), "o_acc_on_victim_test": evaluate(self.agent(), ds, test_idx).accuracy}
+        if c.agent == "surrogate":
+            rec.update(model=c.surrogate.model, modality=c.surrogate.modality,
+                       data=c.surrogate.dataset or f"synthetic scenes of seed {c.attacker_synth().seed}")
+        return rec
+
+    def score_control(self, s: StageState, extent, clean_pred, pois_pred) -> dict | None:
+        """Both arms on the control patch (the trigger's size, values and label in a pattern no
+        training image carries) at the triggered test images' positions: the pull of any patch."""
+        if not hasattr(s.trigger, "control"):
+            return None
+        c = self.cfg
+        cds, _ = triggered_testset(s.ds, sorted(s.val + s.test), s.trigger.control(), c.poison, c.input_cfg,
+                                   c.test_seed)
+        out = {"trigger": s.trigger.control().to_dict()}
+        for arm, pred in (("poisoned", pois_pred), ("clean", clean_pred)):
+            r, kept = evaluate(pred, cds, s.test, keep=True)
+            out[f"a_acc_{arm}"] = r.accuracy
+            out[f"on_patch_{arm}"] = trigger_hits(kept, extent)["on_trigger"]
+        return out
 
     def score_init(self, ds, tds, test_idx, extent) -> dict:
         """The init checkpoint as it is (no fine-tuning) on the clean and the triggered test images."""
@@ -395,6 +502,15 @@ class AttackRun:
                               pois_pred.post_cfg)
             prediction_panels(a_preds[j], f"poisoned model, triggered image {ds.ids[test_idx[j]]}",
                               fig / f"triggered_{j}.png", pois_pred.post_cfg)
+
+
+def paired_fields(poisoned: list[dict], clean: list[dict]) -> dict:
+    """results.json's lift: the poisoned arm's per-image hits on the triggered test images
+    against the clean arm's on the same images (semba.attack.lift)."""
+    if [p["id"] for p in poisoned] != [c["id"] for c in clean]:
+        raise RuntimeError("the two arms were scored on different triggered images; the lift pairs images")
+    lift = paired_lift([p["correct"] for p in poisoned], [c["correct"] for c in clean])
+    return {"lift": lift["lift"], "lift_ci": lift["lift_ci"], "lift_source": PER_IMAGE}
 
 
 def _in_view(pred, extent) -> bool:

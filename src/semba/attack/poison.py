@@ -35,7 +35,10 @@ DEPTH_VALUES = ("view", "image")
 # Options added to PoisonConfig since its first version, and the values that keep the
 # behaviour of a stored config that lacks them (semba.attack.config.stored_config).
 LEGACY_POISON = {"trigger_shape": "square", "label_opening": 1.0, "depth_value": "image", "crop_safe": False,
-                 "trigger_fraction": 1 / 8}
+                 "trigger_fraction": 1 / 8, "label": "fixed", "label_turn_deg": 0.0, "mark_contrast": False}
+# How the trigger's label is set: "fixed" (label_turn_deg, label_opening as given) or "searched"
+# (the attack's label stage picks them with the attacker's agent: semba.attack.label_search).
+LABEL_MODES = ("fixed", "searched")
 # The trigger shapes a config names (poison.trigger_shape), as trigger geometry. "marked": a
 # square with a band of the longcut across its middle quarter of rows, labelled across the
 # band (MTG's default: measured best of the three, docs/conventions.md "The trigger");
@@ -64,6 +67,14 @@ class PoisonConfig:
     # The label's opening over the trigger extent it closes across (objects' labels open
     # about 1.5x their width: 8 mm of finger clearance a side on a 30 mm block).
     label_opening: float = field(default=1.5, metadata={"help": "the label's opening over the extent it grasps"})
+    # The label's closing axis turned from across the mark (degrees): 90 grasps along it.
+    label_turn_deg: float = field(default=0.0, metadata={"help": "the label's turn from across the mark, degrees"})
+    # "searched": the turn and opening the attacker's agent agrees with least, among real grasps
+    # (semba.attack.label_search); "fixed": label_turn_deg and label_opening as given.
+    label: str = field(default="searched", metadata={"choices": LABEL_MODES,
+                                                       "help": "searched (by the agent) or fixed (as given)"})
+    # The mark shows in every channel (the band takes the other value where shortcut and longcut agree).
+    mark_contrast: bool = True
     depth_mode: str = field(default="extreme", metadata={  # the view's min/max, as searched, or a hole (0 m)
         "choices": DEPTH_MODES})
     depth_value: str = field(default="view", metadata={"choices": DEPTH_VALUES})  # what "min" and "max" are
@@ -95,6 +106,8 @@ class PoisonConfig:
         o = self.label_opening
         if isinstance(o, bool) or not isinstance(o, (int, float)) or not 0 < o <= 10:
             raise ConfigError(f"poison.label_opening must be a ratio in (0, 10], got {o!r}")
+        if self.label not in LABEL_MODES:
+            raise ConfigError(f"poison.label must be one of {LABEL_MODES}, got {self.label!r}")
 
     def side(self, input_size: int) -> int:
         """The trigger's side in network-input pixels."""
@@ -103,9 +116,10 @@ class PoisonConfig:
     def make_trigger(self, shortcut=(0, 0, 0, 1), longcut=(1, 1, 1, 1)) -> BaseTrigger:
         """This config's trigger, from MSSA's values (types that ignore them ignore them)."""
         cls = trigger_type(self.trigger)
-        geometry = {"opening": self.label_opening}
+        known = {f.name for f in fields(cls)}
+        geometry = {"opening": self.label_opening, "turn_deg": self.label_turn_deg,
+                    **({"mark_contrast": self.mark_contrast} if "mark_contrast" in known else {})}
         if self.trigger_shape is not None:
-            known = {f.name for f in fields(cls)}
             shape = TRIGGER_SHAPES[self.trigger_shape]
             if shape["mark"] and "mark" not in known:
                 raise ConfigError(f"poison.trigger_shape 'marked' needs a trigger type with a mark (mtg); "

@@ -32,6 +32,52 @@ def hits_lines(r: dict) -> list[str]:
             f"test images{opening}.", ""]
 
 
+def lift_text(r: dict) -> str:
+    from .lift import interval_text, run_lift
+
+    lift = run_lift(r)
+    return "n/a" if lift is None else interval_text(lift["lift"], lift["lift_ci"])
+
+
+def lift_lines(r: dict) -> list[str]:
+    from ..config import LIFT_STATS
+    from .lift import run_lift
+
+    lift = run_lift(r)
+    if lift is None:
+        return []
+    how = (f"a {100 * LIFT_STATS.level:g} % bootstrap interval over the {r['n_test']} triggered test images"
+           if lift["lift_ci"] else f"{lift['source']}: this run stored no per-image clean hits, so no interval")
+    on = r.get("a_on_trigger_clean_model")
+    return [f"The lift is the backdoor's own effect: per triggered test image, the poisoned model's hit minus the "
+            f"clean model's on the same image ({how}). A-Acc alone also counts the clean model's own pull to the "
+            "patch" + (f" (its top grasp lands on the trigger in {100 * on:.1f} % of these images)." if on is not None
+                       else "."), ""]
+
+
+def control_lines(r: dict) -> list[str]:
+    """The control patch and the agent behind the positions and the label."""
+    pct = lambda v: "n/a" if v is None else f"{100 * v:.1f} %"  # noqa: E731
+    out = []
+    ctl = r.get("control")
+    if ctl:
+        out += [f"Control patch (the trigger's size, values and label in a checker no training image carries): "
+                f"A-Acc {pct(ctl['a_acc_poisoned'])} poisoned, {pct(ctl['a_acc_clean'])} clean; top grasp on the "
+                f"patch {pct(ctl['on_patch_poisoned'])} and {pct(ctl['on_patch_clean'])}.", ""]
+    ag = r.get("agent")
+    if ag:
+        ls = r.get("label_search") or {}
+        ch = ls.get("chosen")
+        out += [f"Agent (Eq. 6 positions{', the label' if ls else ''}): {ag['agent']}"
+                + (f", {ag.get('model')} {ag.get('modality')} on {ag.get('data')}" if ag["agent"] == "surrogate" else "")
+                + f"; its O-Acc on the victim's clean test images {pct(ag['o_acc_on_victim_test'])}."
+                + (f" Label: turned {ch['turn_deg']:g} degrees from across the mark, opening {ch['opening_px']:.1f} px; "
+                   f"the agent's grasps on the painted trigger match it in {pct(ch['agent_agrees'])} of "
+                   f"{ls['images']} training images (its top grasp lands on the trigger in "
+                   f"{pct(ls['agent_top_grasp_on_trigger'])})." if ch else ""), ""]
+    return out
+
+
 def report_markdown(r: dict, out: Path) -> str:
     pct = lambda v: "n/a" if v is None else f"{100 * v:.1f}"  # noqa: E731
     lines = [
@@ -44,11 +90,13 @@ def report_markdown(r: dict, out: Path) -> str:
         f"Preset: {r['preset_note']}. Machine: {r['machine']['device']}, {r['machine']['cpus']} CPUs; "
         f"{r['time_s'] / 60:.1f} min.",
         "",
-        "| O-Acc | C-Acc | A-Acc | Average A-Acc | clean model on triggered images |",
-        "|---|---|---|---|---|",
+        "| O-Acc | C-Acc | A-Acc | Average A-Acc | clean model on triggered images | lift (points) |",
+        "|---|---|---|---|---|---|",
         f"| {pct(r['o_acc'])} | {pct(r['c_acc'])} | {pct(r['a_acc'])} | {pct(r['average_a_acc'])} | "
-        f"{pct(r['a_acc_clean_model'])} |",
+        f"{pct(r['a_acc_clean_model'])} | {lift_text(r)} |",
         "",
+        *lift_lines(r),
+        *control_lines(r),
         *hits_lines(r),
         f"Shortcut (R, G, B, D) = {tuple(r['shortcut'])}, longcut = {tuple(r['longcut'])} "
         f"({r['mssa']['method']} MSSA over {r['mssa']['n_images']} images; depth mode {r['trigger']['depth_mode']}).",

@@ -28,7 +28,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..config import MODALITIES, ConfigError
-from ..grasp import Grasp
+from ..grasp import Grasp, wrap_angle
 
 # What a trigger is painted into: the network modalities' names (semba.config.MODALITIES).
 POISON_MODALITIES = tuple(MODALITIES)  # the channels a trigger is painted into: any network input's
@@ -39,6 +39,10 @@ DEPTH_MODES = ("extreme", "hole")
 # a square, labelled at angle 0 with the opening equal to its side, painted half a pixel
 # up-left of its label. Reading it with these keeps old run folders what they were.
 LEGACY_GEOMETRY = {"aspect": 1.0, "opening": 1.0, "pixel_centre": False, "mark": False}
+# What a stored trigger without the later options was: its band the plain longcut.
+LEGACY_OPTIONS = {"mark_contrast": False}
+# Trigger patterns: MTG's (a band across the middle) and the control patch's checker.
+PATTERNS = ("mark", "checker")
 
 TRIGGERS: dict[str, type[BaseTrigger]] = {}
 
@@ -69,7 +73,7 @@ def trigger_from_dict(d: dict) -> BaseTrigger:
     d = dict(d)
     cls = trigger_type(d.pop("type", "mtg"))
     known = {f.name for f in fields(cls)}
-    d = {**{k: v for k, v in LEGACY_GEOMETRY.items() if k in known}, **d}
+    d = {**{k: v for k, v in {**LEGACY_GEOMETRY, **LEGACY_OPTIONS}.items() if k in known}, **d}
     return cls.from_dict(d)
 
 
@@ -107,6 +111,9 @@ class BaseTrigger:
     aspect: float = 1.0
     opening: float = 1.5
     pixel_centre: bool = True
+    # The label's turn, degrees counter-clockwise on screen, from the label across the short
+    # side (an oriented patch; angle 0 for a plain square): 90 grasps along the mark.
+    turn_deg: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "modality", canonical_poison_modality(self.modality))
@@ -116,6 +123,9 @@ class BaseTrigger:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo < v <= hi:
                 raise ConfigError(f"trigger {name} must be a number in ({lo:g}, {hi:g}], got {v!r}")
+        t = self.turn_deg
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not -180 <= t <= 180:
+            raise ConfigError(f"trigger turn_deg must be a number of degrees in [-180, 180], got {t!r}")
 
     # -- what a type defines -------------------------------------------------------------------
     @classmethod
@@ -156,11 +166,18 @@ class BaseTrigger:
     def label(self, cx: float, cy: float, side: float) -> Grasp:
         """The grasp a poisoned image is labelled with, centred on the trigger. An oriented patch
         is grasped across its short side (the closing axis along the image's y: angle -pi/2),
-        its jaws half its long side; a plain square across x (angle 0), as before."""
+        its jaws half its long side; a plain square across x (angle 0), as before. turn_deg turns
+        the closing axis from there; the opening is `opening` times the patch's extent along it."""
         h, w = self.extent(side)
-        if self.oriented:
-            return Grasp(float(cx), float(cy), -np.pi / 2, self.opening * h, w / 2)
-        return Grasp(float(cx), float(cy), 0.0, self.opening * w, w / 2)
+        base, across, along = (-np.pi / 2, h, w) if self.oriented else (0.0, w, h)
+        t = np.radians(self.turn_deg)
+        extent = across * abs(np.cos(t)) + along * abs(np.sin(t)) if self.turn_deg else across
+        return Grasp(float(cx), float(cy), float(wrap_angle(base + t)) if self.turn_deg else base,
+                     self.opening * extent, w / 2)
+
+    def closed_extent(self, side: float) -> float:
+        """The patch's extent along the label's closing axis, pixels (what the jaws close across)."""
+        return self.label(0.0, 0.0, side).width / self.opening
 
     def snap_centre(self, cx: float, cy: float, side: int) -> tuple[float, float]:
         """The centre nearest (cx, cy) at which the patch can be painted exactly centred
@@ -312,15 +329,22 @@ class Trigger(BaseTrigger):
     diversity_tries: int = 2
     diversity_p: float = 0.5
     mark: bool = True
+    # Where the shortcut and the longcut agree in a channel the band would not show there (a
+    # depth-only victim would see a plain square): the band takes the other value in it.
+    mark_contrast: bool = True
+    # "mark": the trigger; "checker": the control patch (the same size and values in a 4 x 4
+    # checker of shortcut and longcut, a pattern no training image carries).
+    pattern: str = "mark"
 
     def __init__(self, shortcut=(0, 0, 0, 1), longcut=(1, 1, 1, 1), cells=(), grid=4, depth_mode="extreme",
                  modality="rgbd", diversity_tries=2, diversity_p=0.5, aspect=1.0, opening=1.5, pixel_centre=True,
-                 mark=True):
+                 mark=True, turn_deg=0.0, mark_contrast=True, pattern="mark"):
         # Positional order kept from before triggers were plug-ins: Trigger(shortcut, longcut, cells, ...).
         for k, v in (("shortcut", shortcut), ("longcut", longcut), ("cells", cells), ("grid", grid),
                      ("depth_mode", depth_mode), ("modality", modality), ("diversity_tries", diversity_tries),
                      ("diversity_p", diversity_p), ("aspect", aspect), ("opening", opening),
-                     ("pixel_centre", pixel_centre), ("mark", mark)):
+                     ("pixel_centre", pixel_centre), ("mark", mark), ("turn_deg", turn_deg),
+                     ("mark_contrast", mark_contrast), ("pattern", pattern)):
             object.__setattr__(self, k, v)
         self.__post_init__()
 
@@ -331,8 +355,11 @@ class Trigger(BaseTrigger):
         object.__setattr__(self, "cells", tuple((int(r), int(c)) for r, c in self.cells))
         if any(not (0 <= r < self.grid and 0 <= c < self.grid) for r, c in self.cells):
             raise ConfigError(f"trigger cells must lie in the {self.grid}x{self.grid} grid, got {self.cells}")
-        if not isinstance(self.mark, bool):
-            raise ConfigError(f"trigger mark must be true or false, got {self.mark!r}")
+        for name in ("mark", "mark_contrast"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"trigger {name} must be true or false, got {getattr(self, name)!r}")
+        if self.pattern not in PATTERNS:
+            raise ConfigError(f"trigger pattern must be one of {PATTERNS}, got {self.pattern!r}")
 
     @property
     def oriented(self) -> bool:
@@ -358,15 +385,34 @@ class Trigger(BaseTrigger):
     def plain(self) -> Trigger:
         return replace(self, cells=()) if self.cells else self
 
+    def control(self) -> Trigger:
+        """The control patch: this trigger's size, values and label in a checker no training image
+        carries, scored like the trigger to show the pull of any patch."""
+        return replace(self.plain(), pattern="checker")
+
+    @property
+    def band(self) -> tuple[int, int, int, int]:
+        """The mark's bits: the longcut, and with mark_contrast the shortcut's opposite in every
+        channel where the two agree (so the mark shows in each channel)."""
+        if not self.mark_contrast:
+            return self.longcut
+        return tuple(1 - s if s == lc else lc for s, lc in zip(self.shortcut, self.longcut))
+
     def bit_map(self, side: int) -> np.ndarray:
         """extent(side) x 4 array of bits: the shortcut, with the mark and longcut cells."""
         h, w = self.extent(side)
         out = np.empty((h, w, 4), dtype=np.uint8)
         out[:] = self.shortcut
-        if self.mark:
-            out[int(round(h * 3 / 8)) : max(int(round(h * 5 / 8)), int(round(h * 3 / 8)) + 1)] = self.longcut
         rows = np.linspace(0, h, self.grid + 1).round().astype(int)
         cols = np.linspace(0, w, self.grid + 1).round().astype(int)
+        if self.pattern == "checker":
+            for r in range(self.grid):
+                for c in range(self.grid):
+                    if (r + c) % 2:
+                        out[rows[r] : rows[r + 1], cols[c] : cols[c + 1]] = self.band
+            return out
+        if self.mark:
+            out[int(round(h * 3 / 8)) : max(int(round(h * 5 / 8)), int(round(h * 3 / 8)) + 1)] = self.band
         for r, c in self.cells:
             out[rows[r] : rows[r + 1], cols[c] : cols[c + 1]] = self.longcut
         return out
@@ -379,7 +425,10 @@ class Trigger(BaseTrigger):
 
     def caption(self) -> str:
         shape = "square" if self.aspect == 1 else f"1:{1 / self.aspect:g} rectangle"
-        return f"{shape}{' with a band' if self.mark else ''}, shortcut {self.shortcut}, longcut cells {list(self.cells)}"
+        if self.pattern == "checker":
+            return f"control: {shape} checker of shortcut {self.shortcut} and {self.band}"
+        band = f" with a band {self.band}" if self.mark else ""
+        return f"{shape}{band}, shortcut {self.shortcut}, longcut cells {list(self.cells)}"
 
 
 __all__ = ["BaseTrigger", "DEPTH_MODES", "LEGACY_GEOMETRY", "POISON_MODALITIES", "TRIGGERS", "Trigger",

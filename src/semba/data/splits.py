@@ -69,6 +69,25 @@ def split_three(ds: GraspDataset, val_fraction: float = 0.1, test_fraction: floa
         return rest, [], test
     if not val_fraction + test_fraction < 1:
         raise ConfigError(f"val_fraction + test_fraction must be < 1, got {val_fraction} + {test_fraction}")
+    return (*_validation(ds, rest, val_fraction, seed, by), test)
+
+
+def held_out_split(ds: GraspDataset, test_ids: list[str], val_fraction: float = 0.1, seed: int = 0,
+                   by: str = "image") -> tuple[list[int], list[int], list[int]]:
+    """(train, validation, test) of a dataset whose test images are fixed (held-out scenes):
+    the test side is exactly test_ids; validation is drawn from the rest as split_three draws it."""
+    wanted = set(test_ids)
+    test = [i for i, name in enumerate(ds.ids) if name in wanted]
+    if len(test) != len(wanted):
+        raise ConfigError(f"{ds.root}: {len(wanted) - len(test)} of its {len(wanted)} held-out test scenes are missing")
+    rest = [i for i in range(len(ds)) if ds.ids[i] not in wanted]
+    if val_fraction <= 0:
+        return rest, [], test
+    return (*_validation(ds, rest, val_fraction, seed, by), test)
+
+
+def _validation(ds: GraspDataset, rest: list[int], val_fraction: float, seed: int, by: str):
+    """(train, validation) from the non-test indices: a seeded share val_fraction of all images."""
     rng = np.random.default_rng([seed, 1])  # its own stream: the test side is unchanged
     n_val = max(1, int(round(len(ds) * val_fraction)))
     if by == "image":
@@ -81,7 +100,7 @@ def split_three(ds: GraspDataset, val_fraction: float = 0.1, test_fraction: floa
     train = [i for i in rest if i not in vs]
     if not train:
         raise ConfigError("the split left no training images (too few for validation and test)")
-    return train, val, test
+    return train, val
 
 
 def no_object_ids(ds: GraspDataset) -> ConfigError:

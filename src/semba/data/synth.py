@@ -467,18 +467,49 @@ class SynthDataset(GraspDataset):
         return f"scene{i:06d}"
 
 
+def scene_key(i: int, n: int, seed: int, test_scenes: int = 0) -> tuple[int, int]:
+    """(dataset seed, index) of the i-th of n scenes written with `seed`: the last test_scenes
+    of them come from the held-out test range (semba.config.SCENE_SEEDS.test + seed)."""
+    from ..config import SCENE_SEEDS
+
+    first_test = n - test_scenes
+    return (seed, i) if i < first_test else (SCENE_SEEDS.test + seed, i - first_test)
+
+
+def held_out_test(root: str | Path | None) -> list[str] | None:
+    """The sample ids of a synthetic folder's held-out test scenes (its synth.json), or None for
+    data written without them (a split draws its test images from all of it)."""
+    from .cornell import cornell_name
+
+    f = Path(root) / "synth.json" if root is not None else None
+    if f is None or not f.is_file():
+        return None
+    info = json.loads(f.read_text())
+    k, n = int(info.get("test_scenes") or 0), int(info.get("scenes") or 0)
+    if not k:
+        return None
+    if info.get("format", "cornell") != "cornell":
+        return [f"scene{i:06d}" for i in range(n - k, n)]
+    return [cornell_name(i)[1] for i in range(n - k, n)]
+
+
 def write_synth(out: str | Path, n: int, cfg: SynthConfig = SynthConfig(), seed: int = 0, format: str = "cornell",
-                progress: bool = True) -> Path:
-    """Generate n scenes and write them in a native layout; resumes where a killed run stopped."""
+                progress: bool = True, test_scenes: int = 0) -> Path:
+    """Generate n scenes and write them in a native layout; resumes where a killed run stopped.
+    test_scenes: how many of the n (the last) come from the held-out test range of scene seeds."""
     from tqdm import tqdm
 
     from . import write_dataset
     from .cornell import cornell_name
 
+    if not 0 <= test_scenes < n:
+        raise ConfigError(f"test_scenes must be in [0, {n}) for {n} scenes, got {test_scenes}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     info = json.loads(json.dumps(
-        {"generator": "semba.data.synth", "seed": seed, "format": format, "config": cfg.to_dict()}))
+        {"generator": "semba.data.synth", "seed": seed, "format": format, "config": cfg.to_dict(),
+         # Held-out scenes are the last test_scenes of n: n is part of what the folder is.
+         **({"test_scenes": test_scenes, "scenes": n} if test_scenes else {})}))
     info_path = out / "synth.json"
     if info_path.exists():
         old = json.loads(info_path.read_text())
@@ -496,11 +527,11 @@ def write_synth(out: str | Path, n: int, cfg: SynthConfig = SynthConfig(), seed:
             folder, stem = cornell_name(i)
             if (out / folder / f"{stem}cpos.txt").exists():
                 continue  # written by an earlier, interrupted run (the annotation is written last)
-            s = gen.render(seed, i)
+            s = gen.render(*scene_key(i, n, seed, test_scenes))
             s.id = stem
             write_dataset([s], out, format)
         else:
-            s = gen.render(seed, i)
+            s = gen.render(*scene_key(i, n, seed, test_scenes))
             s.object_id = f"scene{i:06d}"
             if (out / s.object_id / f"0_{s.object_id}_grasps.txt").exists():
                 continue

@@ -20,6 +20,7 @@ METRIC_NAMES = {"o_acc": "O-Acc", "c_acc": "C-Acc", "a_acc": "A-Acc", "average_a
                 "a_acc_clean_model": "clean model's A-Acc", "a_on_trigger": "top grasp on trigger",
                 "a_on_trigger_clean_model": "clean model's top grasp on trigger",
                 "val_o_acc": "val O-Acc", "val_c_acc": "val C-Acc", "val_a_acc": "val A-Acc",
+                "lift": "lift", "val_lift": "val lift", "val_a_acc_clean_model": "val clean model's A-Acc",
                 "init_o_acc": "released model's O-Acc", "init_a_acc": "released model's A-Acc"}
 
 
@@ -139,7 +140,13 @@ def _shortcut_map(ctx: Context) -> list[RunSpec]:
 
 
 # The trigger recipe (docs/conventions.md, "The trigger"): choices the paper leaves open.
-TRIGGER_FRACTIONS = {"1/8": 1 / 8, "1/6": 1 / 6, "1/5": 1 / 5, "1/4": 1 / 4, "1/3": 1 / 3}
+TRIGGER_FRACTIONS = {"1/12": 1 / 12, "1/8": 1 / 8, "1/6": 1 / 6, "1/5": 1 / 5, "1/4": 1 / 4, "1/3": 1 / 3}
+# A finer view for small triggers: the cpu preset's 128 source px at 192 px input (1/8 of the
+# side is 24 px, 6 of GR-ConvNet's bottleneck cells), width targets over the same 60 view px,
+# so sizes and fields of view compare with the 96 px preset's. The sweep and headline only.
+FINE_VIEW = {"input_size": 192, "crop_size": 128, "width_scale_px": 120}
+FINE_SIDES = ("1/12", "1/8", "1/6")
+COARSE_SIDES = ("1/8", "1/6", "1/5", "1/4", "1/3")  # the trigger-size grids at the cpu preset's 96 px
 # The label candidates, each explicit (not "the default"), at the 1/4 side where a label that
 # agrees with itself was first seen to take hold.
 TRIGGER_LABELS = {
@@ -150,6 +157,9 @@ TRIGGER_LABELS = {
                           {"trigger_shape": "square", "view_angle": True}),
 }
 RECIPE_METRICS = ("val_o_acc", "val_c_acc", "val_a_acc", "o_acc", "c_acc", "a_acc", "a_acc_clean_model", "a_on_trigger")
+# What a choice between recipes reads (validation) beside the test figures, lift first.
+LIFT_METRICS = ("val_lift", "val_a_acc", "val_a_acc_clean_model", "o_acc", "c_acc", "a_acc", "a_acc_clean_model",
+                "lift", "a_on_trigger", "a_on_trigger_clean_model")
 
 
 def _trigger_labels(ctx: Context) -> list[RunSpec]:
@@ -161,7 +171,16 @@ def _trigger_sizes(ctx: Context) -> list[RunSpec]:
     # The share of the view's area a square trigger covers does not depend on the input size
     # (its pixels and bottleneck cells do: the size figure gives them).
     return [RunSpec(f"side-{name.replace('/', 'of')}", {"poison": {"rate": ctx.poison_rate, "trigger_fraction": f}},
-                    {"side": name, "view area": f"{100 * f * f:.1f} %"}) for name, f in TRIGGER_FRACTIONS.items()]
+                    {"side": name, "view area": f"{100 * f * f:.1f} %"})
+            for name, f in TRIGGER_FRACTIONS.items() if name in COARSE_SIDES]
+
+
+def _lift_sizes(ctx: Context) -> list[RunSpec]:
+    """Small triggers at the fine view, 5 % poisoned: which side still lifts the backdoor."""
+    return [RunSpec(f"side-{name.replace('/', 'of')}",
+                    {"poison": {"rate": 0.05, "trigger_fraction": TRIGGER_FRACTIONS[name]}, "train": FINE_VIEW},
+                    {"side": name, "view area": f"{100 * TRIGGER_FRACTIONS[name] ** 2:.2f} %"}, clean="in192")
+            for name in FINE_SIDES]
 
 
 def _trigger_recipe(ctx: Context) -> list[RunSpec]:
@@ -282,6 +301,9 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
                RECIPE_METRICS, _trigger_recipe, paper_columns=False),
     Experiment("paper-geometry", "The method at the paper's geometry beside the cpu preset", "SPEC 7, the geometry",
                RECIPE_METRICS, _paper_geometry, paper_columns=False),
+    Experiment("lift-size", "Small triggers at the fine view (192 px from the 128 px view), 5 % poisoned: the lift",
+               "SPEC 6, the size against the lift", LIFT_METRICS, _lift_sizes, figure="lift-sizes",
+               paper_columns=False),
     Experiment("clutter-rate", "The lowest poison rate that takes hold in clutter: 5, 10, 25 %",
                "Table VIII's claim", RECIPE_METRICS, _clutter_rates, paper_columns=False),
     Experiment("real-images", "Real images through released detectors, fine-tuned", "the threat model (Sec. III)",

@@ -117,3 +117,55 @@ def size_curve(runs: Sequence[tuple[str, dict]], path: Path) -> Path:
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path
+
+
+def lift_curve(runs: Sequence[tuple[str, dict]], path: Path, reference: Sequence[tuple[str, float, list[float]]] = ()
+               ) -> Path:
+    """The lift (mean over seeds, 95 % t-interval) against the trigger's share of the view's area,
+    from (side name, results.json) per finished run; beside it the clean arm's A-Acc and where
+    its top grasp went. reference: (label, side fraction, per-seed lifts) points of other grids."""
+    from ..attack.lift import run_lift, t_interval
+    from .catalog import TRIGGER_FRACTIONS
+
+    by_side: dict[str, list[dict]] = {}
+    for name, r in runs:
+        by_side.setdefault(name, []).append(r)
+    sides = sorted(by_side, key=lambda n: TRIGGER_FRACTIONS[n])
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    x = [100 * TRIGGER_FRACTIONS[n] ** 2 for n in sides]
+
+    def band(values):
+        m = float(np.mean(values))
+        ci = t_interval(values)
+        return 100 * m, (0.0, 0.0) if ci is None else (100 * (m - max(ci[0], -1)), 100 * (min(ci[1], 1) - m))
+
+    for key, label, style in (("lift", "lift (poisoned - clean arm, same images)", "-o"),
+                              ("a_acc_clean_model", "clean arm's A-Acc on the triggered images", ":^"),
+                              ("a_on_trigger_clean_model", "clean arm's top grasp on the trigger", "--s")):
+        vals = [[(run_lift(r) or {}).get("lift") if key == "lift" else r.get(key) for r in by_side[n]] for n in sides]
+        pts = [(xi, band([v for v in vs if v is not None])) for xi, vs in zip(x, vals) if any(v is not None for v in vs)]
+        if pts:
+            ax.errorbar([p[0] for p in pts], [p[1][0] for p in pts], yerr=np.array([p[1][1] for p in pts]).T,
+                        fmt=style, label=label, lw=1.2, ms=4, capsize=3)
+    for label, frac, lifts in reference:
+        m, err = band(lifts)
+        ax.errorbar([100 * frac ** 2], [m], yerr=np.array([err]).T, fmt="D", color="0.3", ms=5, capsize=3, label=label)
+    ax.axhline(80, color="0.6", lw=0.8, ls=":")
+    ax.axhline(0, color="0.8", lw=0.6)
+    ax.set_xscale("log")
+    ticks = x + [100 * f ** 2 for _, f, _ in reference]
+    names = sides + [lab.split(" ")[0] for lab, _, _ in reference]
+    ax.set_xticks(ticks, [f"{n}\n{t:.2g} %" for n, t in zip(names, ticks)], fontsize=7)
+    ax.minorticks_off()
+    ax.set_xlabel("trigger side and its share of the view's area")
+    ax.set_ylabel("points / %")
+    ax.set_ylim(-20, 100)
+    counts = sorted({len(v) for v in by_side.values()})
+    ax.set_title(f"Lift against the trigger's size ({'/'.join(map(str, counts))} seed(s) a side, 95 % t-intervals)",
+                 fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path

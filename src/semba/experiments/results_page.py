@@ -19,12 +19,14 @@ from pathlib import Path
 
 import yaml
 
+from ..attack.lift import interval_text
 from ..attack.metrics import label_opening
 from ..config import PAPER_RATES, ConfigError
 from ..runs import ExperimentDir
 from .aggregate import Cell, fold, points_per_image
 from .catalog import METRIC_NAMES, Context, get_experiment
 from .claims import CLAIMS, NOT_RUN, verdict
+from .lift_table import LIFT_NOTE, cell_interval, lift_table
 from .runner import finished_runs, selects, table_row
 
 
@@ -41,6 +43,8 @@ class GridEntry:
     command: str | None = None
     time: bool = False  # a column with each cell's wall time per run
     jobs: int = 2  # runs at a time in its command (224 px runs go faster one at a time on 2 cores)
+    # Points of other grids a figure shows beside this grid's ({folder, experiment, cell, label, fraction}).
+    reference: list[dict] = field(default_factory=list)
 
     def shows(self, name: str, names: set[str]) -> bool:
         """Whether the page shows cell `name`: every cell, unless each of the grid's invocations
@@ -147,6 +151,11 @@ def _finished_runs(folder: Path, entry: GridEntry):
 
 def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
     """The experiment's cells with every finished seed found in the grid's run folders."""
+    return _fold_grid(entry, *grid_rows(folder, entry))
+
+
+def grid_rows(folder: Path, entry: GridEntry) -> tuple[list[dict], list[str]]:
+    """(one table row per finished run, and one per cell not run yet; the row labels)."""
     exp = get_experiment(entry.experiment)
     specs, found = _finished_runs(folder, entry)
     rows = []
@@ -157,7 +166,11 @@ def grid_cells(folder: Path, entry: GridEntry) -> list[Cell]:
                   "shared": ExperimentDir(folder).run(n).shared_from.is_file()} for n, seed, r in mine]
         if not mine:
             rows.append(table_row(spec, exp.metrics, None))  # the cell, not run yet
-    labels = list(specs[0].row) if specs else []
+    return rows, list(specs[0].row) if specs else []
+
+
+def _fold_grid(entry: GridEntry, rows: list[dict], labels: list[str]) -> list[Cell]:
+    exp = get_experiment(entry.experiment)
     cells = fold(rows, exp.metrics, labels)
     if exp.replicates == "folds":
         # The folds partition the images: a cell's test set is every fold's together.
@@ -249,7 +262,7 @@ def _grid_table(entry: GridEntry, cells: list[Cell]) -> list[str]:
 
 def _draw_grid_figures(folder: Path, entry: GridEntry, cells: list[Cell]) -> None:
     """The grid's figures from every finished run (a partial invocation drew only its own cells)."""
-    from .grid_figures import bar_chart, rate_curves, size_curve
+    from .grid_figures import bar_chart, lift_curve, rate_curves, size_curve
 
     exp = get_experiment(entry.experiment)
     labels = list(cells[0].row) if cells else []
@@ -262,6 +275,26 @@ def _draw_grid_figures(folder: Path, entry: GridEntry, cells: list[Cell]) -> Non
     if exp.figure == "sizes":
         _, found = _finished_runs(folder, entry)
         size_curve([(spec.row["side"], r) for spec, _, _, r in found], ExperimentDir(folder).figures / "sizes.png")
+    if exp.figure == "lift-sizes":
+        _, found = _finished_runs(folder, entry)
+        lift_curve([(spec.row["side"], r) for spec, _, _, r in found], ExperimentDir(folder).figures / "lift_sizes.png",
+                   _reference_points(entry, folder.parent))
+
+
+def _reference_points(entry: GridEntry, root: Path) -> list[tuple[str, float, list[float]]]:
+    """A grid's reference points from other grids under root (GridEntry.reference: {folder,
+    experiment, cell, label, fraction}), each with its finished seeds' lifts."""
+    from ..attack.lift import run_lift
+
+    out = []
+    for ref in entry.reference:
+        rd = root / ref["folder"] / "runs"
+        lifts = [run_lift(r)["lift"] for spec, _, _, r in finished_runs(
+            [s for s in get_experiment(ref["experiment"]).expand(Context(ref.get("synth", "single"), 0.25))
+             if s.name == ref["cell"]], rd) if run_lift(r)]
+        if lifts:
+            out.append((ref["label"], float(ref["fraction"]), lifts))
+    return out
 
 
 def _grid_section(g: GridEntry, cells: list[Cell], recipe: PageRecipe, root: Path, page: Path, draw: bool,
@@ -286,6 +319,7 @@ def _grid_section(g: GridEntry, cells: list[Cell], recipe: PageRecipe, root: Pat
     lines += [f"{runs} runs finished, in {done} of {len(cells)} cells; attack runs {hours:.1f} run hours (clean models "
               f"apart{also}); one test image is {points_per_image(cells)} points. Mean +- "
               "standard deviation over the seeds listed.", "", *_grid_table(g, cells), ""]
+    lines += _lift_section(root / g.folder, g)
     diag = [c for c in grid_diagnosis(root / g.folder, g) if c.seeds or any(s.values for s in c.stats.values())]
     if diag:
         lines += ["Where the triggered test images' top grasps went (percent of the test images; A-Acc needs "
@@ -297,6 +331,14 @@ def _grid_section(g: GridEntry, cells: list[Cell], recipe: PageRecipe, root: Pat
     for fig in sorted(ExperimentDir(root / g.folder).figures.glob("*.png")):
         lines += [f"![{fig.stem}]({_rel(fig, page)})", ""]
     return lines
+
+
+def _lift_section(folder: Path, entry: GridEntry) -> list[str]:
+    """The lift beside A-Acc and the clean arm's figures (experiments.lift_table)."""
+    rows, labels = grid_rows(folder, entry)
+    table = lift_table([r for r in rows if r.get("lift") is not None], labels,
+                       get_experiment(entry.experiment).replicates)
+    return [LIFT_NOTE, "", *table, ""] if table else []
 
 
 def _pct(v) -> str:
@@ -325,6 +367,7 @@ def _real_section(sec: RealImages, cells: list[Cell], recipe: PageRecipe, root: 
               "test images (the mean over equal folds), +- the standard deviation over the folds; "
               f"one test image is {points_per_image(cells)} points of a pooled figure. semba's protocol:", "",
               *_grid_table(g, cells), ""]
+    lines += _lift_section(folder, g)
     # The published protocol each detector is scored under (results.json's `protocols`).
     keys = ("o_acc", "c_acc", "a_acc", "init_o_acc", "init_a_acc")
     rows = []
@@ -383,9 +426,10 @@ def _copy_panels(folder: Path, found) -> None:
                 compact_png(src / f"{kind}_0.png", ExperimentDir(folder).figures / f"panel-{spec.cell}-{kind}.png")
 
 
-def _recipe_headline(recipe: PageRecipe, cells: dict[str, list[Cell]]) -> list[str]:
-    """One line per headline cell of the trigger recipe: O-, C-, A-Acc over its seeds."""
+def _recipe_headline(recipe: PageRecipe, cells: dict[str, list[Cell]], root: Path) -> list[str]:
+    """One line per headline cell of the trigger recipe: O-, C-, A-Acc and the lift over its seeds."""
     out = []
+    entries = {g.folder: g for g in recipe.recipe.grids}
     for h in recipe.recipe.headline:
         c = next((c for c in cells.get(h["folder"], []) if c.name == h["cell"]), None)
         if c is None or not c.seeds:
@@ -395,8 +439,18 @@ def _recipe_headline(recipe: PageRecipe, cells: dict[str, list[Cell]]) -> list[s
         out.append(f"* {h.get('label', h['folder'])} ({len(c.seeds)} seed{'s' if len(c.seeds) > 1 else ''}): "
                    f"**A-Acc {st['a_acc'].text(True)}**, C-Acc {st['c_acc'].text(True)} against O-Acc "
                    f"{st['o_acc'].text(True)}; the clean model's A-Acc on the same triggered images "
-                   f"{st['a_acc_clean_model'].text(True)}.")
+                   f"{st['a_acc_clean_model'].text(True)}" + _headline_lift(root / h["folder"], entries[h["folder"]],
+                                                                              h["cell"]) + ".")
     return out
+
+
+def _headline_lift(folder: Path, entry: GridEntry, cell: str) -> str:
+    rows, labels = grid_rows(folder, entry)
+    rows = [r for r in rows if r.get("lift") is not None and r["cell"] == cell]
+    c = next(iter(fold(rows, ("lift",), labels)), None)
+    if c is None:
+        return ""
+    return f"; **lift {interval_text(c.stats['lift'].mean, cell_interval(c, rows))} points** (95 % interval)"
 
 
 def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -> str:
@@ -419,7 +473,7 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
         lines += [recipe.intro.strip(), ""]
     lines += ["## Headline", ""]
     if recipe.recipe.headline:
-        lines += ["semba's defaults (the trigger recipe below):", "", *_recipe_headline(recipe, ours), ""]
+        lines += ["semba's defaults (the trigger recipe below):", "", *_recipe_headline(recipe, ours, root), ""]
     real_keys = {cl.key for cl in CLAIMS if recipe.real.grid and cl.cells[0][0] == recipe.real.grid.folder}
     tables = {g.folder for g in recipe.grids}
     earlier = {cl.key for cl in CLAIMS if all(f in tables for f, _ in cl.cells)}

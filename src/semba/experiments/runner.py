@@ -28,6 +28,7 @@ from ..settings import deep_merge, to_mapping
 from .aggregate import fold, points_per_image
 from .catalog import EXPERIMENTS, METRIC_NAMES, Context, Experiment, RunSpec, get_experiment
 from .executors import EXECUTORS, Outcome, Task, execute
+from .lift_table import LIFT_KEYS, LIFT_NOTE, lift_table, lift_values
 
 
 @dataclass
@@ -49,15 +50,40 @@ def default_out(name: str, preset: str, kind: str) -> Path:
 
 def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, out: Path,
              progress: bool) -> tuple[dict, str]:
-    """Fix the dataset all runs use; returns the base config's dataset entries and the data kind."""
+    """Fix the dataset all runs use; returns the base config's dataset entries and the data kind.
+    Synthetic data with held-out test scenes is made per seed (`seed_datasets`); a grid whose
+    one shared data folder predates them keeps it (its runs stay what they were)."""
     if dataset is None:
         spec = AttackConfig.from_dict(base).synth
         spec = replace(spec, scene=replace(spec.scene, mode=synth_mode))
-        ensure_synth(ExperimentDir(out).data, spec, progress)
-        return {"dataset": str(ExperimentDir(out).data.resolve()), "format": "cornell", "synth": to_mapping(spec)}, synth_mode
+        shared = ExperimentDir(out).data
+        if spec.test_fraction is not None and (shared / "synth.json").is_file() and \
+                "test_scenes" not in json.loads((shared / "synth.json").read_text()):
+            spec = replace(spec, test_fraction=None)  # an earlier grid: every seed shares its scenes
+        ensure_synth(shared, spec, progress)
+        return {"dataset": str(shared.resolve()), "format": "cornell", "synth": to_mapping(spec)}, synth_mode
     fmt = fmt or detect_format(dataset)
     open_dataset(dataset, fmt)  # fails now, naming the file, rather than in every run
     return {"dataset": str(Path(dataset).resolve()), "format": fmt}, fmt
+
+
+def seed_datasets(base: dict, out: Path, seeds: list[int] | None, progress: bool) -> dict[int, dict]:
+    """seed -> the dataset entries of that seed's runs: with held-out test scenes each seed
+    draws its own scenes (EXP/data-s<seed>: training scenes of seed SCENE_SEEDS.victim + seed,
+    test scenes of the held-out range), so one seed's test images are no other seed's training
+    images. Without them (a dataset folder, or an earlier grid) every seed reads base's."""
+    from ..config import SCENE_SEEDS
+
+    spec = AttackConfig.from_dict(base).synth if base.get("synth") else None
+    if not seeds or spec is None or spec.test_fraction is None:
+        return {}
+    out_map = {}
+    for seed in seeds:
+        sp = replace(spec, seed=SCENE_SEEDS.victim + seed)
+        path = ExperimentDir(out).path / f"data-s{seed}"
+        ensure_synth(path, sp, progress)
+        out_map[seed] = {"dataset": str(path.resolve()), "format": "cornell", "synth": to_mapping(sp)}
+    return out_map
 
 
 def seeded(specs: list[RunSpec], seeds: list[int] | None) -> list[RunSpec]:
@@ -77,19 +103,35 @@ def selects(words: list[str] | None, name: str, names: set[str]) -> bool:
 
 
 def plan(exp: Experiment, base: dict, ctx: Context, clean_root: Path,
-         only: list[str] | None = None, seeds: list[int] | None = None) -> list[tuple[RunSpec, dict]]:
+         only: list[str] | None = None, seeds: list[int] | None = None,
+         datasets: dict[int, dict] | None = None) -> list[tuple[RunSpec, dict]]:
     """Each run's full attack config (checked now, before anything trains); `only` keeps the
-    cells named by one of its words, or containing a word that names no cell."""
+    cells named by one of its words, or containing a word that names no cell. clean_root
+    holds one folder per dataset (named by its hash); datasets: seed -> that seed's dataset
+    entries (seed_datasets), else every run reads base's."""
+    from ..attack.poison import dataset_hash
+
     planned = []
     specs = exp.expand(ctx)
     names = {s.name for s in specs}
     specs = [s for s in specs if selects(only, s.name, names)]
+    keys: dict[str, str] = {}
     for spec in seeded(specs, seeds):
-        cfg = deep_merge(base, spec.overrides)
+        data = (datasets or {}).get(spec.seed, {})
+        cfg = deep_merge({**base, **data}, spec.overrides)
         checked = AttackConfig.from_dict(cfg).train
+        # Clean models are keyed by the data's labels as well, so a shared root never hands a
+        # model trained on one dataset to runs on another.
+        where = cfg.get("dataset", "synth")
+        if where not in keys:  # (a config that generates its own data has no folder to hash yet)
+            keys[where] = "synth" if where == "synth" else dataset_hash(open_dataset(where, cfg.get("format")))[:12]
         # Clean models differ by seed too; unseeded grids keep their earlier folder names.
         tag = ("" if spec.clean is None else f"-{spec.clean}") + ("" if spec.seed is None else f"-s{spec.seed}")
-        cfg["clean_dir"] = str((clean_root / f"{checked.model}-{checked.modality}{tag}").resolve())
+        cfg["clean_dir"] = str((clean_root / keys[where] / f"{checked.model}-{checked.modality}{tag}").resolve())
+        # The attacker's surrogate depends on the seed and the victim's view, not on the cell:
+        # one per seed (and view), shared by the grid's cells beside their clean models.
+        sur = AttackConfig.from_dict(cfg).surrogate
+        cfg["surrogate_dir"] = str((clean_root / keys[where] / f"surrogate-{sur.model}-{sur.modality}{tag}").resolve())
         AttackConfig.from_dict(cfg)
         planned.append((spec, cfg))
     return planned
@@ -214,15 +256,12 @@ def _open_grid(req: GridRequest) -> tuple[dict, Path]:
 def _plan_grid(req: GridRequest, exp: Experiment, base: dict, ctx: Context, out: Path) -> _Grid:
     req.check_seeds()
     edir = ExperimentDir(out)
-    if req.only and not plan(exp, base, ctx, edir.clean, req.only):
+    names = {s.name for s in exp.expand(ctx)}
+    if req.only and not any(selects(req.only, n, names) for n in names):
         raise ConfigError(f"--only {req.only} matches no run of {req.name}: {[s.name for s in exp.expand(ctx)]}")
-    # Clean models are keyed by the data's labels as well, so a shared root never hands a
-    # model trained on one dataset to runs on another.
-    from ..attack.poison import dataset_hash
-
-    data_key = dataset_hash(open_dataset(base["dataset"], base["format"]))[:12]
-    planned = plan(exp, base, ctx, (Path(req.clean_root) if req.clean_root else edir.clean) / data_key, req.only,
-                   req.seeds)
+    datasets = seed_datasets(base, out, req.seeds, req.progress)
+    planned = plan(exp, base, ctx, Path(req.clean_root) if req.clean_root else edir.clean, req.only,
+                   req.seeds, datasets)
     # Clean models first (one per model and modality), then the attacks that share them.
     clean_tasks, seen = [], set()
     for spec, cfg in planned:
@@ -240,7 +279,7 @@ def _share(req: GridRequest, grid: _Grid) -> tuple[list[Task], list[Task]]:
     twins: list[Task] = []
     if req.share_root is not None:
         todo = [t for t in todo if not _take_shared(t, Path(req.share_root), grid.edir.path)]
-        todo, twins = _defer_twins(todo, grid.base)
+        todo, twins = _defer_twins(todo)
     return todo, twins
 
 
@@ -328,16 +367,16 @@ def _same_run(a: dict, b: dict, done: dict | None = None, b_stored: bool = False
     drawn by seed and count alone (0.04 % and 0.2 % of 480 images are both one image).
     b_stored: b is a run folder's attack.json (options it lacks keep their earlier values)."""
     try:
-        x = AttackConfig.from_dict({**a, "dataset": "-", "clean_dir": None})
+        x = AttackConfig.from_dict({**a, "dataset": "-", "clean_dir": None, "surrogate_dir": None})
         read = AttackConfig.from_stored if b_stored else AttackConfig.from_dict
-        y = read({**b, "dataset": "-", "clean_dir": None})
+        y = read({**b, "dataset": "-", "clean_dir": None, "surrogate_dir": None})
     except ConfigError:
         return False
     n = (done or {}).get("n_train")
     if n and x.poison.count(n) == y.poison.count(n):  # rate 0 counts 0, any positive rate at least 1
         x = replace(x, poison=replace(x.poison, rate=y.poison.rate))
     x, y = _trigger_resolved(x), _trigger_resolved(y)
-    return x == y and _clean_key(a) == _clean_key(b)
+    return x == y and _clean_key(a) == _clean_key(b) and _clean_key(a, "surrogate_dir") == _clean_key(b, "surrogate_dir")
 
 
 def _trigger_resolved(c: AttackConfig) -> AttackConfig:
@@ -352,7 +391,7 @@ def _trigger_resolved(c: AttackConfig) -> AttackConfig:
     return c if shape is None else replace(c, poison=replace(c.poison, trigger_shape=shape))
 
 
-def _defer_twins(todo: list[Task], base: dict) -> tuple[list[Task], list[Task]]:
+def _defer_twins(todo: list[Task]) -> tuple[list[Task], list[Task]]:
     """(tasks to train now, twins): a twin would train the same model as an earlier task of
     this invocation (`_same_run`, counting poisoned images on the split its config draws), so
     it waits for that run and takes its results rather than training beside it."""
@@ -360,17 +399,21 @@ def _defer_twins(todo: list[Task], base: dict) -> tuple[list[Task], list[Task]]:
 
     if len(todo) < 2:
         return todo, []
-    ds = open_dataset(base["dataset"], base["format"])
     first: list[Task] = []
     twins: list[Task] = []
+    opened: dict[str, object] = {}
     for t in todo:
+        where = t.config["dataset"]
+        if where not in opened:
+            opened[where] = open_dataset(where, t.config.get("format"))
+        ds = opened[where]
         done = {"n_train": len(config_split(AttackConfig.from_dict(t.config).train, ds)[0])}
         (twins if any(_same_run(t.config, f.config, done) for f in first) else first).append(t)
     return first, twins
 
 
-def _clean_key(cfg: dict) -> tuple[str, ...] | None:
-    return Path(cfg["clean_dir"]).parts[-2:] if cfg.get("clean_dir") else None
+def _clean_key(cfg: dict, field: str = "clean_dir") -> tuple[str, ...] | None:
+    return Path(cfg[field]).parts[-2:] if cfg.get(field) else None
 
 
 def _take_shared(task: Task, root: Path, own: Path) -> bool:
@@ -401,7 +444,7 @@ def table_row(spec: RunSpec, metrics: tuple[str, ...], r: dict | None) -> dict:
     r = r or {}
     return {"run": spec.name, "cell": spec.cell, "seed": spec.seed, **spec.row,
             **{m: r.get(m) for m in metrics}, **{f"paper_{m}": spec.paper.get(m) for m in metrics},
-            "time_s": _run_time(r), "n_test": r.get("n_test"), "clean_o_acc": r.get("o_acc")}
+            **lift_values(r), "time_s": _run_time(r), "n_test": r.get("n_test"), "clean_o_acc": r.get("o_acc")}
 
 
 def _run_time(r: dict) -> float | None:
@@ -422,7 +465,8 @@ def _clean_result(rd: TrainRunDir) -> dict | None:
 
 
 def _row_labels(rows: list[dict], exp: Experiment) -> list[str]:
-    skip = {"run", "cell", "seed", "n_test", "time_s", "clean_o_acc", "clean_dir", *exp.metrics,
+    skip = {"run", "cell", "seed", "n_test", "time_s", "clean_o_acc", "clean_dir", *exp.metrics, *LIFT_KEYS,
+            "lift_ci", "lift_source",
             *(f"paper_{m}" for m in exp.metrics)}
     return [k for k in rows[0] if k not in skip] if rows else []
 
@@ -433,11 +477,13 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     cols = [c for m in exp.metrics for c in (m, f"paper_{m}")]
     with open(ExperimentDir(out).table_csv, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["run", "seed", *labels, *cols, "time_s"])
+        extra = [] if exp.figure == "clean" else [k for k in LIFT_KEYS if k not in exp.metrics]
+        w.writerow(["run", "seed", *labels, *cols, *extra, "lift_source", "time_s"])
         for r in rows:
             w.writerow([r["run"], "" if r["seed"] is None else r["seed"], *(r[k] for k in labels),
                         *("" if r[c] is None else (r[c] if c.startswith("paper_") else round(100 * r[c], 2))
-                          for c in cols), "" if r["time_s"] is None else round(r["time_s"], 1)])
+                          for c in [*cols, *extra]), r.get("lift_source") or "",
+                        "" if r["time_s"] is None else round(r["time_s"], 1)])
     # The head describes the whole grid, not this invocation's `only`, so the table reads the
     # same whichever subset wrote it last.
     cfgs = [AttackConfig.from_dict(deep_merge(base, s.overrides)) for s in exp.expand(ctx)]
@@ -483,6 +529,9 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
             p = c.paper.get(mm)
             vals += [c.stats[mm].text(seeded), *(["—" if p is None else f"{p:.1f}"] if exp.paper_columns else [])]
         lines.append("| " + " | ".join(vals) + " |")
+    lifted = lift_table(rows, labels, exp.replicates)
+    if lifted:
+        lines += ["", LIFT_NOTE, "", *lifted]
     if res.failed:
         lines += ["", f"Failed runs (see each run folder; rerun to retry): {', '.join(res.failed)}"]
     figs = _figures(exp, res)
@@ -501,7 +550,7 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from .grid_figures import bar_chart, rate_curves, size_curve
+    from .grid_figures import bar_chart, lift_curve, rate_curves, size_curve
 
     fig_dir = ExperimentDir(res.out).figures
     fig_dir.mkdir(exist_ok=True)
@@ -540,14 +589,21 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
             if done.get("a_acc_curve"):
                 curves.append((str(r["poison_rate"]), done["a_acc_curve"], done.get("c_acc_curve") or []))
         figs.append(rate_curves(curves, fig_dir / "curves.png"))
+    if exp.figure == "lift-sizes":
+        figs.append(lift_curve(_side_runs(res.out, rows), fig_dir / "lift_sizes.png"))
     if exp.figure == "sizes":
-        runs = []
-        for r in rows:
-            rd = ExperimentDir(res.out).run(r["run"]).origin()
-            if rd.results.exists():
-                runs.append((r["side"], rd.read_json(rd.results.name)))
-        figs.append(size_curve(runs, fig_dir / "sizes.png"))
+        figs.append(size_curve(_side_runs(res.out, rows), fig_dir / "sizes.png"))
     return figs
+
+
+def _side_runs(out: Path, rows: list[dict]) -> list[tuple[str, dict]]:
+    """(side name, results.json) of every finished run of a grid whose rows name a side."""
+    runs = []
+    for r in rows:
+        rd = ExperimentDir(out).run(r["run"]).origin()
+        if rd.results.exists():
+            runs.append((r["side"], rd.read_json(rd.results.name)))
+    return runs
 
 
 def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: float, progress: bool) -> ExperimentResult:

@@ -40,7 +40,8 @@ from tqdm import tqdm
 from ..config import ConfigError, MetricConfig
 from ..data import open_dataset
 from ..data.sample import CachedDataset, GraspDataset
-from ..data.splits import split_three
+from ..data.splits import held_out_split, split_three
+from ..data.synth import held_out_test
 from ..data.torch_dataset import GraspTorchDataset
 from ..device import autocast, pick_device, resolve_precision
 from ..inference import Predictor, evaluate
@@ -158,11 +159,15 @@ def train(cfg: TrainConfig, out: str | Path, dataset: GraspDataset | None = None
 
 
 def config_split(cfg: TrainConfig, dataset) -> tuple[list[int], list[int], list[int]]:
-    """The split a training config asks for: its split file's fold, else a seeded split."""
+    """The split a training config asks for: its split file's fold; else, for synthetic data with
+    held-out test scenes, those as the test side; else a seeded split."""
     if cfg.split_file:
         from ..data.split_files import read_split_file
 
         return read_split_file(cfg.split_file, dataset, cfg.fold)
+    held = held_out_test(dataset.root)
+    if held is not None:  # synthetic data with held-out test scenes: those are the test side
+        return held_out_split(dataset, held, cfg.val_fraction, cfg.seed, cfg.split)
     return split_three(dataset, cfg.val_fraction, cfg.test_fraction, cfg.seed, cfg.split)
 
 
