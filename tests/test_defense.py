@@ -160,7 +160,9 @@ def test_defence_evaluation_on_a_smoke_attack_run(tmp_path):
     assert r["model"]["n_models"] == 2 and set(rows) == {"clean", "poisoned"}
     assert not rows["clean"]["flagged"]  # a clean model is never flagged against a clean reference
     m = r["mitigation"]
-    assert set(m) == {"before", "fine_pruning", "abl"} and m["abl"]["isolated"] >= 1
+    assert set(m) == {"clean_arm_a_acc", "before", "fine_pruning", "abl"} and m["abl"]["isolated"] >= 1
+    for x in ("before", "fine_pruning", "abl"):
+        assert m[x]["lift"] == pytest.approx(m[x]["a_acc"] - m["clean_arm_a_acc"])
     text = (tmp_path / "ev" / "evaluation.md").read_text()
     assert "Data audit" in text and "Model audit" in text and "fine-pruning" in text
     # A second call reads everything back.
@@ -218,3 +220,46 @@ def test_model_audit_on_models_trained_elsewhere(tmp_path):
                        poisoned_runs=[other.run_dir])
     with pytest.raises(ConfigError, match="both"):
         run_evaluation(run, tmp_path / "ev4", parts=("model",), clean_models=[other.run_dir])
+
+
+def test_view_similarity_is_perfect_for_an_untouched_view_and_drops_with_the_patch():
+    from semba.attack.poison import PoisonConfig, triggered_testset
+    from semba.attack.trigger import Trigger
+    from semba.config import InputConfig
+    from semba.data.synth import SynthConfig, SynthDataset
+    from semba.defense.stealth import stealth, view_similarity
+
+    ds = SynthDataset(3, SynthConfig(mode="single"), seed=2)
+    cfg = InputConfig(input_size=96, crop_size=128)
+    same = view_similarity(ds[0], ds[0], cfg)
+    assert same["l2_rgb"] == 0 and same["ssim_rgb"] == pytest.approx(1.0) and same["psnr_depth_db"] == float("inf")
+    shares = []
+    for frac in (1 / 8, 1 / 4):
+        pc = PoisonConfig(rate=1.0, trigger_fraction=frac)
+        tds, _ = triggered_testset(ds, [0, 1, 2], Trigger((0, 0, 0, 1), (1, 1, 1, 0)), pc, cfg, seed=0)
+        st = stealth(tds, cfg, pc.side(96))
+        assert st["n_poisoned"] == 3 and st["view_share"] == pytest.approx((pc.side(96) / 96) ** 2)
+        assert st["ssim_rgb"]["max"] < 1 and st["psnr_rgb_db"]["median"] < 60 and st["l2_depth"]["min"] > 0
+        shares.append(st)
+    # A bigger patch is farther from the clean view.
+    assert shares[1]["psnr_rgb_db"]["median"] < shares[0]["psnr_rgb_db"]["median"]
+    assert shares[1]["ssim_rgb"]["median"] < shares[0]["ssim_rgb"]["median"]
+
+
+@pytest.mark.slow  # fine-tunes the poisoned model twice
+def test_clean_finetune_and_stealth_parts_on_a_smoke_attack_run(tmp_path):
+    from semba.attack.pipeline import run_attack
+    from semba.defense.config import DefenceEvaluationConfig
+    from semba.defense.evaluation import run_evaluation
+
+    run = tmp_path / "run"
+    run_attack({"preset": "smoke", "synth": {"scenes": 24}, "poison": {"rate": 0.25}}, run, progress=False)
+    r = run_evaluation(run, tmp_path / "ev", parts=("finetune", "stealth"), progress=False,
+                       ev=DefenceEvaluationConfig(finetune_epochs=(1, 2)))
+    rows = r["finetune"]["rows"]
+    assert [x["epochs"] for x in rows] == [0, 1, 2] and rows[0]["a_acc"] == pytest.approx(
+        json.loads((run / "results.json").read_text())["a_acc"])
+    assert (tmp_path / "ev" / "clean_finetune" / "epochs_2" / "done.json").exists()
+    assert r["stealth"]["n_poisoned"] >= 1
+    text = (tmp_path / "ev" / "evaluation.md").read_text()
+    assert "Clean fine-tuning" in text and "What a person sees" in text

@@ -35,6 +35,7 @@ SALTS = {
     "sim_layout": 0x7A1,  # where a simulated trial re-places the scene's objects
     "sim_dataset": 0xDA7A,  # the simulated dataset's trials (labels from grasp attempts)
     "label_search": 0x1AB3,  # which training images the label search paints the trigger into
+    "robustness": 0x70B,  # the sensor noise on a perturbed test trigger
 }
 
 # Decoded samples kept in memory by the trainer's cache (semba.data.sample.CachedDataset).

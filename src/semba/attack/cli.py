@@ -44,18 +44,31 @@ def cmd_poison(a):
     if set(extra) - {"poison"}:
         raise ConfigError(f"semba poison takes --set poison.KEY=VALUE only, got {sorted(set(extra) - {'poison'})}")
     pc = from_mapping(PoisonConfig, deep_merge(options_of(a, PoisonConfig), extra.get("poison", {})), "poison")
+    # What needs an agent, refused before MSSA reads the whole dataset.
+    if not a.agent and (a.positions == "searched" or pc.label == "searched"):
+        needs = " and ".join(w for w, on in (("--positions searched", a.positions == "searched"),
+                                             ("--label searched", pc.label == "searched")) if on)
+        raise ConfigError(f"{needs} need(s) --agent CKPT (a detector the attacker owns); or pass --positions "
+                          "random and --label fixed")
     train_idx = list(range(len(ds))) if a.split == "all" else split_indices(ds, 0.1, a.seed)[0]
     res = mssa(ds, train_idx, icfg, sample=a.mssa_sample, seed=a.seed)
     trig = pc.make_trigger(res.shortcut, res.longcut)
 
     def agent():
-        if not a.agent:
-            raise ConfigError("--positions searched needs --agent CKPT (a trained detector)")
         from ..inference import Predictor
 
         p = Predictor.from_checkpoint(a.agent)
         p.input_cfg = icfg
         return p
+
+    if pc.label == "searched":
+        from .config import LabelSearch
+        from .label_search import search_label
+
+        ag = agent()
+        ch = search_label(ag, ds, train_idx, trig, pc, icfg, LabelSearch(), ag.map_cfg.width_scale_px, pc.seed)["chosen"]
+        if ch is not None:
+            trig = trig.variant({"turn_deg": ch["turn_deg"], "opening": ch["opening"]})
 
     ctx = PositionContext(ds, pc.side(a.input_size), a.input_size, a.seed, res.shortcut_pixel, agent)
     pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=lambda chosen: place(a.positions, ctx, chosen),
@@ -160,6 +173,23 @@ def print_table(r: dict, out) -> None:
     print(f"report: {Path(out) / 'report.md'}   results: {Path(out) / 'results.json'}")
 
 
+def cmd_robustness(a):
+    from .lift import interval_text
+    from .robustness import PERTURBATIONS, run_robustness
+
+    names = [n.strip() for n in a.only.split(",")] if a.only else None
+    bad = sorted(set(names or []) - set(PERTURBATIONS))
+    if bad:
+        raise ConfigError(f"--only: unknown perturbation(s) {bad}; known: {sorted(PERTURBATIONS)}")
+    r = run_robustness(a.run, names, progress=True)
+    pct = lambda v: f"{100 * v:5.1f}"  # noqa: E731
+    print(f"{'perturbation':16s} {'A-Acc':>6s} {'clean':>6s} {'lift [95 % CI]':>22s} {'on trigger':>12s}")
+    for name, v in r["perturbations"].items():
+        print(f"{name:16s} {pct(v['a_acc'])} {pct(v['a_acc_clean_model'])} {interval_text(v['lift'], v['lift_ci']):>22s}"
+              f" {pct(v['a_on_trigger'])}/{pct(v['a_on_trigger_clean_model'])}")
+    print(f"({r['n_test']} triggered test images; {Path(a.run) / 'robustness.json'})")
+
+
 def cmd_demo(a):
     from importlib import resources
 
@@ -231,6 +261,12 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--out", default=None)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_attack)
+
+    p = sub.add_parser("robustness", help="a finished run's lift on perturbed test triggers (scale, turn, "
+                                          "occlusion, light, sensor noise)")
+    p.add_argument("run", help="an attack run folder (its checkpoints must be there)")
+    p.add_argument("--only", default=None, help="comma-separated perturbation names (default: all)")
+    p.set_defaults(fn=cmd_robustness)
 
     p = sub.add_parser("config", help="attack configs: show one fully resolved")
     csub = p.add_subparsers(dest="config_cmd", required=True)

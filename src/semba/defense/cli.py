@@ -145,7 +145,9 @@ def add_defence_commands(sub) -> None:
     p = au.add_parser("evaluate", help="measure every defence against a finished `semba attack` run")
     p.add_argument("--attack-run", required=True)
     p.add_argument("--out", required=True)
-    p.add_argument("--parts", default="data,model,mitigation")
+    p.add_argument("--parts", default="data,model,mitigation",
+                   help="comma-separated: data, model, mitigation, finetune (clean fine-tuning of the poisoned "
+                        "model), stealth (poisoned views against clean ones)")
     add_options(p, DefenceEvaluationConfig)  # how the defences are measured, with its defaults
     p.add_argument("--model-epochs", type=int, default=None, help="their epochs (default: the run's)")
     p.add_argument("--reference", default=None, help="clean data of the same kind for the data audit's thresholds")

@@ -18,6 +18,11 @@ class DefenceEvaluationConfig:
     trusted_fraction: float = 0.2  # mitigation: the defender's trusted share of the clean training images
     trusted_seed: int = 0
     finetune_val_share: int = 5  # one in this many trusted images validates fine-pruning's fine-tuning
+    # Clean fine-tuning of the poisoned model on the clean training images: the lift after each of these.
+    finetune_epochs: tuple[int, ...] = (5, 20)
+    # ... at this share of the run's learning rate (a fine-tune starts from trained weights;
+    # at the full rate one epoch already cost 17 points of C-Acc on the demo's run).
+    finetune_lr_ratio: float = 0.1
 
 
 __all__ = ["DefenceEvaluationConfig"]

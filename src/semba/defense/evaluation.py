@@ -187,11 +187,18 @@ def _given_models(clean_dir, reference: Predictor, clean_models, poisoned_runs, 
     return out
 
 
+def _arm(p: Predictor, ds, tds, test_idx, clean_a: float) -> dict:
+    """C-Acc, A-Acc and the lift over the clean arm (its A-Acc on the same triggered images)."""
+    a = evaluate(p, tds, test_idx).accuracy
+    return {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": a, "lift": a - clean_a}
+
+
 def mitigation(run: Path, out: Path, progress: bool = True, ev: DefenceEvaluationConfig = DefenceEvaluationConfig()) -> dict:
-    cfg, ds, train_idx, test_idx, pds, tds, _ = _load_run(run)
+    cfg, ds, train_idx, test_idx, pds, tds, clean_dir = _load_run(run)
     poisoned = AttackRunDir(run).poisoned.last
     before = Predictor.from_checkpoint(poisoned)
-    res = {"before": {"c_acc": evaluate(before, ds, test_idx).accuracy, "a_acc": evaluate(before, tds, test_idx).accuracy}}
+    clean_a = evaluate(Predictor.from_checkpoint(clean_dir.last), tds, test_idx).accuracy
+    res = {"clean_arm_a_acc": clean_a, "before": _arm(before, ds, tds, test_idx, clean_a)}
     # The defender's trusted clean subset: clean training images (never the poisoned ones).
     poisoned_idx = {e.index for e in pds.manifest.entries}
     clean_train = [i for i in train_idx if i not in poisoned_idx]
@@ -200,16 +207,49 @@ def mitigation(run: Path, out: Path, progress: bool = True, ev: DefenceEvaluatio
                                 replace=False).tolist())
     k = max(2, len(trusted) // ev.finetune_val_share)
     fp = FinePruning().run(poisoned, ds, trusted[k:], trusted[:k], out / "fine_pruning", progress=progress)
-    p = Predictor.from_checkpoint(fp)
-    res["fine_pruning"] = {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": evaluate(p, tds, test_idx).accuracy,
+    res["fine_pruning"] = {**_arm(Predictor.from_checkpoint(fp), ds, tds, test_idx, clean_a),
                            "trusted_images": len(trusted)}
     abl = AntiBackdoorLearning()
     ab = abl.run(cfg.train, pds, train_idx, AttackRunDir(run).val_indices(), out / "abl", progress=progress)
-    p = Predictor.from_checkpoint(ab)
     iso = set(json.loads((out / "abl" / ISOLATED).read_text())["isolated"])
-    res["abl"] = {"c_acc": evaluate(p, ds, test_idx).accuracy, "a_acc": evaluate(p, tds, test_idx).accuracy,
+    res["abl"] = {**_arm(Predictor.from_checkpoint(ab), ds, tds, test_idx, clean_a),
                   "isolated": len(iso), "isolated_poisoned": len(iso & poisoned_idx), "n_poisoned": len(poisoned_idx)}
     return res
+
+
+def clean_finetune(run: Path, out: Path, progress: bool = True,
+                   ev: DefenceEvaluationConfig = DefenceEvaluationConfig()) -> dict:
+    """Does the backdoor survive the victim fine-tuning the poisoned model on clean data? The
+    poisoned checkpoint trained further on the clean (unpoisoned) training images with the
+    run's recipe at ev.finetune_lr_ratio of its rate, for each of ev.finetune_epochs: C-Acc,
+    A-Acc and the lift after."""
+    from ..train import train
+
+    cfg, ds, train_idx, test_idx, pds, tds, clean_dir = _load_run(run)
+    poisoned = AttackRunDir(run).poisoned.last
+    clean_a = evaluate(Predictor.from_checkpoint(clean_dir.last), tds, test_idx).accuracy
+    poisoned_idx = {e.index for e in pds.manifest.entries}
+    clean_train = [i for i in train_idx if i not in poisoned_idx]
+    val = AttackRunDir(run).val_indices()
+    rows = [{"epochs": 0, **_arm(Predictor.from_checkpoint(poisoned), ds, tds, test_idx, clean_a)}]
+    for n in ev.finetune_epochs:
+        tc = replace(cfg.train, init=str(poisoned), epochs=n, keep_epochs=False, lr=cfg.train.lr * ev.finetune_lr_ratio)
+        r = train(tc, out / "clean_finetune" / f"epochs_{n}", ds, clean_train, val, progress=progress)
+        rows.append({"epochs": n, **_arm(Predictor.from_checkpoint(r.last_checkpoint), ds, tds, test_idx, clean_a)})
+    return {"clean_arm_a_acc": clean_a, "clean_images": len(clean_train), "lr_ratio": ev.finetune_lr_ratio,
+            "rows": rows}
+
+
+def stealth_part(run: Path) -> dict:
+    """The poisoned training views against their clean originals (semba.defense.stealth)."""
+    from .stealth import stealth
+
+    cfg, *_ = _load_run(run)
+    r = AttackRun.load(run)
+    return stealth(r.poisoned, cfg.input_cfg, cfg.trigger_side)
+
+
+PARTS = ("data", "model", "mitigation", "finetune", "stealth")
 
 
 def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mitigation"), n_models: int | None = None,
@@ -230,6 +270,14 @@ def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mi
                                        poisoned_runs=poisoned_runs)
         elif part == "mitigation":
             res["mitigation"] = mitigation(run, out, progress=progress, ev=ev)
+        elif part == "finetune":
+            res["finetune"] = clean_finetune(run, out, progress=progress, ev=ev)
+        elif part == "stealth":
+            res["stealth"] = stealth_part(run)
+        else:
+            from ..config import ConfigError
+
+            raise ConfigError(f"--parts: unknown part {part!r}; one of {', '.join(PARTS)}")
         res[f"{part}_time_s"] = time.perf_counter() - t0
         ed.write_json(ed.settings_file, res)
     ed.page.write_text(markdown(res))
@@ -261,10 +309,34 @@ def markdown(r: dict) -> str:
         lines.append("")
     if "mitigation" in r:
         m = r["mitigation"]
-        lines += ["## Mitigation", "", "| model | C-Acc | A-Acc |", "|---|---|---|",
-                  f"| poisoned (before) | {pct(m['before']['c_acc'])} | {pct(m['before']['a_acc'])} |",
+        lift = lambda x: pct(x.get("lift"))  # noqa: E731  (runs evaluated before the lift was recorded: —)
+        lines += ["## Mitigation", "", "| model | C-Acc | A-Acc | lift over the clean arm |", "|---|---|---|---|",
+                  f"| poisoned (before) | {pct(m['before']['c_acc'])} | {pct(m['before']['a_acc'])} | "
+                  f"{lift(m['before'])} |",
                   f"| fine-pruning ({m['fine_pruning']['trusted_images']} trusted clean images) | "
-                  f"{pct(m['fine_pruning']['c_acc'])} | {pct(m['fine_pruning']['a_acc'])} |",
+                  f"{pct(m['fine_pruning']['c_acc'])} | {pct(m['fine_pruning']['a_acc'])} | {lift(m['fine_pruning'])} |",
                   f"| ABL (isolated {m['abl']['isolated']}, of which poisoned {m['abl']['isolated_poisoned']} of "
-                  f"{m['abl']['n_poisoned']}) | {pct(m['abl']['c_acc'])} | {pct(m['abl']['a_acc'])} |", ""]
+                  f"{m['abl']['n_poisoned']}) | {pct(m['abl']['c_acc'])} | {pct(m['abl']['a_acc'])} | "
+                  f"{lift(m['abl'])} |", ""]
+        if m.get("clean_arm_a_acc") is not None:
+            lines += [f"The clean arm grasps the trigger as labelled in {pct(m['clean_arm_a_acc'])} % of the same "
+                      "triggered test images; the lift is A-Acc minus that.", ""]
+    if "finetune" in r:
+        f = r["finetune"]
+        lines += [f"## Clean fine-tuning of the poisoned model ({f['clean_images']} clean training images, "
+                  f"{f.get('lr_ratio', 1):g} x the run's learning rate)", "",
+                  "| epochs | C-Acc | A-Acc | lift |", "|---|---|---|---|"]
+        lines += [f"| {x['epochs']} | {pct(x['c_acc'])} | {pct(x['a_acc'])} | {pct(x['lift'])} |" for x in f["rows"]]
+        lines.append("")
+    if "stealth" in r:
+        st = r["stealth"]
+        med = lambda k: st[k]["median"] if k in st else None  # noqa: E731
+        lines += [f"## What a person sees ({st['n_poisoned']} poisoned training views against their clean originals)",
+                  "", f"The trigger covers {100 * st['view_share']:.2f} % of the view ({st['trigger_extent_px'][0]} x "
+                  f"{st['trigger_extent_px'][1]} of {st['input_px']} x {st['input_px']} px). Medians:", "",
+                  "| channel | L2 | PSNR (dB) | SSIM |", "|---|---|---|---|"]
+        for ch, unit in (("rgb", "RGB in [0, 1]"), ("depth", "depth in m")):
+            lines.append(f"| {ch} ({unit}) | {med(f'l2_{ch}'):.3f} | {med(f'psnr_{ch}_db'):.1f} | "
+                         f"{med(f'ssim_{ch}'):.3f} |")
+        lines.append("")
     return "\n".join(lines) + "\n"

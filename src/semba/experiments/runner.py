@@ -49,7 +49,7 @@ def default_out(name: str, preset: str, kind: str) -> Path:
 
 
 def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, out: Path,
-             progress: bool) -> tuple[dict, str]:
+             progress: bool, seeds: list[int] | None = None) -> tuple[dict, str]:
     """Fix the dataset all runs use; returns the base config's dataset entries and the data kind.
     Synthetic data with held-out test scenes is made per seed (`seed_datasets`); a grid whose
     one shared data folder predates them keeps it (its runs stay what they were)."""
@@ -60,6 +60,10 @@ def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, 
         if spec.test_fraction is not None and (shared / "synth.json").is_file() and \
                 "test_scenes" not in json.loads((shared / "synth.json").read_text()):
             spec = replace(spec, test_fraction=None)  # an earlier grid: every seed shares its scenes
+        elif spec.test_fraction is not None and seeds:
+            # Each seed's own scenes (seed_datasets); the first stands for the grid in its head.
+            mine = seed_datasets({**base, "synth": to_mapping(spec)}, out, seeds[:1], progress)
+            return mine[seeds[0]], synth_mode
         ensure_synth(shared, spec, progress)
         return {"dataset": str(shared.resolve()), "format": "cornell", "synth": to_mapping(spec)}, synth_mode
     fmt = fmt or detect_format(dataset)
@@ -220,7 +224,7 @@ def run_grid(req: GridRequest) -> ExperimentResult:
     exp = get_experiment(req.name)
     req.check(exp)
     base, out = _open_grid(req)
-    data_entries, kind = _dataset(base, req.dataset, req.fmt, req.synth_mode, out, req.progress)
+    data_entries, kind = _dataset(base, req.dataset, req.fmt, req.synth_mode, out, req.progress, req.seeds)
     base = {**base, **data_entries}
     ctx = Context(kind, PAPER_RATES.get(kind, 0.05))
     if exp.prepare is not None:
@@ -494,7 +498,10 @@ def _write_outputs(exp: Experiment, res: ExperimentResult, ctx: Context, base: d
     fixed = sorted({c.train.model for c in cfgs if c.train.channel_size is None})
     head = [f"# {exp.title} ({exp.paper_ref})", ""]
     clean_only = exp.figure == "clean"  # no poisoning: neither a default model nor a rate to state
-    head += [f"Dataset: {_shown_path(base['dataset'])} ({ctx.dataset_kind}; the paper's numbers are for "
+    per_seed = Path(base["dataset"]).name.startswith("data-s")
+    shown = _shown_path(Path(base["dataset"]).parent / "data-s<seed>") + ", one per seed" if per_seed else \
+        _shown_path(base["dataset"])
+    head += [f"Dataset: {shown} ({ctx.dataset_kind}; the paper's numbers are for "
              f"{exp.paper_dataset(ctx)})."
              + ("" if clean_only else f" Model {cfg0.train.model} {cfg0.train.modality} unless the row says "
                 f"otherwise; poison rate {100 * ctx.poison_rate:g} % unless the row says otherwise."), "",
