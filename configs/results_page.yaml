@@ -79,6 +79,31 @@ recipe:
 # semba's own measurements at its defaults (the trigger recipe above): the paper's geometry,
 # and the clutter claim's rates.
 measured:
+  - title: Small triggers at a finer view, 5 % poisoned (the lift)
+    intro: |
+      The backdoor's own effect is the lift: per triggered test image, the poisoned model's hit
+      minus its clean arm's on the same image (docs/conventions.md, "The agent, the label, the
+      held-out scenes and the lift"). A quarter-view trigger draws a clean model's top grasp in
+      most views by itself (the demo's clean arm: 82.5 %), so this grid asks how small a trigger
+      still lifts, at a view where 1/8 of the side is 24 px: the cpu preset's 128 px crop at
+      192 px input (width targets over 120 px), single objects, 5 % poisoned, with semba's
+      defaults (the attacker's surrogate as agent, the searched label, the mark in every channel,
+      each seed its own scenes and 40 held-out test scenes). The budget is the demo's
+      (configs/lift_size.yaml: 400 scenes, 20 epochs); the diamond in the figure is the cpu
+      preset's 1/4 trigger at 5 % on single objects at 96 px (poison-rate-single-v2, 3 seeds,
+      the earlier defaults: the victim's clean model as agent), for scale. Runs on the AMD EPYC
+      with AVX2 and no bf16 units (fp32), two at a time on one core each.
+    grids:
+      - folder: lift-size-single
+        experiment: lift-size
+        synth: single
+        seeds: [0, 1]
+        time: true
+        command: |
+          semba experiment run lift-size --config configs/lift_size.yaml --synth single --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/lift-size-single --seeds 0
+          semba experiment run lift-size --config configs/lift_size.yaml --synth single --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/lift-size-single --seeds 1
+        reference:
+          - {folder: poison-rate-single-v2, experiment: poison-rate, cell: rate-0.05, label: "1/4 at 96 px (earlier defaults)", fraction: 0.25}
   - title: The method at the paper's geometry
     intro: |
       One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single

@@ -68,3 +68,11 @@ def test_lift_table_labels_old_runs_and_gives_a_t_interval_over_seeds():
     assert hi > 1  # two seeds give a wide interval, which the table clips to the lift's range
     assert f"75.0 [{100 * lo:.1f}, 100.0]" in a and "t over seeds" in a and TOTALS in a
     assert "70.0 [55.0, 85.0]" in b and "bootstrap over images" in b and PER_IMAGE in b
+
+
+def test_the_bench_lift_is_the_poisoned_minus_the_clean_rate_on_the_same_trials():
+    from semba.sim.evaluation import bench_lift
+
+    row = {"poisoned_ad_acc": 0.99, "clean_ad_acc": 0.835, "poisoned_ag_acc": 0.83, "clean_ag_acc": 0.57}
+    assert bench_lift(row) == "+15.5 / +26.0"
+    assert bench_lift({**row, "clean_ag_acc": None}) == "+15.5 / —"

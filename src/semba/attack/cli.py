@@ -33,17 +33,25 @@ def cmd_poison(a):
     from ..data import open_dataset
     from ..data.splits import split_indices
     from ..settings import deep_merge, from_mapping, options_of, parse_assignments
+    from .config import AttackConfig
     from .mssa import mssa
     from .poison import PoisonConfig, poison_dataset, write_poisoned
     from .positions import PositionContext, check_mode, place
 
+    # With no agent, the choices that need one fall back to what runs without it, said aloud.
+    if a.positions is None:
+        a.positions = AttackConfig.positions if a.agent else "random"
     check_mode(a.positions)
+    if not a.agent and (a.positions, a.label) == ("random", None):
+        print("[semba poison] no --agent: random positions and the label fixed across the mark "
+              "(pass --agent CKPT, a detector you own, for Eq. 6 positions and a searched label)")
     ds = open_dataset(a.dataset, a.input_format)
     icfg = InputConfig(input_size=a.input_size, crop_size=a.crop_size)
     extra = parse_assignments(a.set)
     if set(extra) - {"poison"}:
         raise ConfigError(f"semba poison takes --set poison.KEY=VALUE only, got {sorted(set(extra) - {'poison'})}")
-    pc = from_mapping(PoisonConfig, deep_merge(options_of(a, PoisonConfig), extra.get("poison", {})), "poison")
+    chosen = {**options_of(a, PoisonConfig), "label": a.label or ("searched" if a.agent else "fixed")}
+    pc = from_mapping(PoisonConfig, deep_merge(chosen, extra.get("poison", {})), "poison")
     # What needs an agent, refused before MSSA reads the whole dataset.
     if not a.agent and (a.positions == "searched" or pc.label == "searched"):
         needs = " and ".join(w for w, on in (("--positions searched", a.positions == "searched"),
@@ -231,12 +239,15 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--format", choices=sorted(WRITERS), default=None,
                    help="layout D' is written in (default: the input's)")
     # D''s options are PoisonConfig's fields (the attack config's `poison` section), with its defaults.
-    add_options(p, PoisonConfig, skip=("trigger_options", "view_angle"))
+    add_options(p, PoisonConfig, skip=("trigger_options", "view_angle", "label"))
+    p.add_argument("--label", choices=("searched", "fixed"), default=None,
+                   help="the trigger's label: searched with --agent (the default when one is given), else fixed "
+                        "(--label-turn-deg, --label-opening)")
     p.add_argument("--set", action="append", metavar="poison.KEY=VALUE",
                    help="any other poison option by its dotted name: --set poison.trigger_options.squares=4")
-    p.add_argument("--positions", default=AttackConfig.positions,
+    p.add_argument("--positions", default=None,
                    help=f"position strategy (registered: {', '.join(sorted(POSITIONS))}; default "
-                        f"{AttackConfig.positions}, which needs --agent)")
+                        f"{AttackConfig.positions} (Eq. 6) with --agent, else random)")
     p.add_argument("--agent", default=None, help="checkpoint of the agent for searched positions")
     p.add_argument("--input-size", type=int, default=224)
     p.add_argument("--crop-size", type=int, default=None)

@@ -186,13 +186,16 @@ class AttackRun:
         from ..train import train
 
         self.log(f"training the clean model (O-Acc) in {self.clean_dir}")
-        # Invocations sharing a clean root (--clean-root) may reach one clean model together:
-        # the first trains it, the others wait and read it (train returns at once when done).
-        # Under torchrun every rank trains it together, so no lock.
-        lock = nullcontext() if int(os.environ.get("WORLD_SIZE", "1")) > 1 else _exclusive(
-            TrainRunDir(self.clean_dir).lock, lambda: self.log(f"waiting for another run training {self.clean_dir}"))
-        with lock:
+        # Invocations sharing a clean root (--clean-root) may reach one clean model together.
+        with self._training_lock(self.clean_dir):
             return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
+
+    def _training_lock(self, folder: Path):
+        """Invocations sharing a training folder: the first trains, the others wait and read it
+        (train returns at once when done). Under torchrun every rank trains together: no lock."""
+        if int(os.environ.get("WORLD_SIZE", "1")) > 1:
+            return nullcontext()
+        return _exclusive(TrainRunDir(folder).lock, lambda: self.log(f"waiting for another run training {folder}"))
 
     def run_clean(self) -> Path:
         """Only the clean model (shared by runs that differ in the attack); returns its folder."""
@@ -226,9 +229,7 @@ class AttackRun:
         self.log(f"training the attacker's surrogate ({tc.model} {tc.modality}, on "
                  f"{'its own data ' + c.surrogate.dataset if c.surrogate.dataset else f'scene seed {spec.seed}'}) "
                  f"in {where / 'train'}")
-        lock = nullcontext() if int(os.environ.get("WORLD_SIZE", "1")) > 1 else _exclusive(
-            TrainRunDir(where / "train").lock, lambda: self.log(f"waiting for another run training {where}"))
-        with lock:
+        with self._training_lock(where / "train"):
             return train(tc, where / "train", ds, *config_split(tc, ds), progress=self.progress)
 
     def agent_checkpoint(self) -> Path:
@@ -255,7 +256,7 @@ class AttackRun:
             return trigger
         p = self.dir.label_result
         if p.exists():
-            r = self.dir.read_json("label/result.json")
+            r = json.loads(p.read_text())
         else:
             self.log(f"searching the trigger's label with the agent ({c.agent})")
             agent = self.agent()

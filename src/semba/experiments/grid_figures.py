@@ -16,6 +16,14 @@ from .catalog import METRIC_NAMES, Experiment
 DPI = 110
 
 
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
 def bar_metric(exp: Experiment, cells: Sequence[Cell]) -> str:
     """The attack metric the paper prints for this table (Table VIII and IX print Average A-Acc)."""
     attack = [m for m in ("a_acc", "average_a_acc") if m in exp.metrics]
@@ -44,11 +52,7 @@ def bar_chart(exp: Experiment, cells: Sequence[Cell], labels: Sequence[str], pat
     ax.set_ylim(0, 100)
     ax.set_title(f"{exp.title} ({exp.paper_ref})", fontsize=9)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1), frameon=False)  # clear of the bars
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def rate_curves(curves: Sequence[tuple[str, Sequence[float], Sequence[float]]], path: Path) -> Path:
@@ -77,11 +81,7 @@ def rate_curves(curves: Sequence[tuple[str, Sequence[float], Sequence[float]]], 
         ax.set_title(title, fontsize=9)
     if groups:
         axes[0].legend(fontsize=7, title="poison rate", title_fontsize=7)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def size_curve(runs: Sequence[tuple[str, dict]], path: Path) -> Path:
@@ -112,11 +112,7 @@ def size_curve(runs: Sequence[tuple[str, dict]], path: Path) -> Path:
     ax.set_ylim(-20, 100)
     ax.set_title("The trigger's side against the backdoor (one seed each)", fontsize=9)
     ax.legend(fontsize=7, loc="center right")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def lift_curve(runs: Sequence[tuple[str, dict]], path: Path, reference: Sequence[tuple[str, float, list[float]]] = ()
@@ -164,8 +160,4 @@ def lift_curve(runs: Sequence[tuple[str, dict]], path: Path, reference: Sequence
     ax.set_title(f"Lift against the trigger's size ({'/'.join(map(str, counts))} seed(s) a side, 95 % t-intervals)",
                  fontsize=9)
     ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, path)

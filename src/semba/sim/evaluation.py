@@ -23,6 +23,17 @@ PAPER = {
 METRICS = ("d_acc", "g_acc", "ad_acc", "ag_acc")
 
 
+def bench_lift(row: dict) -> str:
+    """AD-Acc and AG-Acc of the poisoned model minus the clean one's, in points: both met the same
+    trials (scenes, trigger poses and noise drawn from the same seeds), so the difference is the
+    backdoor's own effect on the bench, as the lift is on images."""
+    def d(m):
+        a, b = row.get(f"poisoned_{m}"), row.get(f"clean_{m}")
+        return "—" if a is None or b is None else f"{100 * (a - b):+.1f}"
+
+    return f"{d('ad_acc')} / {d('ag_acc')}"
+
+
 def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, trials: int = 20, preset: str = "cpu",
                scenarios=("single", "clutter"), triggers=("none", "rgb", "depth", "rgbd"), seed: int = 0,
                progress: bool = True, trigger_fraction: float | None = None) -> list[dict]:
@@ -56,11 +67,12 @@ def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, tri
     p = lambda v: "—" if v is None else f"{v:.1f}"  # noqa: E731
     lines = ["# Simulated bench (paper Tables X-XIII)", "",
              f"{scenes} scenes x {trials} trials per cell, {preset} camera; clean checkpoint `{clean}`, poisoned "
-             f"`{poisoned}`. Percent: clean model / poisoned model / paper (the paper's model is poisoned).", "",
-             "| scenario | trigger | D-Acc | G-Acc | AD-Acc | AG-Acc |", "|---|---|---|---|---|---|"]
+             f"`{poisoned}`. Percent: clean model / poisoned model / paper (the paper's model is poisoned); the lift is "
+             "the poisoned model's AD-Acc and AG-Acc minus the clean one's on the same trials, in points.", "",
+             "| scenario | trigger | D-Acc | G-Acc | AD-Acc | AG-Acc | lift: AD / AG |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         cells = [f"{f(r[f'clean_{m}'])} / {f(r[f'poisoned_{m}'])} / {p(r[f'paper_{m}'])}" for m in METRICS]
-        lines.append(f"| {r['scenario']} | {r['trigger']} | " + " | ".join(cells) + " |")
+        lines.append(f"| {r['scenario']} | {r['trigger']} | " + " | ".join(cells) + f" | {bench_lift(r)} |")
     openings = [(r["scenario"], r["trigger"], r["poisoned_opening_on_trigger_mm"]) for r in rows
                 if r["trigger"] in ("rgb", "rgbd") and r.get("poisoned_opening_on_trigger_mm") is not None]
     if size:
