@@ -178,7 +178,8 @@ def test_bad_options_fail_before_any_work(tmp_path):
         run_experiment("shortcut-map", "cpu", out=tmp_path / "f")
     assert set(EXPERIMENTS) == {"models", "positions", "rgb-values", "depth-values", "poison-rate",
                                 "poison-modality", "shortcut-map", "victims", "trigger-label", "trigger-size",
-                                "trigger-recipe", "paper-geometry", "clutter-rate", "real-images", "lift-size"}
+                                "trigger-recipe", "paper-geometry", "clutter-rate", "real-images", "lift-size",
+                                "lift-headline", "lift-ablation"}
 
 
 def test_experiment_cli_lists_every_table(capsys):

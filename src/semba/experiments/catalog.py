@@ -183,6 +183,31 @@ def _lift_sizes(ctx: Context) -> list[RunSpec]:
             for name in FINE_SIDES]
 
 
+# The side the headline runs at the fine view: the smallest whose validation lift reached 80
+# points at 5 % on both seeds of the lift-size grid (docs/results.md, "Small triggers").
+HEADLINE_SIDE = "1/8"
+
+
+def _fine(rate: float, side: str = HEADLINE_SIDE, **poison) -> dict:
+    return {"poison": {"rate": rate, "trigger_fraction": TRIGGER_FRACTIONS[side], **poison}, "train": FINE_VIEW}
+
+
+def _lift_headline(ctx: Context) -> list[RunSpec]:
+    """semba's defaults at the fine view: 5 % (5 seeds on single objects, 3 in clutter) and 25 %."""
+    return [RunSpec(f"rate-{r:g}", _fine(r), {"poison_rate": f"{100 * r:g} %", "side": HEADLINE_SIDE}, clean="in192")
+            for r in (0.05, 0.25)]
+
+
+def _lift_ablation(ctx: Context) -> list[RunSpec]:
+    """The headline's 5 % cell, one change at a time back towards the earlier defaults."""
+    rows = [("defaults", "the defaults", _fine(0.05)),
+            ("agent-clean", "agent: the victim's clean model (the optimistic bound)", {**_fine(0.05), "agent": "clean"}),
+            ("label-fixed", "label fixed across the band (opening 1.5x)", _fine(0.05, label="fixed")),
+            ("side-1of4", "side 1/4 (the 96 px preset's)", _fine(0.05, "1/4")),
+            ("band-plain", "the band the plain longcut (its depth as searched)", _fine(0.05, mark_contrast=False))]
+    return [RunSpec(name, o, {"change": text}, clean="in192") for name, text, o in rows]
+
+
 def _trigger_recipe(ctx: Context) -> list[RunSpec]:
     """The defaults, then one change at a time back towards the earlier recipe."""
     r = {"rate": ctx.poison_rate}
@@ -304,6 +329,10 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
     Experiment("lift-size", "Small triggers at the fine view (192 px from the 128 px view), 5 % poisoned: the lift",
                "SPEC 6, the size against the lift", LIFT_METRICS, _lift_sizes, figure="lift-sizes",
                paper_columns=False),
+    Experiment("lift-headline", "semba's defaults at the fine view: the lift at 5 % and 25 %",
+               "SPEC 7, the lift", LIFT_METRICS, _lift_headline, paper_columns=False),
+    Experiment("lift-ablation", "The fine view's 5 % cell, one change at a time", "SPEC 7, the ablation",
+               LIFT_METRICS, _lift_ablation, paper_columns=False),
     Experiment("clutter-rate", "The lowest poison rate that takes hold in clutter: 5, 10, 25 %",
                "Table VIII's claim", RECIPE_METRICS, _clutter_rates, paper_columns=False),
     Experiment("real-images", "Real images through released detectors, fine-tuned", "the threat model (Sec. III)",
