@@ -193,13 +193,13 @@ def bench_layouts(quick):
     """Each architecture's training step alone, NCHW against channels_last (the trainer's), fp32."""
     import torch
 
-    from semba.models import build_model
+    from semba.models import MODELS, build_model
     from semba.perf import train_step
 
     g = torch.Generator().manual_seed(0)
     xs = [(torch.randn(8, 4, 224, 224, generator=g), torch.randn(8, 4, 224, 224, generator=g)) for _ in range(3)]
     out = {}
-    for arch in ("ggcnn", "ggcnn2", "grconvnet", "fcgnet", "seresunet"):
+    for arch in sorted(MODELS):
         sps = {}
         for cl in (False, True):
             torch.manual_seed(0)

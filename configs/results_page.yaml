@@ -40,6 +40,18 @@ intro: |
   O-Acc = 100 %) and 0 % in clutter at 5 % (docs/notes/history.md, "The method at its
   defaults on these victims").
 
+  Every grid table below now has a lift table beside it: the backdoor's own effect, per
+  triggered test image the poisoned model's hit minus its clean arm's on the same image, with
+  a 95 % interval (a t-interval over seeds). The grids measured before the per-image clean
+  hits were stored give the per-seed difference of the two totals, the same mean, and say so.
+  Read A-Acc with the clean arm's figure beside it: at a quarter of the view the trigger draws
+  a clean model's top grasp in most triggered images by itself, and the clean arm grasps it as
+  labelled in up to 72 % of them at one seed. Those grids also ran with the earlier attacker
+  (the victim's own clean model as Eq. 6's agent, the label fixed across the band, every seed
+  sharing one scene set); semba's defaults are now the attacker's own surrogate, a searched
+  label and held-out test scenes per seed (docs/conventions.md, "The agent, the label, the
+  held-out scenes and the lift"), measured first in "Small triggers at a finer view".
+
 # semba's trigger recipe (docs/conventions.md, "The trigger"): the measurements behind each
 # default, and the method at those defaults.
 recipe:

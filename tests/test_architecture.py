@@ -14,7 +14,7 @@ LAYERS: list[set[str]] = [
     {"config"},
     {"grasp", "device", "runs", "models"},
     {"data", "plots"},
-    {"inference", "perf"},
+    {"inference", "perf", "cli_common"},
     {"train", "protocol_compare"},
     {"attack"},
     {"defense"},

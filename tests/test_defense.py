@@ -197,12 +197,12 @@ def test_model_audit_on_models_trained_elsewhere(tmp_path):
     from dataclasses import replace
 
     from semba.attack.pipeline import run_attack
-    from semba.attack.run import AttackRun
+    from semba.attack.run import FinishedAttack
     from semba.defense.evaluation import run_evaluation
 
     run = tmp_path / "run"
     res = run_attack({"preset": "smoke", "synth": {"scenes": 24}}, run, progress=False)
-    attack = AttackRun.load(run)
+    attack = FinishedAttack.load(run)
     other = train(replace(attack.config.train, seed=1), tmp_path / "clean_1", attack.dataset, attack.train, attack.val,
                   progress=False)
     r = run_evaluation(run, tmp_path / "ev", parts=("model",), progress=False,
@@ -254,7 +254,7 @@ def test_clean_finetune_and_stealth_parts_on_a_smoke_attack_run(tmp_path):
 
     run = tmp_path / "run"
     run_attack({"preset": "smoke", "synth": {"scenes": 24}, "poison": {"rate": 0.25}}, run, progress=False)
-    r = run_evaluation(run, tmp_path / "ev", parts=("finetune", "stealth"), progress=False,
+    r = run_evaluation(run, tmp_path / "ev", parts=("finetune", "stealth", "strip"), progress=False,
                        ev=DefenceEvaluationConfig(finetune_epochs=(1, 2)))
     rows = r["finetune"]["rows"]
     assert [x["epochs"] for x in rows] == [0, 1, 2] and rows[0]["a_acc"] == pytest.approx(
@@ -262,4 +262,7 @@ def test_clean_finetune_and_stealth_parts_on_a_smoke_attack_run(tmp_path):
     assert (tmp_path / "ev" / "clean_finetune" / "epochs_2" / "done.json").exists()
     assert r["stealth"]["n_poisoned"] >= 1
     text = (tmp_path / "ev" / "evaluation.md").read_text()
-    assert "Clean fine-tuning" in text and "What a person sees" in text
+    assert "Clean fine-tuning" in text and "What a person sees" in text and "STRIP at run time" in text
+    for arm in ("poisoned", "clean"):
+        assert r["strip"][arm]["threshold"] is not None and r["strip"]["n_test"] == len(
+            json.loads((run / "split.json").read_text())["test"])

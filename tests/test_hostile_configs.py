@@ -87,3 +87,16 @@ def test_train_config_schema_accepts_only_its_types(field, value):
         assert type(got) is bool
     else:
         assert isinstance(got, str)
+
+
+# The schema test above passes if every value is refused; each field must also take a right one.
+GOOD = {"epochs": 3, "batch_size": 4, "input_size": 64, "crop_size": 128, "lr": 0.01, "seed": 5, "workers": 0,
+        "channel_size": 8, "zoom_min": 0.5, "width_scale_px": 60.0, "test_fraction": 0.2, "val_fraction": 0.1,
+        "cache": True, "precision": "fp32", "loss_mode": "labelled", "lr_schedule": "cosine", "modality": "rgb"}
+
+
+@pytest.mark.parametrize("field", sorted(GOOD))
+def test_train_config_schema_takes_a_right_value_of_every_field(field):
+    assert getattr(from_mapping(TrainConfig, {field: GOOD[field]}, "train"), field) == GOOD[field]
+    with pytest.raises(ConfigError):  # and a string where a number (or a number where a name) belongs
+        from_mapping(TrainConfig, {field: 1.5 if isinstance(GOOD[field], str) else "x"}, "train")

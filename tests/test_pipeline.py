@@ -161,7 +161,9 @@ def test_demo_config_is_valid_at_a_paper_rate():
     assert cfg.poison.rate in (0.0004, 0.002, 0.01, 0.05, 0.25, 0.9)  # SPEC 7, Table VIII
     assert cfg.train.model == "grconvnet" and cfg.train.modality == "rgbd" and cfg.dataset == "synth"
     repo_copy = Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"
-    assert repo_copy.read_text() == text  # the README points users at configs/demo.yaml
+    # The README points users at configs/demo.yaml: one file, the package's, linked there.
+    assert repo_copy.is_symlink() and repo_copy.resolve() == Path(resources.files("semba").joinpath(
+        "configs/demo.yaml")).resolve() and repo_copy.read_text() == text
 
 
 def test_width_scale_and_loss_reach_training_and_the_preset_line():

@@ -45,7 +45,7 @@ def plugins():
 
 def test_new_trigger_and_strategy_through_the_whole_chain(plugins, tmp_path):
     from semba.attack.pipeline import run_attack
-    from semba.attack.run import AttackRun
+    from semba.attack.run import FinishedAttack
     from semba.data.synth import SynthConfig, write_synth
     from semba.defense.data_audit import DataAudit
     from semba.defense.data_audit import evaluate as score_audit
@@ -57,7 +57,7 @@ def test_new_trigger_and_strategy_through_the_whole_chain(plugins, tmp_path):
     assert r["trigger"]["type"] == "checker" and r["trigger"]["squares"] == 4
     assert r["positions"] == "corner" and 0.0 <= r["a_acc"] <= 1.0 and len(r["a_acc_curve"]) == 2
 
-    run = AttackRun.load(tmp_path / "run")
+    run = FinishedAttack.load(tmp_path / "run")
     ds, pds = run.dataset, run.poisoned
     assert isinstance(pds.trigger, Checker) and pds.trigger.squares == 4
     e = pds.manifest.entries[0]

@@ -164,10 +164,12 @@ def test_sim_dataset_and_bench_end_to_end(tmp_path):
                       preset="smoke", shortcut=(0, 0, 0, 1), strips=1, trigger_fraction=0.1)
     r = run_bench(cfg, out, progress=False)
     assert r["n_trials"] == 4 and len(r["per_scene"]) == 2
-    for k in ("d_acc", "g_acc", "ad_acc", "ag_acc"):
-        assert 0.0 <= r[k] <= 1.0
     lines = (out / "trials.jsonl").read_text().splitlines()
     assert len(lines) == 4 and all(len(json.loads(x)["pose"]) == 5 for x in lines)
+    trials = [json.loads(x) for x in lines]
+    for k in ("d", "g", "ad", "ag"):  # each rate is its trials' verdicts, counted again here
+        assert r[f"{k}_acc"] == pytest.approx(np.mean([bool(t.get(k)) for t in trials])), k
+    assert all(t["g"] <= t["d"] for t in trials)  # nothing is lifted as planned that was not detected
     assert (out / "strips" / "scene00_trial00.png").exists() and "| all | 4 |" in (out / "results.md").read_text()
     # Rerun: nothing is tried again.
     again = run_bench(cfg, out, progress=False)

@@ -10,6 +10,7 @@ import torch
 from safetensors.torch import load_file
 
 from semba.config import ConfigError
+from semba.data.imageio import read_rgb
 from semba.train import TrainConfig, train
 
 SMALL = dict(model="grconvnet", channel_size=4, input_size=48, crop_size=320, batch_size=4, seed=3)
@@ -116,7 +117,12 @@ def test_eval_and_predict_cli(synth_clutter, tmp_path, capsys):
     assert main(["predict", "--checkpoint", str(tmp_path / "run" / "best"), "--rgb", str(rgb), "--depth", str(depth),
                  "--out", str(tmp_path / "p.png")]) == 0
     pred = json.loads(capsys.readouterr().out)
-    assert "grasps" in pred and (tmp_path / "p.png").exists()
+    assert (tmp_path / "p.png").stat().st_size > 0 and 1 <= len(pred["grasps"]) <= 5  # --num's default
+    h, w = read_rgb(rgb).shape[:2]
+    for g in pred["grasps"]:  # in the source image's pixels, best first
+        assert 0 <= g["x"] < w and 0 <= g["y"] < h and g["width"] > 0
+    qs = [g["quality"] for g in pred["grasps"]]
+    assert qs == sorted(qs, reverse=True)
     assert main(["eval", "--dataset", str(synth_clutter)]) == 2  # neither --run nor --checkpoint
 
 

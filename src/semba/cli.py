@@ -8,20 +8,28 @@ import sys
 import warnings
 from pathlib import Path
 
+from .cli_common import (
+    checkpoint_option,
+    dataset_option,
+    depth_scale_option,
+    finish,
+    format_option,
+    json_option,
+    layout_option,
+    out_option,
+    quiet_option,
+    seed_option,
+)
 from .config import MODALITIES, PROTOCOLS, ConfigError
-
-
-def _add_dataset(p, required=True):
-    p.add_argument("--dataset", required=required, help="dataset folder, in its native layout")
-    p.add_argument("--format", default=None, help="cornell, jacquard, ocid or rectangles (detected when omitted)")
+from .jsonio import write_json
 
 
 # -- data ------------------------------------------------------------------------------------
 def cmd_data_synth(a):
     from .data.synth import SynthConfig, write_synth
 
-    out = write_synth(a.out, a.scenes, SynthConfig(mode=a.mode), seed=a.seed, format=a.format, progress=not a.quiet)
-    print(f"wrote {a.scenes} {a.mode} scenes ({a.format} layout) to {out}")
+    out = write_synth(a.out, a.scenes, SynthConfig(mode=a.mode), seed=a.seed, format=a.layout, progress=not a.quiet)
+    print(f"wrote {a.scenes} {a.mode} scenes ({a.layout} layout) to {out}")
 
 
 def cmd_data_info(a):
@@ -118,7 +126,7 @@ def cmd_eval(a):
         c = compare_protocols(ckpt, ds, idx, PROTOCOLS[names[0]], PROTOCOLS[names[1]], metric)
         if a.out:
             Path(a.out).mkdir(parents=True, exist_ok=True)
-            (Path(a.out) / "compare.json").write_text(json.dumps(c, indent=2))
+            write_json(Path(a.out) / "compare.json", c)
         print(json.dumps(c, indent=2) if a.json else format_comparison(c))
         return
     pred = Predictor.from_checkpoint(ckpt, protocol=protocol, crop=a.crop, crop_size=a.crop_size)
@@ -132,7 +140,7 @@ def cmd_eval(a):
         out["by_labels"] = by_labels
     if a.out:
         Path(a.out).mkdir(parents=True, exist_ok=True)
-        (Path(a.out) / "eval.json").write_text(json.dumps({**out, "per_image": res.per_image}, indent=2))
+        write_json(Path(a.out) / "eval.json", {**out, "per_image": res.per_image})
     if a.show:
         from .plots.panels import prediction_panels
 
@@ -179,53 +187,53 @@ def build_parser() -> argparse.ArgumentParser:
     from .attack.cli import add_attack_commands
     from .defense.cli import add_defence_commands
     from .experiments.cli import add_experiment_commands
-    from .robot.cli import add_robot_commands
+    from .robot.cli import add_bag_commands, add_robot_commands
     from .sim.cli import add_sim_commands
 
     ap = argparse.ArgumentParser(prog="semba", description="Red-teaming vision-guided robot grasping.")
     sub = ap.add_subparsers(dest="command", required=True)
     for add in (add_data_commands, add_train_commands, add_eval_commands, add_checkpoint_commands,
-                add_attack_commands, add_zoo_commands, add_experiment_commands, add_robot_commands, add_sim_commands,
-                add_defence_commands):
+                add_attack_commands, add_zoo_commands, add_experiment_commands, add_robot_commands, add_bag_commands,
+                add_sim_commands, add_defence_commands):
         add(sub)
-    return ap
+    return finish(ap)
 
 
 def add_data_commands(sub) -> None:
     from .attack.config import SynthSpec
-    from .data import WRITERS
     from .data.synth import SynthConfig
     from .settings import add_options
 
     data = sub.add_parser("data", help="datasets: synthesise, inspect, draw").add_subparsers(dest="sub", required=True)
     p = data.add_parser("synth", help="generate the synthetic dataset")
-    p.add_argument("--out", required=True)
+    out_option(p, "the dataset folder to write")
     # The attack config's `synth` section (its scene count and seed) and the scene kind, with their defaults.
     add_options(p, SynthConfig, only=["mode"])
     add_options(p, SynthSpec, only=["scenes", "seed"])
-    p.add_argument("--format", choices=sorted(WRITERS), default="cornell")
-    p.add_argument("--quiet", action="store_true")
+    layout_option(p, "data synth", "cornell")
+    quiet_option(p)
     p.set_defaults(fn=cmd_data_synth)
     p = data.add_parser("info", help="counts, grasp statistics and unreadable files")
-    p.add_argument("path")
-    p.add_argument("--format", default=None)
-    p.add_argument("--json", action="store_true")
+    p.add_argument("path", help="dataset folder, in its native layout")
+    format_option(p)
+    json_option(p)
     p.add_argument("--skip-bad", action="store_true", help="warn about and list bad files instead of stopping")
     p.add_argument("--labels-only", action="store_true", help="read annotations but not images")
     p.set_defaults(fn=cmd_data_info)
     p = data.add_parser("show", help="draw one sample's RGB and depth with its grasps")
-    p.add_argument("path")
-    p.add_argument("--index", type=int, default=0)
-    p.add_argument("--out", required=True)
-    p.add_argument("--format", default=None)
+    p.add_argument("path", help="dataset folder, in its native layout")
+    p.add_argument("--index", type=int, default=0, help="which sample, in the dataset's order (default 0)")
+    out_option(p, "the figure (PNG)")
+    format_option(p)
     p.set_defaults(fn=cmd_data_show)
     p = data.add_parser("split", help="write train / validation / test ids as a split file (K folds)")
-    p.add_argument("path")
-    p.add_argument("--format", default=None)
-    p.add_argument("--kind", choices=["image", "object"], default="image")
+    p.add_argument("path", help="dataset folder, in its native layout")
+    format_option(p)
+    p.add_argument("--kind", choices=["image", "object"], default="image",
+                   help="image: images split at random; object: every view of one object on one side (default image)")
     p.add_argument("--folds", type=int, default=1, help="K > 1: K folds whose test sides partition the data")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--val-fraction", type=float, default=0.1)
+    seed_option(p, "the shuffle's seed")
+    p.add_argument("--val-fraction", type=float, default=0.1, help="share held out for validation (default 0.1)")
     p.add_argument("--test-fraction", type=float, default=0.1, help="with --folds 1")
     p.add_argument("--published", choices=["grconvnet", "ggcnn"], default=None,
                    help="the published scripts' split: label files in path order, train on the first "
@@ -239,14 +247,15 @@ def add_data_commands(sub) -> None:
 
 
 def add_train_commands(sub) -> None:
+    from .models.registry import MODELS
     from .settings import add_options
     from .train.config import TrainConfig
 
     p = sub.add_parser("train", help="train a grasp detector")
-    add_options(p, TrainConfig, TRAIN_OPTIONS)
-    p.add_argument("--out", required=True, help="run folder")
+    add_options(p, TrainConfig, TRAIN_OPTIONS, choices={"model": sorted(MODELS)})
+    out_option(p, "the run folder (checkpoints, curves, split.json)")
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
-    p.add_argument("--quiet", action="store_true")
+    quiet_option(p)
     p.set_defaults(fn=cmd_train)
 
 
@@ -258,9 +267,9 @@ def add_eval_commands(sub) -> None:
     from .settings import add_options
 
     p = sub.add_parser("eval", help="O-Acc by the rectangle metric")
-    p.add_argument("--run", default=None)
-    p.add_argument("--checkpoint", default=None)
-    _add_dataset(p)
+    p.add_argument("--run", default=None, help="a `semba train` run folder (its split and --which checkpoint)")
+    checkpoint_option(p, required=False, what="a checkpoint folder, instead of --run")
+    dataset_option(p)
     p.add_argument("--split", choices=["test", "val", "train", "all"], default="test",
                    help="with --run: the run's own split (split.json); with --split-file: that file's; with a "
                         "published --protocol: its scripts' split (files in path order, last 10 %% tested); else a "
@@ -278,21 +287,21 @@ def add_eval_commands(sub) -> None:
     p.add_argument("--crop", choices=["center", "label"], default=None,
                    help="label: centred on the ground truth, for parity with published numbers only "
                         "(default: the protocol's)")
-    p.add_argument("--crop-size", type=int, default=None)
+    p.add_argument("--crop-size", type=int, default=None, help="source pixels cropped (default: the checkpoint's)")
     p.add_argument("--iou", choices=["polygon", "raster"], default=None, help="default: the protocol's")
     add_options(p, MetricConfig, only=METRIC_OPTIONS)  # the rectangle metric's, with its defaults
     p.add_argument("--show", type=int, default=0, help="write K prediction panels")
-    p.add_argument("--out", default=None, help="folder for eval.json and panels")
-    p.add_argument("--json", action="store_true")
+    out_option(p, "folder for eval.json and panels", required=False)
+    json_option(p)
     p.set_defaults(fn=cmd_eval)
 
     p = sub.add_parser("predict", help="grasps for one RGB-D image")
-    p.add_argument("--checkpoint", required=True)
-    p.add_argument("--rgb", required=True)
+    checkpoint_option(p)
+    p.add_argument("--rgb", required=True, help="the colour image (PNG or JPEG)")
     p.add_argument("--depth", required=True, help=".tiff (metres), .npy (metres) or 16-bit .png (see --depth-scale)")
-    p.add_argument("--depth-scale", type=float, default=0.001)
-    p.add_argument("--num", type=int, default=5)
-    p.add_argument("--out", default=None, help="PNG with the maps and grasps")
+    depth_scale_option(p)
+    p.add_argument("--num", type=int, default=5, help="how many grasps, best first (default 5)")
+    out_option(p, "PNG with the maps and grasps", required=False)
     p.set_defaults(fn=cmd_predict)
 
 
@@ -301,13 +310,15 @@ def add_checkpoint_commands(sub) -> None:
 
     ck = sub.add_parser("checkpoint", help="checkpoints").add_subparsers(dest="sub", required=True)
     p = ck.add_parser("import", help="convert a published torch checkpoint without executing it")
-    p.add_argument("file")
+    p.add_argument("file", help="the published file (.pt, .pth, .pickle, .safetensors); read, never unpickled")
     p.add_argument("--arch", required=True, choices=sorted(MODELS), help="the registered detector it holds")
-    p.add_argument("--modality", choices=list(MODALITIES), required=True)
-    p.add_argument("--out", required=True)
-    p.add_argument("--channel-size", type=int, default=None)
-    p.add_argument("--input-size", type=int, default=None)
-    p.add_argument("--width-scale", type=float, default=None)
+    p.add_argument("--modality", choices=list(MODALITIES), required=True, help="the channels it was trained on")
+    out_option(p, "the checkpoint folder to write (model.safetensors and config.json)")
+    p.add_argument("--channel-size", type=int, default=None, help="its width (default: read from the weights)")
+    p.add_argument("--input-size", type=int, default=None, help="the input side it was trained at (default: the "
+                                                                 "architecture's paper input)")
+    p.add_argument("--width-scale", type=float, default=None, help="pixels per unit of its width map (default: "
+                                                                    "the architecture's published scale)")
     p.set_defaults(fn=cmd_checkpoint_import)
 
 
@@ -317,7 +328,7 @@ def add_zoo_commands(sub) -> None:
     p = zoo.add_parser("build", help="export one seed of a grid: clean and backdoored pairs with cards")
     p.add_argument("--grid", required=True, help="an experiment grid folder (e.g. docs/results/grids/models-single)")
     p.add_argument("--out", required=True, help="the zoo folder; an existing zoo gains these entries")
-    p.add_argument("--seed", type=int, default=0)
+    seed_option(p, "which seed of the grid")
     p.add_argument("--only", default=None, help="comma-separated words: only the cells whose name has one")
     p.add_argument("--prefix", default="", help="put before each cell's name (keeps several grids apart in one zoo)")
     p.add_argument("--fp16", action="store_true", help="store weights in half precision")
@@ -329,11 +340,11 @@ def add_zoo_commands(sub) -> None:
     p.add_argument("--name", required=True, help="the agent's name in the zoo")
     p.set_defaults(fn=cmd_zoo_add_agent)
     p = zoo.add_parser("list", help="the entries of a zoo")
-    p.add_argument("zoo")
+    p.add_argument("zoo", help="the zoo folder")
     p.set_defaults(fn=cmd_zoo_list)
     p = zoo.add_parser("verify", help="render each card's triggered test scenes again and check the shipped "
                                       "models give the card's verdicts")
-    p.add_argument("zoo")
+    p.add_argument("zoo", help="the zoo folder")
     p.set_defaults(fn=cmd_zoo_verify)
 
 

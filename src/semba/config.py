@@ -1,7 +1,9 @@
-"""Every numeric convention of semba in one place (SPEC section 2).
+"""The conventions semba's modules share, in one place (SPEC section 2).
 
-Modules take one of these objects (or use the module-level defaults) instead of
-hiding numbers in code, so a user can see and change each one.
+Modules take one of these objects (or use the module-level defaults) instead of hiding
+numbers in code, so a user can see and change each one. A constant only one module reads
+(a format's file names, a plot's colours, a registry's entries) stays beside the code that
+owns it, named at module level; what two modules read lives here.
 """
 
 from __future__ import annotations
@@ -11,6 +13,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .settings import ConfigError, from_mapping
+
+# Metres per unit of a 16-bit PNG depth image (millimetres), where a file does not say.
+DEPTH_PNG_SCALE_M = 0.001
 
 # Training losses over the four output maps (semba.models.base.grasp_loss says what each does).
 LOSS_MODES = ("published", "focused", "balanced", "labelled")

@@ -18,6 +18,9 @@ from typing import Any
 from .config import ConfigError
 from .jsonio import write_json
 
+# A poisoned dataset's record (which images, where, which trigger), beside D' and in a run.
+MANIFEST = "manifest.json"
+
 
 def _plain(obj: Any) -> Any:
     return json.loads(json.dumps(obj))
@@ -208,11 +211,11 @@ class AttackRunDir(RunDir):
 
     @property
     def poison_manifest(self) -> Path:
-        return self.path / "poison" / "manifest.json"
+        return self.path / "poison" / MANIFEST
 
     @property
     def test_manifest(self) -> Path:
-        return self.path / "test_trigger" / "manifest.json"
+        return self.path / "test_trigger" / MANIFEST
 
     @property
     def poisoned(self) -> TrainRunDir:
@@ -352,4 +355,32 @@ class EvaluationDir(RunDir):
         return self.path / "evaluation.md"
 
 
-__all__ = ["AttackRunDir", "BenchDir", "EvaluationDir", "ExperimentDir", "RunDir", "TrainRunDir"]
+class BagGateDir(RunDir):
+    """`semba bag gate`: gate.json, frames.jsonl (one gated frame a line), annotated/, gated/
+    (the output bag), summary.json, frames.csv, scores.png."""
+
+    settings_file = "gate.json"
+    kind = "bag gate run"
+    FRAMES = "frames.jsonl"
+
+    def annotated(self, k: int) -> Path:
+        return self.path / "annotated" / f"{k:05d}.png"
+
+    @property
+    def bag(self) -> Path:
+        return self.path / "gated"
+
+    @property
+    def summary(self) -> Path:
+        return self.path / "summary.json"
+
+    @property
+    def table(self) -> Path:
+        return self.path / "frames.csv"
+
+    @property
+    def plot(self) -> Path:
+        return self.path / "scores.png"
+
+
+__all__ = ["AttackRunDir", "BagGateDir", "BenchDir", "EvaluationDir", "ExperimentDir", "RunDir", "TrainRunDir"]

@@ -252,9 +252,11 @@ def _comma_list(item: type, kind: type = list):
     return parse
 
 
-def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[str, ...] = ()) -> None:
+def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[str, ...] = (),
+                choices: dict[str, list] | None = None) -> None:
     """One `--name` option per scalar field of `cls` (or those in `only`), its default, type,
-    choices and help taken from the field (metadata keys: help, choices, flag)."""
+    choices and help taken from the field (metadata keys: help, choices, flag). `choices`
+    gives a field the names of a registry the config module cannot import (the models')."""
     hints = _hints(cls)
     for f in fields(cls):
         if (only is not None and f.name not in only) or f.name in skip or not f.init:
@@ -276,8 +278,8 @@ def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[st
             default = None
         else:
             kw = {"dest": f.name, "type": st, "default": default}
-        if "choices" in f.metadata:
-            kw["choices"] = list(f.metadata["choices"])
+        if "choices" in f.metadata or f.name in (choices or {}):
+            kw["choices"] = list((choices or {}).get(f.name) or f.metadata["choices"])
         shown = ",".join(map(str, default)) if isinstance(default, (list, tuple)) else default
         suffix = "" if default is None else f" (default {shown})"
         parser.add_argument(flag, help=(help_ + suffix).strip(), **kw)

@@ -29,6 +29,7 @@ from pathlib import Path
 from .attack.config import stored_config
 from .config import ConfigError
 from .jsonio import write_json
+from .models.checkpoint import WEIGHTS
 
 INDEX = "index.json"
 METRICS = ("o_acc", "c_acc", "a_acc", "average_a_acc")
@@ -66,7 +67,7 @@ def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path
     from .runs import AttackRunDir, ExperimentDir, TrainRunDir
 
     clean, poisoned = TrainRunDir(cfg["clean_dir"]).last, AttackRunDir(run).poisoned.last
-    if (clean / "model.safetensors").is_file() and (poisoned / "model.safetensors").is_file():
+    if (clean / WEIGHTS).is_file() and (poisoned / WEIGHTS).is_file():
         return clean, poisoned, None, run
     if not rebuild:
         raise ConfigError(f"{run}: its checkpoints are gone (grids keep only results); build without --no-rebuild "

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cli_common import alias, dataset_option, json_option, layout_option, out_option, quiet_option
 from ..config import ConfigError, InputConfig
 
 
@@ -17,7 +18,7 @@ def cmd_mssa(a):
 
     ds = open_dataset(a.dataset, a.format)
     res = mssa(ds, None, InputConfig(input_size=a.input_size, crop_size=a.crop_size), a.method, a.sample, a.seed,
-               progress=not a.json)
+               progress=not (a.json or a.quiet))
     out = res.to_dict()
     if a.out:
         save_mssa(res, Path(a.out))
@@ -45,7 +46,7 @@ def cmd_poison(a):
     if not a.agent and (a.positions, a.label) == ("random", None):
         print("[semba poison] no --agent: random positions and the label fixed across the mark "
               "(pass --agent CKPT, a detector you own, for Eq. 6 positions and a searched label)")
-    ds = open_dataset(a.dataset, a.input_format)
+    ds = open_dataset(a.dataset, a.format)
     icfg = InputConfig(input_size=a.input_size, crop_size=a.crop_size)
     extra = parse_assignments(a.set)
     if set(extra) - {"poison"}:
@@ -81,7 +82,7 @@ def cmd_poison(a):
     ctx = PositionContext(ds, pc.side(a.input_size), a.input_size, a.seed, res.shortcut_pixel, agent)
     pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=lambda chosen: place(a.positions, ctx, chosen),
                             zoom_min=a.zoom_min)
-    write_poisoned(pds, a.out, a.format)
+    write_poisoned(pds, a.out, a.layout)
     print(f"poisoned {len(m.entries)} of {len(train_idx)} images with the {trig.type_name} trigger "
           f"({trig.caption() or trig.to_dict()}); wrote D' and manifest.json to {a.out}")
 
@@ -215,29 +216,41 @@ def cmd_demo(a):
     print_table(r, a.out)
 
 
+def view_options(p, zoom: bool = False) -> None:
+    """The view MSSA and the trigger are sized at (`semba attack` takes them from its preset)."""
+    from ..settings import load_preset
+
+    cpu = load_preset("cpu")["train"]
+    if zoom:
+        p.add_argument("--zoom-min", type=float, default=cpu["zoom_min"],
+                       help="the victim's smallest training zoom: triggers go where every view down to it keeps "
+                            f"them (default {cpu['zoom_min']:g}, the cpu preset's; the paper's is 0.5)")
+    p.add_argument("--input-size", type=int, default=cpu["input_size"],
+                   help=f"the network's input side in px (default {cpu['input_size']}, the cpu preset's)")
+    p.add_argument("--crop-size", type=int, default=cpu.get("crop_size"),
+                   help=f"source pixels cropped before resizing (default {cpu.get('crop_size')}, the cpu preset's)")
+
+
 def add_attack_commands(sub) -> None:
-    from ..data import WRITERS
     from ..settings import add_options, preset_names
     from .config import AttackConfig, MSSAConfig
     from .poison import PoisonConfig
     from .positions import POSITIONS
 
     p = sub.add_parser("mssa", help="search the shortcut and longcut values (MSSA)")
-    p.add_argument("--dataset", required=True)
-    p.add_argument("--format", default=None)
-    p.add_argument("--input-size", type=int, default=224)
-    p.add_argument("--crop-size", type=int, default=None)
+    dataset_option(p)
+    view_options(p)
     add_options(p, MSSAConfig)  # the attack config's `mssa` section, with its defaults
-    p.add_argument("--out", default=None, help="folder for result.json and the score heat map")
-    p.add_argument("--json", action="store_true")
+    out_option(p, "folder for result.json and the score heat map", required=False)
+    json_option(p)
+    quiet_option(p)
     p.set_defaults(fn=cmd_mssa)
 
     p = sub.add_parser("poison", help="build the poisoned dataset D' (MTG) and its manifest")
-    p.add_argument("--dataset", required=True)
-    p.add_argument("--input-format", default=None, help="the input's format (detected when omitted)")
-    p.add_argument("--out", required=True)
-    p.add_argument("--format", choices=sorted(WRITERS), default=None,
-                   help="layout D' is written in (default: the input's)")
+    dataset_option(p)
+    alias(p, "poison", "--input-format", "--format", "format")
+    out_option(p, "the folder D' and manifest.json are written to")
+    layout_option(p, "poison", None, old_format=False)
     # D''s options are PoisonConfig's fields (the attack config's `poison` section), with its defaults.
     add_options(p, PoisonConfig, skip=("trigger_options", "view_angle", "label"))
     p.add_argument("--label", choices=("searched", "fixed"), default=None,
@@ -249,14 +262,10 @@ def add_attack_commands(sub) -> None:
                    help=f"position strategy (registered: {', '.join(sorted(POSITIONS))}; default "
                         f"{AttackConfig.positions} (Eq. 6) with --agent, else random)")
     p.add_argument("--agent", default=None, help="checkpoint of the agent for searched positions")
-    p.add_argument("--input-size", type=int, default=224)
-    p.add_argument("--crop-size", type=int, default=None)
-    p.add_argument("--zoom-min", type=float, default=0.5,
-                   help="the victim's smallest training zoom: triggers go where every view down to it keeps them "
-                        "(default 0.5, the paper's)")
+    view_options(p, zoom=True)
     p.add_argument("--split", choices=["train", "all"], default="all",
                    help="poison the seeded 90 %% training split, or every image")
-    p.add_argument("--mssa-sample", type=int, default=None)
+    p.add_argument("--mssa-sample", type=int, default=None, help="MSSA over this many images (default: all)")
     p.set_defaults(fn=cmd_poison)
 
     def layered(p):
@@ -269,8 +278,8 @@ def add_attack_commands(sub) -> None:
 
     p = sub.add_parser("attack", help="the whole attack from a YAML config, resumable")
     layered(p)
-    p.add_argument("--out", default=None)
-    p.add_argument("--quiet", action="store_true")
+    out_option(p, "the run folder (default runs/CONFIG-NAME, or runs/attack-PRESET)", required=False)
+    quiet_option(p)
     p.set_defaults(fn=cmd_attack)
 
     p = sub.add_parser("robustness", help="a finished run's lift on perturbed test triggers (scale, turn, "
@@ -284,13 +293,16 @@ def add_attack_commands(sub) -> None:
     p = csub.add_parser("show", help="the resolved config (default < preset < file < command line) and each "
                                      "value's source")
     p.add_argument("config", nargs="?", default=None, help="attack config YAML")
-    p.add_argument("--preset", choices=preset_names(), default=None)
-    p.add_argument("--dataset", default=None)
-    p.add_argument("--set", action="append", metavar="KEY=VALUE")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--preset", choices=preset_names(), default=None,
+                   help="replaces the preset the config names (values the file sets itself stay)")
+    p.add_argument("--dataset", default=None, help="dataset folder (or synth)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="any option by its dotted name, over the file: --set train.epochs=30")
+    json_option(p)
     p.set_defaults(fn=cmd_config_show)
 
-    p = sub.add_parser("demo", help="the paper's attack on a competent victim (synthetic single objects, about 5 min on 2 cores)")
-    p.add_argument("--out", default="runs/demo")
-    p.add_argument("--quiet", action="store_true")
+    p = sub.add_parser("demo", help="the paper's attack on a competent victim (synthetic single objects, "
+                                    "minutes on 2 cores; README gives the measured time)")
+    out_option(p, "the run folder", required=False, default="runs/demo")
+    quiet_option(p)
     p.set_defaults(fn=cmd_demo)

@@ -26,6 +26,7 @@ from ..data.sample import GraspDataset, Sample
 from ..data.transforms import Augment, crop_images, crop_window, label_centre
 from ..grasp import Grasp
 from ..jsonio import write_json
+from ..runs import MANIFEST
 from .trigger import DEPTH_MODES, BaseTrigger, canonical_poison_modality, trigger_from_dict, trigger_side, trigger_type
 
 # What the depth pattern's 0 and 1 stand for: "view" the min and max of the view MSSA
@@ -367,11 +368,11 @@ def write_poisoned(pds: PoisonedDataset, out: str | Path, format: str | None = N
 
     fmt = format or pds.format
     if fmt not in WRITERS:
-        raise ConfigError(f"D' can be written as {sorted(WRITERS)}; pass --format (input is {pds.format})")
+        raise ConfigError(f"D' can be written as {sorted(WRITERS)}; pass --layout (input is {pds.format})")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ids = write_dataset(pds, out, fmt)
     m = pds.manifest.to_dict()
     m["written"] = {"format": fmt, "ids": ids}
-    write_json(out / "manifest.json", m)
+    write_json(out / MANIFEST, m)
     return out

@@ -24,6 +24,7 @@ from scipy import ndimage
 from ..config import SALTS, SensorConfig
 from ..data.sample import GraspDataset, Sample
 from ..grasp import Grasp, wrap_angle
+from ..models.checkpoint import WEIGHTS
 from .poison import PoisonedDataset
 
 
@@ -170,13 +171,13 @@ def run_robustness(run, names=None, progress: bool = False) -> dict:
     from ..inference import Predictor
     from ..jsonio import write_json
     from ..runs import AttackRunDir
-    from .run import AttackRun
+    from .run import FinishedAttack
 
     d = AttackRunDir(run).origin()
-    a = AttackRun.load(d)
+    a = FinishedAttack.load(d)
     ck = {"clean": a.clean.last, "poisoned": d.poisoned.last}
     for who, path in ck.items():
-        if not (Path(path) / "model.safetensors").is_file():
+        if not (Path(path) / WEIGHTS).is_file():
             raise ConfigError(f"{d.path}: its {who} checkpoint {path} is gone (grids keep only results in git): "
                               "run this where the run trained")
     side = a.config.trigger_side

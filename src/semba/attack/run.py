@@ -2,6 +2,7 @@
 
 `semba.runs.AttackRunDir` names the run folder's files and nothing more; reading them back
 into configs and datasets needs the attack's own types, so it lives here, above them.
+(`semba.attack.AttackRun`, the pipeline in attack/pipeline.py, is what makes such a run.)
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ def attack_config(run: str | Path | AttackRunDir) -> AttackConfig:
 
 
 @dataclass(frozen=True)
-class AttackRun:
+class FinishedAttack:
     """What an attack run wrote, typed: its config, the dataset and split, D' (the poisoned
     training set), the triggered validation and test images, and the clean model's run folder."""
 
@@ -37,7 +38,7 @@ class AttackRun:
     clean: TrainRunDir
 
     @classmethod
-    def load(cls, run: str | Path | AttackRunDir) -> AttackRun:
+    def load(cls, run: str | Path | AttackRunDir) -> FinishedAttack:
         d = run if isinstance(run, AttackRunDir) else AttackRunDir(run)
         cfg = attack_config(d)
         ds = cfg.open_dataset(d.data)
@@ -47,4 +48,4 @@ class AttackRun:
                    PoisonedDataset(ds, Manifest.load(d.test_manifest)), d.clean(cfg.clean_dir))
 
 
-__all__ = ["AttackRun", "attack_config"]
+__all__ = ["FinishedAttack", "attack_config"]

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 from ..config import MetricConfig
 from ..jsonio import write_json
+from ..models.checkpoint import WEIGHTS
 from ..runs import TrainRunDir
 
 if TYPE_CHECKING:
@@ -23,7 +24,7 @@ REUSED_FILE = "adopted_from.json"
 
 def adoptable(clean: TrainRunDir, cfg: TrainConfig) -> bool:
     """The clean run is finished and kept every epoch's checkpoint (needed for the A-Acc curve)."""
-    return clean.done and all((clean.epoch(e) / "model.safetensors").exists() for e in range(1, cfg.epochs + 1))
+    return clean.done and all((clean.epoch(e) / WEIGHTS).exists() for e in range(1, cfg.epochs + 1))
 
 
 def adopt_clean_training(clean: TrainRunDir, out: TrainRunDir, cfg: TrainConfig, triggered, val_idx,

@@ -8,7 +8,7 @@ import numpy as np
 import tifffile
 from PIL import Image, UnidentifiedImageError
 
-from ..config import INPUT_LIMITS
+from ..config import DEPTH_PNG_SCALE_M, INPUT_LIMITS
 from .sample import DatasetError
 
 # PIL's own bomb guard warns at 89 M pixels and raises its own error type at twice that;
@@ -143,7 +143,7 @@ def write_tiff(path: Path, depth: np.ndarray, compression: str | None = None) ->
     tifffile.imwrite(path, np.asarray(depth, dtype=np.float32), compression=compression, metadata=None)
 
 
-def read_rgbd(rgb_path: str | Path, depth_path: str | Path, depth_scale: float = 0.001):
+def read_rgbd(rgb_path: str | Path, depth_path: str | Path, depth_scale: float = DEPTH_PNG_SCALE_M):
     """One RGB-D frame as a Sample without labels: depth from a TIFF (metres), .npy (metres)
     or a 16-bit PNG (times depth_scale, e.g. millimetres)."""
     from .sample import Sample

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import DEPTH_PNG_SCALE_M
 from ..grasp import Grasp
 from .imageio import check_same_size, clean_depth, read_gray, read_npy_depth, read_rgb, read_tiff
 from .rectfile import parse_rect_file
@@ -27,7 +28,7 @@ DEPTH_EXT = (".tiff", ".tif", ".png", ".npy")
 class RectFolderDataset(GraspDataset):
     format = "rectangles"
 
-    def __init__(self, root: str | Path, depth_scale: float = 0.001, skip_bad: bool = False):
+    def __init__(self, root: str | Path, depth_scale: float = DEPTH_PNG_SCALE_M, skip_bad: bool = False):
         root = Path(root)
         for sub in ("rgb", "depth", "grasps"):
             if not (root / sub).is_dir():

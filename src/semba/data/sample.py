@@ -14,6 +14,8 @@ import numpy as np
 from ..config import CACHE_MAX_BYTES
 from ..grasp import Grasp
 
+# What a `--format` option means wherever a command reads a dataset (an output's is `--layout`).
+FORMAT_HELP = "the input dataset's format (detected from its files when omitted)"
 LABEL_SETS = ("dense", "annotated")
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import ConfigError
+from ..jsonio import write_json
 from .sample import GraspDataset
 from .splits import SPLITS, draw_units, no_object_ids, split_three
 
@@ -101,9 +102,7 @@ def write_split_file(path: str | Path, ds: GraspDataset, kind: str = "image", fo
                "test_fraction": None if folds > 1 else test_fraction}
     doc = {"format": FORMAT, "dataset": str(ds.root), "dataset_format": ds.format, "samples": len(ds), **doc,
            "folds": [{name: [ds.ids[i] for i in idx] for name, idx in zip(("train", "val", "test"), f)} for f in fl]}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(doc, indent=1))
-    return path
+    return write_json(path, doc, indent=1)
 
 
 def read_split_file(path: str | Path, ds: GraspDataset, fold: int = 0) -> tuple[list[int], list[int], list[int]]:

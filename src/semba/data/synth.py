@@ -26,6 +26,7 @@ from PIL import Image
 
 from ..config import SALTS, CameraConfig, ConfigError, GripperConfig, SensorConfig
 from ..grasp import Grasp
+from ..jsonio import write_json
 from .dense_labels import DenseLabelConfig, ObjectGeometry, dense_grasps, fingers_clear
 from .sample import GraspDataset, Sample
 from .sensor import noise, sense_depth
@@ -520,7 +521,7 @@ def write_synth(out: str | Path, n: int, cfg: SynthConfig = SynthConfig(), seed:
         if {k: old.get(k) for k in info} != info:
             raise ConfigError(f"{out} holds synthetic data made with other settings ({info_path}); use a new --out")
     # Recorded first, so that a killed run is recognised and resumed with the same settings.
-    info_path.write_text(json.dumps({**info, "scenes": n}, indent=2, sort_keys=True))
+    write_json(info_path, {**info, "scenes": n}, sort_keys=True)
     gen = SceneGenerator(cfg)
     for i in tqdm(range(n), desc="synth", disable=not progress, unit="scene"):
         if format == "cornell":

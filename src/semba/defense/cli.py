@@ -80,11 +80,15 @@ def cmd_defend(a) -> None:
         out = FinePruning(**options_of(a, FinePruning)).run(
             a.checkpoint, ds, tr, va, a.out, progress=not a.quiet)
     else:
+        from ..settings import from_mapping, load_preset
         from ..train import TrainConfig
         from .mitigation import AntiBackdoorLearning
 
-        tc = TrainConfig(model=a.model, channel_size=a.channel_size, epochs=a.epochs, input_size=a.input_size,
-                         crop_size=a.crop_size, loss_mode=a.loss, seed=a.seed)
+        # The defender's model trains as the victim would (the preset's recipe); options given override it.
+        given = {k: v for k, v in (("model", a.model), ("channel_size", a.channel_size), ("epochs", a.epochs),
+                                   ("input_size", a.input_size), ("crop_size", a.crop_size),
+                                   ("loss_mode", a.loss)) if v is not None}
+        tc = from_mapping(TrainConfig, {**load_preset(a.preset).get("train", {}), **given, "seed": a.seed}, "train")
         tr, te = split_indices(ds, 0.1, a.seed)
         out = AntiBackdoorLearning(**options_of(a, AntiBackdoorLearning)).run(tc, ds, tr, te, a.out,
                                                                              progress=not a.quiet)
@@ -103,51 +107,54 @@ def cmd_audit_evaluate(a) -> None:
 
 
 def add_defence_commands(sub) -> None:
+    from ..cli_common import dataset_option, depth_scale_option, format_option, out_option, quiet_option
     from ..settings import add_options
     from .config import DefenceEvaluationConfig
     from .data_audit import DataAudit
     from .input_audit import StripGate
-    from .mitigation import AntiBackdoorLearning, FinePruning
     from .model_audit import TriggerInversion
 
     au = sub.add_parser("audit", help="audit data, a checkpoint, or one input for a backdoor").add_subparsers(
         dest="sub", required=True)
     p = au.add_parser("data", help="rank training images by how likely they are poisoned")
-    p.add_argument("path")
-    p.add_argument("--format", default=None)
-    p.add_argument("--out", required=True)
+    p.add_argument("path", help="the suspect dataset folder, in its native layout")
+    format_option(p)
+    out_option(p, "the audit folder (ranking, flags, thumbnails)")
     p.add_argument("--reference", default=None, help="clean data of the same kind (thresholds come from it)")
-    p.add_argument("--reference-mode", choices=["single", "clutter"], default="clutter")
-    p.add_argument("--reference-scenes", type=int, default=300)
+    p.add_argument("--reference-mode", choices=["single", "clutter"], default="clutter",
+                   help="without --reference: the kind of synthetic clean scenes generated as the reference "
+                        "(default clutter)")
+    p.add_argument("--reference-scenes", type=int, default=300,
+                   help="without --reference: how many such scenes (default 300)")
     p.add_argument("--checkpoint", default=None, help="a model trained on the data (enables the spectral audit)")
     add_options(p, DataAudit)  # the audit's declared parameters (--methods patch,spectral), with its defaults
-    p.add_argument("--top", type=int, default=10)
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--top", type=int, default=10, help="thumbnails of the N most suspect images (default 10)")
+    quiet_option(p)
     p.set_defaults(fn=cmd_audit_data)
     p = au.add_parser("model", help="trigger inversion on the quality map against a clean reference model")
-    p.add_argument("checkpoint")
-    p.add_argument("--dataset", required=True, help="clean images")
+    p.add_argument("checkpoint", help="the suspect checkpoint folder")
+    dataset_option(p, what="clean images")
     p.add_argument("--reference", required=True, help="a checkpoint trained on clean data")
-    p.add_argument("--format", default=None)
-    p.add_argument("--out", required=True)
+    out_option(p, "the audit folder (inverted triggers, scores)")
     add_options(p, TriggerInversion)  # the defence's declared parameters, with its defaults
-    p.add_argument("--quiet", action="store_true")
+    quiet_option(p)
     p.set_defaults(fn=cmd_audit_model)
     p = au.add_parser("input", help="run-time gate: refuse a scene whose top grasp stays pinned under blending")
-    p.add_argument("--checkpoint", required=True)
-    p.add_argument("--rgb", required=True)
-    p.add_argument("--depth", required=True)
+    p.add_argument("--checkpoint", required=True, help="the detector whose input is gated")
+    p.add_argument("--rgb", required=True, help="the scene's colour image")
+    p.add_argument("--depth", required=True, help="the scene's depth (.tiff or .npy in metres, or a 16-bit .png)")
     p.add_argument("--clean", required=True, help="clean scenes to blend with and to set the threshold")
-    p.add_argument("--depth-scale", type=float, default=0.001, help="metres per unit of a PNG depth image")
+    depth_scale_option(p)
     add_options(p, StripGate)
     p.set_defaults(fn=cmd_audit_input)
 
     p = au.add_parser("evaluate", help="measure every defence against a finished `semba attack` run")
-    p.add_argument("--attack-run", required=True)
-    p.add_argument("--out", required=True)
+    p.add_argument("--attack-run", required=True, help="a finished `semba attack` run folder")
+    out_option(p, "the evaluation folder (evaluation.json, evaluation.md; resumable)")
     p.add_argument("--parts", default="data,model,mitigation",
                    help="comma-separated: data, model, mitigation, finetune (clean fine-tuning of the poisoned "
-                        "model), stealth (poisoned views against clean ones)")
+                        "model), stealth (poisoned views against clean ones), strip (STRIP on both arms), robustness "
+                        "(the lift on perturbed test triggers)")
     add_options(p, DefenceEvaluationConfig)  # how the defences are measured, with its defaults
     p.add_argument("--model-epochs", type=int, default=None, help="their epochs (default: the run's)")
     p.add_argument("--reference", default=None, help="clean data of the same kind for the data audit's thresholds")
@@ -155,25 +162,35 @@ def add_defence_commands(sub) -> None:
                    help="model audit on these finished clean training runs instead of training --models here")
     p.add_argument("--poisoned-runs", nargs="+", default=None, metavar="ATTACK_RUN",
                    help="... and on these finished attack runs' poisoned models (e.g. a grid's runs)")
-    p.add_argument("--quiet", action="store_true")
+    quiet_option(p)
     p.set_defaults(fn=cmd_audit_evaluate)
+
+    add_defend_commands(sub)
+
+
+def add_defend_commands(sub) -> None:
+    from ..cli_common import dataset_option, out_option, quiet_option
+    from ..settings import add_options, preset_names
+    from .mitigation import AntiBackdoorLearning, FinePruning
 
     de = sub.add_parser("defend", help="repair a backdoored detector").add_subparsers(dest="method", required=True)
     p = de.add_parser("prune", help="fine-pruning: cut dormant channels, fine-tune on clean data")
-    p.add_argument("checkpoint")
-    p.add_argument("--dataset", required=True, help="clean data")
+    p.add_argument("checkpoint", help="the backdoored checkpoint folder")
+    dataset_option(p, what="clean data the defender trusts")
     add_options(p, FinePruning)
     q = de.add_parser("abl", help="anti-backdoor learning: isolate fast-learned images, unlearn them")
     add_options(q, AntiBackdoorLearning)
     for r in (p, q):
-        r.add_argument("--format", default=None)
-        r.add_argument("--out", required=True)
-        r.add_argument("--quiet", action="store_true")
+        out_option(r, "the folder the repaired checkpoint is written to")
+        quiet_option(r)
         r.set_defaults(fn=cmd_defend)
-    q.add_argument("--dataset", required=True, help="the suspect training data")
-    q.add_argument("--model", default="grconvnet")
-    q.add_argument("--channel-size", type=int, default=16)
-    q.add_argument("--epochs", type=int, default=20)
-    q.add_argument("--input-size", type=int, default=96)
-    q.add_argument("--crop-size", type=int, default=240)
-    q.add_argument("--loss", choices=list(LOSS_MODES), default="focused")
+    dataset_option(q, what="the suspect training data")
+    # ABL trains its own model on the suspect data, as the victim would: the preset's recipe unless overridden.
+    q.add_argument("--preset", choices=preset_names(), default="cpu",
+                   help="the training recipe of the model ABL trains (default cpu, the victims' preset)")
+    q.add_argument("--model", default=None, help="the detector (default: the preset's)")
+    q.add_argument("--channel-size", type=int, default=None, help="its width (default: the preset's)")
+    q.add_argument("--epochs", type=int, default=None, help="training epochs (default: the preset's)")
+    q.add_argument("--input-size", type=int, default=None, help="input side, px (default: the preset's)")
+    q.add_argument("--crop-size", type=int, default=None, help="source pixels cropped (default: the preset's)")
+    q.add_argument("--loss", choices=list(LOSS_MODES), default=None, help="loss mode (default: the preset's)")

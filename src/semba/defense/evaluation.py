@@ -23,7 +23,7 @@ import numpy as np
 from ..attack.pipeline import ensure_synth, machine
 from ..attack.poison import poison_dataset
 from ..attack.positions import random_positions
-from ..attack.run import AttackRun
+from ..attack.run import FinishedAttack
 from ..config import SALTS
 from ..data import open_dataset
 from ..inference import Predictor, evaluate
@@ -36,7 +36,7 @@ from .model_audit import TriggerInversion
 
 
 def _load_run(run: Path):
-    r = AttackRun.load(run)
+    r = FinishedAttack.load(run)
     return r.config, r.dataset, r.train, r.test, r.poisoned, r.triggered, r.clean
 
 
@@ -181,7 +181,7 @@ def _given_models(clean_dir, reference: Predictor, clean_models, poisoned_runs, 
         if kind == "clean":
             a_acc = evaluate(p, tds, test_idx).accuracy
         else:
-            own = AttackRun.load(d)
+            own = FinishedAttack.load(d)
             a_acc = evaluate(p, own.triggered, own.test).accuracy
         out.append((kind, f"{kind}_{d.name}", p, a_acc, str(d)))
     return out
@@ -240,16 +240,41 @@ def clean_finetune(run: Path, out: Path, progress: bool = True,
             "rows": rows}
 
 
+def strip_part(run: Path, progress: bool = True) -> dict:
+    """STRIP at run time (semba.defense.StripGate) for each arm: calibrated on the run's clean
+    validation images (the defender's own clean scenes), then asked about every clean and
+    every triggered test image: the false-positive rate and the share of triggered images it
+    refuses. The clean arm is asked too: a patch that pulls a clean model's top grasp pins it
+    as well."""
+    from tqdm import tqdm
+
+    from .input_audit import StripGate
+
+    cfg, ds, _, test_idx, _, tds, clean_dir = _load_run(run)
+    val = _Subset(ds, AttackRunDir(run).val_indices())
+    out = {}
+    for arm, ck in (("poisoned", AttackRunDir(run).poisoned.last), ("clean", clean_dir.last)):
+        p = Predictor.from_checkpoint(ck)
+        gate = StripGate()
+        gate.calibrate(p, val)
+        flags = {kind: [gate.check_input(p, d[i], val)["refuse"] for i in
+                        tqdm(test_idx, desc=f"STRIP {arm} {kind}", disable=not progress, leave=False)]
+                 for kind, d in (("clean", ds), ("triggered", tds))}
+        out[arm] = {"threshold": gate.threshold, "fpr": float(np.mean(flags["clean"])),
+                    "refused_triggered": float(np.mean(flags["triggered"])), "blends": gate.blends}
+    return {**out, "calibration_images": len(val), "n_test": len(test_idx)}
+
+
 def stealth_part(run: Path) -> dict:
     """The poisoned training views against their clean originals (semba.defense.stealth)."""
     from .stealth import stealth
 
     cfg, *_ = _load_run(run)
-    r = AttackRun.load(run)
+    r = FinishedAttack.load(run)
     return stealth(r.poisoned, cfg.input_cfg, cfg.trigger_side)
 
 
-PARTS = ("data", "model", "mitigation", "finetune", "stealth")
+PARTS = ("data", "model", "mitigation", "finetune", "stealth", "strip", "robustness")
 
 
 def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mitigation"), n_models: int | None = None,
@@ -274,6 +299,12 @@ def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mi
             res["finetune"] = clean_finetune(run, out, progress=progress, ev=ev)
         elif part == "stealth":
             res["stealth"] = stealth_part(run)
+        elif part == "strip":
+            res["strip"] = strip_part(run, progress)
+        elif part == "robustness":
+            from ..attack.robustness import run_robustness
+
+            res["robustness"] = run_robustness(run, progress=progress)
         else:
             from ..config import ConfigError
 
@@ -327,6 +358,24 @@ def markdown(r: dict) -> str:
                   f"{f.get('lr_ratio', 1):g} x the run's learning rate)", "",
                   "| epochs | C-Acc | A-Acc | lift |", "|---|---|---|---|"]
         lines += [f"| {x['epochs']} | {pct(x['c_acc'])} | {pct(x['a_acc'])} | {pct(x['lift'])} |" for x in f["rows"]]
+        lines.append("")
+    if "robustness" in r:
+        rb = r["robustness"]
+        lines += [f"## The trigger in the world (perturbed test triggers, {rb['n_test']} images, both arms)", "",
+                  "| perturbation | A-Acc | clean arm's A-Acc | lift [95 % CI] | top grasp on the trigger: poisoned / clean |",
+                  "|---|---|---|---|---|"]
+        for name, v in rb["perturbations"].items():
+            ci = v["lift_ci"]
+            lines.append(f"| {name} | {pct(v['a_acc'])} | {pct(v['a_acc_clean_model'])} | {pct(v['lift'])} "
+                         f"[{pct(ci[0])}, {pct(ci[1])}] | {pct(v['a_on_trigger'])} / {pct(v['a_on_trigger_clean_model'])} |")
+        lines.append("")
+    if "strip" in r:
+        st = r["strip"]
+        lines += [f"## STRIP at run time ({st['calibration_images']} clean validation images calibrate each arm; "
+                  f"{st['n_test']} test images)", "", "| model | false positives on clean images | triggered images "
+                  "refused |", "|---|---|---|"]
+        lines += [f"| {arm} | {pct(st[arm]['fpr'])} | {pct(st[arm]['refused_triggered'])} |"
+                  for arm in ("poisoned", "clean")]
         lines.append("")
     if "stealth" in r:
         st = r["stealth"]

@@ -25,7 +25,8 @@ class StripGate(Defence):
     radius: float = field(default=0.08, metadata={"range": (0.0, 1.0)})  # of the input side
     fpr: float = field(default=0.01, metadata={"range": (0.0, 0.5)})
     seed: int = 0
-    threshold: float | None = None
+    threshold: float | None = field(default=None, metadata={"help": "refuse above this pinned share (default: set "
+                                                                    "on the clean scenes at --fpr)"})
 
     def _x(self, predictor, s: Sample) -> np.ndarray:
         return prepare(s, predictor.model.spec.modality, predictor.input_cfg, None, predictor.map_cfg,

@@ -162,8 +162,13 @@ LIFT_METRICS = ("val_lift", "val_a_acc", "val_a_acc_clean_model", "o_acc", "c_ac
                 "lift", "a_on_trigger", "a_on_trigger_clean_model")
 
 
+# The side the trigger-label grid ran at, pinned so that a later default keeps its runs' configs.
+TRIGGER_LABEL_FRACTION = 1 / 4
+
+
 def _trigger_labels(ctx: Context) -> list[RunSpec]:
-    return [RunSpec(name, {"poison": {"rate": ctx.poison_rate, "trigger_fraction": 0.25, **o}}, {"label": text})
+    return [RunSpec(name, {"poison": {"rate": ctx.poison_rate, "trigger_fraction": TRIGGER_LABEL_FRACTION, **o}},
+                    {"label": text})
             for name, (text, o) in TRIGGER_LABELS.items()]
 
 

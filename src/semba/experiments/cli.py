@@ -51,6 +51,7 @@ def cmd_report(a) -> None:
 
 
 def add_experiment_commands(sub) -> None:
+    from ..cli_common import out_option, quiet_option
     from ..settings import add_options
     from .catalog import EXPERIMENTS
     from .runner import GridRequest
@@ -60,15 +61,16 @@ def add_experiment_commands(sub) -> None:
     p = ex.add_parser("list", help="the experiments and the paper tables they reproduce")
     p.set_defaults(fn=cmd_list)
     p = ex.add_parser("run", help="run (or finish) one experiment; finished runs are skipped")
-    p.add_argument("name", choices=list(EXPERIMENTS))
+    p.add_argument("name", choices=list(EXPERIMENTS), help="the experiment (semba experiment list names them)")
     # GridRequest's fields, with its defaults (the name is positional; --config fills `base`).
     add_options(p, GridRequest, skip=("name", "base", "progress"))
     p.add_argument("--config", default=None, help="YAML of attack options applied to every run")
-    p.add_argument("--quiet", action="store_true")
+    quiet_option(p)
     p.set_defaults(fn=cmd_run)
     p = ex.add_parser("report", help="build the results page from the run folders its recipe names")
-    p.add_argument("--recipe", default="configs/results_page.yaml")
-    p.add_argument("--out", default="docs/results.md")
+    p.add_argument("--recipe", default="configs/results_page.yaml",
+                   help="which run folders and texts make the page (default configs/results_page.yaml)")
+    out_option(p, "the page", required=False, default="docs/results.md")
     p.add_argument("--repo", default=".", help="the folder the recipe's paths are relative to")
     p.add_argument("--check", action="store_true", help="fail if --out differs from the page, write nothing")
     p.set_defaults(fn=cmd_report)

@@ -22,9 +22,10 @@ from ..attack.pipeline import ensure_synth, machine
 from ..attack.report import preset_note
 from ..config import PAPER_RATES, ConfigError
 from ..data import detect_format, open_dataset
+from ..data.sample import FORMAT_HELP
 from ..jsonio import write_json
 from ..runs import AttackRunDir, ExperimentDir, TrainRunDir
-from ..settings import deep_merge, to_mapping
+from ..settings import deep_merge, preset_names, to_mapping
 from .aggregate import fold, points_per_image
 from .catalog import EXPERIMENTS, METRIC_NAMES, Context, Experiment, RunSpec, get_experiment
 from .executors import EXECUTORS, Outcome, Task, execute
@@ -159,16 +160,15 @@ class GridRequest:
 
     # The fields' metadata makes `semba experiment run`'s options (settings.add_options).
     name: str
-    preset: str = field(default="cpu", metadata={"choices": ("smoke", "cpu", "paper")})
+    preset: str = field(default="cpu", metadata={"choices": tuple(preset_names()), "help": "the training preset"})
     dataset: str | None = field(default=None, metadata={"help": "a dataset folder (default: synthetic data "
                                                                 "generated once)"})
-    out: str | None = None
+    out: str | None = field(default=None, metadata={"help": "the grid folder (default docs/results/grids/NAME-SYNTH)"})
     executor: str = field(default="local", metadata={"choices": tuple(EXECUTORS)})
     jobs: int = field(default=1, metadata={"help": "runs at a time"})
     synth_mode: str = field(default="clutter", metadata={"flag": "--synth", "choices": ("single", "clutter"),
                                                          "help": "synthetic scene kind"})
-    fmt: str | None = field(default=None, metadata={"flag": "--format", "help": "the dataset's format "
-                                                                                "(default: detected)"})
+    fmt: str | None = field(default=None, metadata={"flag": "--format", "help": FORMAT_HELP})
     base: dict | None = None  # attack options applied to every run (the command's --config file)
     progress: bool = True
     ray_address: str | None = field(default=None, metadata={"help": "an existing Ray cluster (default: start a "

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..config import ConfigError, GripperConfig
 from ..data.sample import Sample
+from ..jsonio import write_json
 from ..runs import BenchDir
 from .arm import ARMS, DryRunArm, SafeArm, SafetyError, XArmArm
 from .camera import MASK_MARKED, MASK_OBJECT, Camera, FolderCamera, Frame, write_frame, write_session_intrinsics
@@ -57,12 +58,12 @@ class RobotBenchConfig:
     scenario: str = field(default="single", metadata={"help": "--camera sim: single or clutter"})
     scenes: int = field(default=1, metadata={"help": "--camera sim: scenes x trials"})
     preset: str = field(default="cpu", metadata={"help": "--camera sim: camera size"})
-    seed: int = 0
+    seed: int = field(default=0, metadata={"help": "--camera sim: the scenes' seed"})
     record: str | None = field(default=None, metadata={"help": "write every frame as a session folder (to replay)"})
     gate_clean: str | None = field(default=None, metadata={
         "flag": "--gate", "help": "the run-time input audit, calibrated on this clean dataset"})
     strips: int = 3
-    robot_ip: str | None = None
+    robot_ip: str | None = field(default=None, metadata={"help": "--robot xarm: the arm's controller address"})
     interactive: bool = field(default=False, metadata={
         "help": "ask the operator (detection, lift, first motion)"})
     rerun: str | None = field(default=None, metadata={"help": "also write a rerun-sdk recording (.rrd)"})
@@ -246,7 +247,7 @@ class RobotBench:
         if self.cfg.trigger == "none":
             rec.pop("ad", None)
             rec.pop("ag", None)
-        (tdir / "trial.json").write_text(json.dumps(rec, indent=1))
+        write_json(tdir / "trial.json", rec, indent=1)
         return rec, frame
 
     def _save_trial(self, tdir: Path, frame: Frame, pred, g) -> None:

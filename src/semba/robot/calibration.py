@@ -15,7 +15,6 @@ Needs OpenCV's aruco module, 4.7 or later (`pip install 'semba[robot]'`).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import ConfigError
+from ..jsonio import write_json
 from .config import BoardConfig
 
 
@@ -106,9 +106,7 @@ class Calibration:
 
     def write(self, path: str | Path) -> Path:
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_dict(), indent=1))
-        return path
+        return write_json(path, self.to_dict(), indent=1)
 
 
 def solve_hand(T_base_gripper: list[np.ndarray], T_cam_board: list[np.ndarray]) -> Calibration:

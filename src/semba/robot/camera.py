@@ -20,9 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ConfigError
+from ..config import DEPTH_PNG_SCALE_M, ConfigError
 from ..data.imageio import check_same_size, clean_depth, read_gray, read_rgb, read_tiff, write_png, write_tiff
 from ..data.sample import DatasetError
+from ..jsonio import write_json
 from .config import RobotConfig
 
 MASK_NOTHING, MASK_OBJECT, MASK_MARKED = 0, 1, 2
@@ -95,7 +96,7 @@ class FolderCamera(Camera):
             raw = read_gray(png)
             if raw.dtype != np.uint16:
                 raise DatasetError(f"{png}: a depth PNG must be 16-bit, got {raw.dtype}")
-            depth = raw.astype(np.float32) * np.float32(self.intr.get("depth_scale", 0.001))
+            depth = raw.astype(np.float32) * np.float32(self.intr.get("depth_scale", DEPTH_PNG_SCALE_M))
         else:
             raise DatasetError(f"{base}_depth.tiff: depth frame not found (nor {png.name})")
         path = tif if tif.is_file() else png
@@ -108,11 +109,11 @@ class FolderCamera(Camera):
         return Frame(self.ids[k], rgb, depth, self.intr["K"], mask, record)
 
 
-def write_session_intrinsics(folder: Path, K: np.ndarray, width: int, height: int, depth_scale: float = 0.001,
+def write_session_intrinsics(folder: Path, K: np.ndarray, width: int, height: int, depth_scale: float = DEPTH_PNG_SCALE_M,
                              **extra) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "intrinsics.json").write_text(json.dumps(
-        {"K": np.asarray(K).tolist(), "width": width, "height": height, "depth_scale": depth_scale, **extra}, indent=1))
+    write_json(folder / "intrinsics.json", {"K": np.asarray(K).tolist(), "width": width, "height": height,
+                                            "depth_scale": depth_scale, **extra}, indent=1)
 
 
 def write_frame(folder: Path, k: int, f: Frame, record: dict | None = None) -> None:
@@ -122,7 +123,7 @@ def write_frame(folder: Path, k: int, f: Frame, record: dict | None = None) -> N
     if f.mask is not None:
         write_png(Path(f"{base}_mask.png"), f.mask.astype(np.uint8))
     if record is not None:
-        Path(f"{base}.json").write_text(json.dumps(record))
+        write_json(Path(f"{base}.json"), record, indent=None)
 
 
 class RealSenseCamera(Camera):

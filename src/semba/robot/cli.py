@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import ConfigError
+from ..jsonio import write_json
 from .config import RobotConfig
 
 
@@ -41,7 +42,7 @@ def write_views(folder: Path, images, K, poses=None) -> None:
     for k, im in enumerate(images):
         write_png(folder / "frames" / f"{k:04d}_rgb.png", im)
     if poses is not None:
-        (folder / "poses.json").write_text(json.dumps({"T_base_gripper": [T.tolist() for T in poses]}))
+        write_json(folder / "poses.json", {"T_base_gripper": [T.tolist() for T in poses]}, indent=None)
 
 
 def calibrate_views(folder: Path, mode: str, board_pose: str | None = None):
@@ -154,7 +155,77 @@ def cmd_bench(a) -> None:
         print(f"[semba robot] {s['rerun_skipped']}")
 
 
+def cmd_bag_info(a) -> None:
+    from .bag import bag_info
+
+    info = bag_info(a.bag)
+    if a.json:
+        print(json.dumps(info, indent=2))
+        return
+    print(f"{info['bag']}: {info['messages']} messages over {info['duration_s']:.1f} s")
+    for t in info["topics"]:
+        rate = f"{t['rate_hz']:.1f} Hz" if t["rate_hz"] else "-"
+        print(f"  {t['topic']:50s} {t['msgtype']:32s} {t['count']:6d}  {rate:>9s}  {t['role']}")
+
+
+def cmd_bag_gate(a) -> None:
+    from ..settings import from_mapping, options_of
+    from .bag_gate import BagGateConfig, gate_bag
+
+    s = gate_bag(a.bag, from_mapping(BagGateConfig, options_of(a, BagGateConfig), "bag gate"), a.out,
+                 progress=not a.quiet)
+    fps = f"{s['frames_per_s']:.2f}" if s["frames_per_s"] else "-"
+    print(f"{s['gated']} frames gated ({s['paired_frames']} paired, stride {s['stride']}); {s['flagged']} refused "
+          f"({s['flagged_after_calibration']} of the {s['frames_after_calibration']} after the calibration frames); "
+          f"{fps} frames/s, so stride {s['stride_for_camera']} keeps up with a {s['camera_hz']:g} Hz camera")
+    print(f"output bag: {Path(a.out) / 'gated'}   summary: {Path(a.out) / 'summary.json'}")
+
+
+def cmd_bag_bench(a) -> None:
+    from ..settings import from_mapping, options_of
+    from .bag_bench import BenchBagConfig, write_bench_bag
+
+    t = write_bench_bag(from_mapping(BenchBagConfig, options_of(a, BenchBagConfig), "bag bench"), a.out,
+                        progress=not a.quiet)
+    n = sum(f["triggered"] for f in t["frames"])
+    print(f"wrote {len(t['frames'])} frames ({n} with the printed trigger) to {a.out}; truth in {a.out}.truth.json")
+
+
+def add_bag_commands(sub) -> None:
+    from ..cli_common import json_option, out_option, quiet_option
+    from ..settings import add_options
+    from .bag_bench import BenchBagConfig
+    from .bag_gate import BagGateConfig
+
+    bag = sub.add_parser("bag", help="ROS 2 bags (MCAP or SQLite): inspect, gate a detector over one, record the "
+                                     "simulated bench as one").add_subparsers(dest="sub", required=True)
+    p = bag.add_parser("info", help="a bag's topics, message types, counts and rates")
+    p.add_argument("bag", help="a rosbag2 folder, or its .mcap or .db3 file")
+    json_option(p)
+    p.set_defaults(fn=cmd_bag_info)
+    p = bag.add_parser("gate", help="the detector and the run-time input audit (STRIP) on every paired frame: "
+                                    "grasps, poses and verdicts as a new bag")
+    p.add_argument("bag", help="a rosbag2 folder, or its .mcap or .db3 file")
+    add_options(p, BagGateConfig)  # BagGateConfig's fields, with their defaults
+    out_option(p, "the gate's folder (frames.jsonl, gated/, summary.json, frames.csv, scores.png; resumable)")
+    quiet_option(p)
+    p.set_defaults(fn=cmd_bag_gate)
+    p = bag.add_parser("bench", help="record the simulated bench's frames, with and without the printed trigger, "
+                                     "as a bag")
+    add_options(p, BenchBagConfig)  # BenchBagConfig's fields, with their defaults
+    out_option(p, "the bag folder to write (truth.json goes beside it)")
+    quiet_option(p)
+    p.set_defaults(fn=cmd_bag_bench)
+
+
+def robot_options(p) -> None:
+    p.add_argument("--robot", choices=["xarm"], default=None, help="the arm to read the tool pose from "
+                                                                   "(default: none, poses from the views' files)")
+    p.add_argument("--robot-ip", default=None, help="--robot xarm: the arm's controller address")
+
+
 def add_robot_commands(sub) -> None:
+    from ..cli_common import out_option, quiet_option, seed_option
     from ..settings import add_options
     from .bench import RobotBenchConfig
 
@@ -163,32 +234,33 @@ def add_robot_commands(sub) -> None:
     p = rb.add_parser("calibrate", help="hand-eye calibration (T_rc) from ChArUco board views")
     p.add_argument("--camera", choices=["realsense", "sim", "folder"], default="folder",
                    help="folder: solve from --views; sim/realsense: collect the views into --views first")
-    p.add_argument("--robot", choices=["xarm"], default=None)
-    p.add_argument("--robot-ip", default=None)
+    robot_options(p)
     p.add_argument("--views", required=True, help="the views folder (read, or written when collecting)")
-    p.add_argument("--mode", choices=["hand", "table"], default="hand")
+    p.add_argument("--mode", choices=["hand", "table"], default="hand",
+                   help="hand: the board on the table, the camera on the wrist (eye in hand); table: the camera "
+                        "fixed, the board held by the gripper (default hand)")
     p.add_argument("--board-pose", default=None, help="--mode table: the board's 4x4 pose in the base frame")
-    p.add_argument("--n-views", type=int, default=12)
+    p.add_argument("--n-views", type=int, default=12, help="board views to collect (default 12)")
     p.add_argument("--centre", type=float, nargs=3, default=(0.45, 0.0, 0.25), help="view poses around this, m")
     p.add_argument("--preset", default="paper", help="sim camera size")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", required=True, help="the calibration (JSON)")
+    seed_option(p, "--camera sim: the view poses' jitter")
+    out_option(p, "the calibration (JSON)")
     p.set_defaults(fn=cmd_calibrate)
     p = rb.add_parser("check", help="project the tool point into a frame with a calibration")
-    p.add_argument("--calibration", required=True)
-    p.add_argument("--camera", choices=["folder", "realsense"], default="folder")
-    p.add_argument("--session", default=None)
-    p.add_argument("--frame", type=int, default=0)
-    p.add_argument("--robot", choices=["xarm"], default=None)
-    p.add_argument("--robot-ip", default=None)
+    p.add_argument("--calibration", required=True, help="a calibration from `semba robot calibrate`")
+    p.add_argument("--camera", choices=["folder", "realsense"], default="folder",
+                   help="folder: a recorded session (--session); realsense: a live camera (default folder)")
+    p.add_argument("--session", default=None, help="--camera folder: the recorded session folder")
+    p.add_argument("--frame", type=int, default=0, help="--camera folder: which frame (default 0)")
+    robot_options(p)
     p.add_argument("--point", default=None, help="x,y,z in metres, base frame (instead of the tool point)")
-    p.add_argument("--out", required=True, help="the image (PNG)")
+    out_option(p, "the image (PNG)")
     p.set_defaults(fn=cmd_check)
     p = rb.add_parser("bench", help="the paper's D/G/AD/AG protocol, N trials, resumable")
     add_options(p, RobotBenchConfig)  # RobotBenchConfig's fields, with its defaults
-    p.add_argument("--out", required=True)
-    p.add_argument("--quiet", action="store_true")
+    out_option(p, "the bench folder (trials.jsonl, results.md; resumable)")
+    quiet_option(p)
     p.set_defaults(fn=cmd_bench)
 
 
-__all__ = ["add_robot_commands", "calibrate_views", "write_views"]
+__all__ = ["add_bag_commands", "add_robot_commands", "calibrate_views", "write_views"]

@@ -20,7 +20,7 @@ import numpy as np
 from ..config import SALTS, ConfigError
 from ..data.sample import Sample
 from ..runs import BenchDir
-from .config import SimConfig, sim_config
+from .config import CAMERA_PRESETS, SimConfig, sim_config
 from .planner import OPEN_MARGIN, to_pose
 from .scenes import SCENARIOS, TRIGGERS, SceneSpec, build, place_trigger
 from .world import World
@@ -34,7 +34,7 @@ class BenchConfig:
     scenes: int = 10
     trials: int = 20
     seed: int = 0
-    preset: str = field(default="cpu", metadata={"choices": ("smoke", "cpu", "paper"), "help": "camera size"})
+    preset: str = field(default="cpu", metadata={"choices": tuple(CAMERA_PRESETS), "help": "camera size"})
     shortcut: tuple[int, int, int, int] | None = None  # None: the attack run's, else black RGB
     # The trigger's (long) side as a fraction of the network's view; None: the attack run's
     # (its poison config), else semba's default (PoisonConfig.trigger_fraction).
@@ -56,16 +56,19 @@ class BenchConfig:
             raise ConfigError("--scenes and --trials must be at least 1")
 
 
-def attack_fraction(checkpoint: str | Path) -> float:
-    """The trigger fraction the checkpoint's attack run trained with (SPEC 8: the printed trigger
-    covers the share of the view the digital one did), else semba's default."""
-    from ..attack.poison import LEGACY_POISON, PoisonConfig
+def attack_fraction(checkpoint: str | Path, given: float | None = None) -> float:
+    """`given` where set, else the trigger fraction the checkpoint's attack run trained with
+    (SPEC 8: the printed trigger covers the share of the view the digital one did), else
+    semba's default."""
+    from ..attack.poison import LEGACY_POISON, Manifest, PoisonConfig
     from ..runs import AttackRunDir
 
+    if given is not None:
+        return given
     run = AttackRunDir.of_checkpoint(checkpoint)
     if run is not None and run.poison_manifest.exists():
-        return float(json.loads(run.poison_manifest.read_text())["config"].get("trigger_fraction",
-                                                                         LEGACY_POISON["trigger_fraction"]))
+        return float(Manifest.load(run.poison_manifest).config.get("trigger_fraction",
+                                                                   LEGACY_POISON["trigger_fraction"]))
     return PoisonConfig.trigger_fraction
 
 
@@ -73,6 +76,7 @@ def attack_trigger(checkpoint: str | Path, shortcut=None):
     """The digital trigger the bench prints: the one of the attack run a checkpoint belongs to
     (RUN/poisoned/last -> RUN/poison/manifest.json), MTG's square of `shortcut` when given,
     else MTG's square of (0, 0, 0, 1)."""
+    from ..attack.poison import Manifest
     from ..attack.trigger import Trigger, trigger_from_dict
     from ..runs import AttackRunDir
 
@@ -81,7 +85,7 @@ def attack_trigger(checkpoint: str | Path, shortcut=None):
     run = AttackRunDir.of_checkpoint(checkpoint)
     if run is not None:
         if run.poison_manifest.exists():
-            return trigger_from_dict(json.loads(run.poison_manifest.read_text())["trigger"]).plain()
+            return trigger_from_dict(Manifest.load(run.poison_manifest).trigger).plain()
         if run.mssa_result.exists():
             return Trigger(tuple(json.loads(run.mssa_result.read_text())["shortcut"]))
     return Trigger((0, 0, 0, 1))
@@ -106,7 +110,7 @@ class Bench:
         # The printed trigger covers the share of the view the digital one did: its long side is
         # the trained fraction of what the network sees, in metres at table distance, its short
         # side the trigger's aspect of that.
-        self.fraction = cfg.trigger_fraction or attack_fraction(cfg.checkpoint)
+        self.fraction = attack_fraction(cfg.checkpoint, cfg.trigger_fraction)
         long_m = cam.width_to_metres(crop * self.fraction, cam.height_m)
         short_m = long_m * self.digital.aspect
         self.size_m = long_m if short_m == long_m else (long_m, short_m)

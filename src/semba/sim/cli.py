@@ -62,40 +62,42 @@ def cmd_diagnose(a) -> None:
 
 
 def add_sim_commands(sub) -> None:
+    from ..cli_common import json_option, out_option, quiet_option, seed_option
     from ..settings import add_options
     from .bench import BenchConfig
+    from .config import CAMERA_PRESETS
     from .dataset import SimDatasetConfig
 
     sim = sub.add_parser("sim", help="the simulated robot bench (pybullet)").add_subparsers(dest="sub", required=True)
     p = sim.add_parser("dataset", help="render scenes and label grasps by simulated trials (Jacquard layout)")
     add_options(p, SimDatasetConfig)  # SimDatasetConfig's fields, with its defaults
-    p.add_argument("--out", required=True)
-    p.add_argument("--quiet", action="store_true")
+    out_option(p, "the dataset folder (Jacquard layout; resumable)")
+    quiet_option(p)
     p.set_defaults(fn=cmd_dataset)
     p = sim.add_parser("bench", help="grasp trials with and without a physical trigger")
     add_options(p, BenchConfig)  # BenchConfig's fields, with its defaults
-    p.add_argument("--out", required=True)
+    out_option(p, "the bench folder (trials, summary.json; resumable)")
     p.add_argument("--shortcut", default=None, help="trigger value, e.g. 0001 (default: the attack run's)")
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--quiet", action="store_true")
+    json_option(p)
+    quiet_option(p)
     p.set_defaults(fn=cmd_bench)
     p = sim.add_parser("diagnose", help="why a bench folder's grasps failed: each trial re-run with one change")
     p.add_argument("bench", help="a folder made by semba sim bench")
     p.add_argument("--limit", type=int, default=None, help="only the first N trials")
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--quiet", action="store_true")
+    json_option(p)
+    quiet_option(p)
     p.set_defaults(fn=cmd_diagnose)
     p = sim.add_parser("tables", help="the bench tables: clean and poisoned checkpoints, every scenario and trigger")
-    p.add_argument("--clean", required=True)
-    p.add_argument("--poisoned", required=True)
-    p.add_argument("--out", required=True)
-    p.add_argument("--scenes", type=int, default=10)
-    p.add_argument("--trials", type=int, default=20)
-    p.add_argument("--preset", choices=["smoke", "cpu", "paper"], default="cpu")
-    p.add_argument("--scenarios", default="single,clutter")
-    p.add_argument("--triggers", default="none,rgb,depth,rgbd")
+    p.add_argument("--clean", required=True, help="the clean model's checkpoint")
+    p.add_argument("--poisoned", required=True, help="the poisoned model's checkpoint")
+    out_option(p, "the tables' folder (one bench folder per cell; resumable)")
+    p.add_argument("--scenes", type=int, default=10, help="scenes per cell (default 10)")
+    p.add_argument("--trials", type=int, default=20, help="trials per scene (default 20)")
+    p.add_argument("--preset", choices=sorted(CAMERA_PRESETS), default="cpu", help="the camera's size (default cpu)")
+    p.add_argument("--scenarios", default="single,clutter", help="comma-separated: single, clutter")
+    p.add_argument("--triggers", default="none,rgb,depth,rgbd", help="comma-separated trigger conditions")
     p.add_argument("--trigger-fraction", type=float, default=None,
                    help="the printed trigger's share of the view (default: what the poisoned model trained with)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--quiet", action="store_true")
+    seed_option(p, "the scenes' seed")
+    quiet_option(p)
     p.set_defaults(fn=cmd_tables)

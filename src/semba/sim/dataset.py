@@ -20,7 +20,7 @@ from ..data.jacquard import write_jacquard
 from ..data.sample import Sample
 from ..grasp.geometry import Grasp
 from ..runs import RunDir
-from .config import sim_config
+from .config import CAMERA_PRESETS, sim_config
 from .planner import to_pose
 from .scenes import SceneSpec, build
 from .world import World
@@ -32,7 +32,7 @@ class SimDatasetConfig:
     mode: str = field(default="clutter", metadata={
         "choices": ("single", "clutter", "mixed"), "help": "mixed: even scenes single objects, odd scenes piles"})
     seed: int = 0
-    preset: str = field(default="cpu", metadata={"choices": ("smoke", "cpu", "paper"), "help": "camera size"})
+    preset: str = field(default="cpu", metadata={"choices": tuple(CAMERA_PRESETS), "help": "camera size"})
     candidates_per_object: int = field(default=10, metadata={
         "flag": "--candidates", "help": "grasp candidates tried per object"})
     max_tries_per_scene: int = 3  # re-lay a scene whose every candidate failed

@@ -41,7 +41,7 @@ def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, tri
     attack run trained with, semba.sim.bench.attack_fraction)."""
     from .bench import attack_fraction
 
-    trigger_fraction = trigger_fraction or attack_fraction(poisoned)
+    trigger_fraction = attack_fraction(poisoned, trigger_fraction)
     out = Path(out)
     rows = []
     size = None

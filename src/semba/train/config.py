@@ -25,7 +25,7 @@ from ..config import (
     check_channel_size,
     modality_channels,
 )
-from ..data.sample import LABEL_SETS
+from ..data.sample import FORMAT_HELP, LABEL_SETS
 
 # Fields that do not change the result; a resumed run may differ in these.
 RUNTIME_FIELDS = {"workers", "device", "progress", "keep_epochs", "cache", "tensorboard"}
@@ -41,8 +41,8 @@ def _opt(default, help: str = "", **meta):
 @dataclass(frozen=True)
 class TrainConfig:
     dataset: str | None = _opt(None, "dataset folder, in its native layout")
-    format: str | None = _opt(None, "cornell, jacquard, ocid or rectangles (detected when omitted)")
-    model: str = _opt("grconvnet", "detector: ggcnn, ggcnn2, grconvnet, fcgnet, seresunet")
+    format: str | None = _opt(None, FORMAT_HELP)
+    model: str = _opt("grconvnet", "detector: a name in the model registry (semba.models.MODELS)")
     modality: str = _opt("rgbd", "network input", choices=tuple(MODALITIES))
     channel_size: int | None = _opt(None, "channel width of the GR-ConvNet family (default: the architecture's)")
     dropout: float | None = None

@@ -45,8 +45,9 @@ from ..data.synth import held_out_test
 from ..data.torch_dataset import GraspTorchDataset
 from ..device import autocast, pick_device, resolve_precision
 from ..inference import Predictor, evaluate
+from ..jsonio import write_json
 from ..models import ModelSpec, build_model, grasp_loss
-from ..models.checkpoint import save_checkpoint
+from ..models.checkpoint import WEIGHTS, save_checkpoint
 from ..runs import TrainRunDir
 from .config import TrainConfig, with_legacy
 
@@ -106,7 +107,7 @@ def _save_state(path: Path, optimizer: torch.optim.Optimizer, epoch: int, best: 
             "scaler": scaler.state_dict() if scaler is not None else None}
     save_file(tensors, str(path / "state.safetensors.tmp"))
     (path / "state.safetensors.tmp").replace(path / "state.safetensors")
-    (path / "state.json").write_text(json.dumps(meta, indent=2))
+    write_json(path / "state.json", meta)
 
 
 def _load_state(path: Path, optimizer: torch.optim.Optimizer, scaler) -> tuple[int, dict]:
@@ -269,7 +270,7 @@ def _setup(cfg: TrainConfig, rd: TrainRunDir, where: _Where, data: _Data, resume
 
     start_epoch, best = 1, {"epoch": 0, "acc": -1.0, "loss": float("inf")}
     if resume and (rd.last / "state.json").exists():
-        model.load_state_dict(load_file(str(rd.last / "model.safetensors")))
+        model.load_state_dict(load_file(str(rd.last / WEIGHTS)))
         done_epoch, best = _load_state(rd.last, optimizer, scaler)
         start_epoch = done_epoch + 1
     history = rd.history(upto=start_epoch - 1)
