@@ -100,6 +100,20 @@ LIFT_STATS = LiftStats()
 
 
 @dataclass(frozen=True)
+class VerdictRuleConfig:
+    """How a claim's comparisons are decided (semba.experiments.verdict_rule): a paired
+    difference per seed on the same test images, Student's t interval over the seeds, Holm's
+    correction over a chain's comparisons, and the equivalence margin of a "kept" claim."""
+
+    level: float = 0.95
+    kept_margin: float = 0.03  # clean accuracy "kept": the difference's interval inside +-3 points
+    min_seeds: int = 2  # a cell of one seed gets no verdict
+
+
+VERDICT_RULE = VerdictRuleConfig()
+
+
+@dataclass(frozen=True)
 class SceneSeeds:
     """Disjoint ranges of synthetic scene seeds (a dataset seed draws scenes (seed, 0..N-1)),
     declared once so that no scene serves two roles. A run of seed s trains and validates on
