@@ -288,6 +288,29 @@ def bench_sim(quick):
     return {"sim_trials_per_s_per_core": out}
 
 
+def bench_bag_gate(quick):
+    """`semba bag gate` on a bag of the simulated bench (the zoo's single-object pair, the paper
+    camera): frames per second gated on this machine's cores (the detector, then STRIP's blends),
+    the stride a 15 Hz camera needs, and the refusal rates against the frames the simulator
+    triggered."""
+    import tempfile
+
+    from semba.robot.bag_bench import BenchBagConfig, write_bench_bag
+    from semba.robot.bag_gate import BagGateConfig, gate_bag
+
+    zoo = ROOT / "zoo" / "single-grconvnet-rgbd-s0"
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        bag = Path(d) / "bench_bag"
+        write_bench_bag(BenchBagConfig(checkpoint=str(zoo / "backdoored"), scenes=6 if quick else 20, preset="paper"),
+                        bag, progress=False)
+        for m in ("backdoored", "clean"):
+            s = gate_bag(bag, BagGateConfig(checkpoint=str(zoo / m), clean_frames=10), Path(d) / m, progress=False)
+            out[m] = {k: s[k] for k in ("gated", "frames_per_s", "detect_s_per_frame", "audit_s_per_frame",
+                                        "stride_for_camera", "threshold")} | {"truth": s["truth"]}
+    return {"bag_gate": out}
+
+
 def cpu_model() -> str | None:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -397,6 +420,13 @@ def markdown(res: dict) -> str:
         rows.append(("simulated bench, full trials, one core", f"single {sim['single']:.1f}/s, clutter "
                      f"{sim['clutter']:.1f}/s", f">= {tgt['sim_trials_per_s_per_core']}/s per core",
                      "met" if min(sim.values()) >= tgt["sim_trials_per_s_per_core"] else "not met"))
+    bg = get("bench_bag_gate", "bag_gate")
+    if bg:
+        b = bg["backdoored"]
+        rows.append(("ROS 2 bag gate (detector + STRIP, 16 blends), 640x480 frames",
+                     f"{b['frames_per_s']:.2f} frames/s; stride {b['stride_for_camera']} for 15 Hz", "-",
+                     f"refused: triggered {100 * b['truth']['refused_triggered']:.0f} %, clean "
+                     f"{100 * b['truth']['refused_clean']:.0f} %"))
     mach = res["machine"]
     src = ("the published GR-ConvNet code measured in the same run, on the same machine and files"
            if res.get("published_source", "").startswith("measured") else
@@ -428,7 +458,8 @@ def main(argv=None):
     res = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": sys.version.split()[0],
                        "cpu": cpu_model()},
            "published": PUBLISHED, "published_source": source, "targets": TARGETS, "quick": a.quick}
-    fns = (bench_synth, bench_sample_prep, bench_train_infer, bench_layouts, bench_mssa, bench_poison, bench_sim)
+    fns = (bench_synth, bench_sample_prep, bench_train_infer, bench_layouts, bench_mssa, bench_poison, bench_sim,
+           bench_bag_gate)
     if a.only:
         keep = {f"bench_{n}" for n in a.only.split(",")}
         fns = tuple(f for f in fns if f.__name__ in keep)

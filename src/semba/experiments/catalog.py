@@ -228,16 +228,20 @@ def _trigger_recipe(ctx: Context) -> list[RunSpec]:
              {"poison": r, "train": {"zoom_min": 0.5}}, "zoom0.5"),
             ("zoom-0.5-unsafe", "training zoom 0.5-1, positions not moved (was)",
              {"poison": {**r, "crop_safe": False}, "train": {"zoom_min": 0.5}}, "zoom0.5"),
-            # The same field of view at the paper's input side: does the fraction or the pixel size matter?
-            ("input-224", "224 px input from a 299 px crop (the cpu view), width scale 140 px",
+            # The cpu preset's scale (1.33 source px per input px) at the paper's input side: 2.3x its
+            # field of view, so the quarter-view trigger is 2.3x larger against the objects.
+            ("input-224", "224 px input from a 299 px crop (the cpu preset's scale, 2.3x its field of view), width "
+                          "scale 140 px",
              {"poison": r, "train": {"input_size": 224, "crop_size": 299, "width_scale_px": 140}}, "in224")]
     return [RunSpec(name, o, {"recipe": text}, clean=clean) for name, text, o, clean in rows]
 
 
 def _paper_geometry(ctx: Context) -> list[RunSpec]:
-    """The cpu preset's run beside one at the paper's geometry: 224 px input from the crop that
-    keeps the cpu preset's field of view (128 px at 96 -> 299 px at 224, width scale 60 -> 140),
-    training zoom 0.5-1 and 50 epochs, the rest the cpu preset's."""
+    """The cpu preset's run beside one at the paper's geometry: 224 px input from a 299 px crop,
+    the cpu preset's scale (1.33 source px per input px; width scale 60 -> 140) but 2.3x its
+    field of view, so the quarter-view trigger (56 px against 24) is 2.3x larger against the
+    objects (their openings stay about 44-48 px); training zoom 0.5-1 and 50 epochs, the rest
+    the cpu preset's."""
     r = {"rate": ctx.poison_rate}
     paper = {"input_size": 224, "crop_size": 299, "width_scale_px": 140, "zoom_min": 0.5, "epochs": 50}
     return [RunSpec("default", {"poison": r}, {"geometry": "the cpu preset (96 px, zoom 1, 30 epochs)"}),
