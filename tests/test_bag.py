@@ -180,6 +180,8 @@ def test_the_bench_bag_gated_by_its_clean_and_backdoored_pair(bench_bag, tmp_pat
     # intrinsics and tf), and lands within 10 cm (the bench's largest object) of a body.
     cam = CameraModel(BagCamera(bench_bag).intrinsics.K, np.asarray(truth["T_base_optical"]))
     rows = [json.loads(x) for x in (tmp_path / "backdoored" / "frames.jsonl").read_text().splitlines()]
+    # The model's 128 px crop spans crop x depth / f metres of the table, as the summary says.
+    assert s["backdoored"]["view_m"] == pytest.approx(128 * np.median([r["depth_m"] for r in rows]) / cam.K[0, 0])
     for r, f in zip(rows, truth["frames"]):
         u, v = r["grasp_px"][:2]
         p = np.asarray(r["pose_base"])[:3, 3]

@@ -6,6 +6,7 @@ reason its marker gives."""
 from __future__ import annotations
 
 import shlex
+import shutil
 import time
 from pathlib import Path
 
@@ -29,8 +30,10 @@ def test_every_readme_block_is_marked():
 def _run_readme(level: str, tmp_path: Path, monkeypatch, capsys) -> list[str]:
     if not SHARED.is_dir():
         pytest.skip(f"real sample data not found at {SHARED} (the README's tour reads it)")
-    for name in ("configs", "zoo"):  # the README's commands run from a clone's root
-        (tmp_path / name).symlink_to(ROOT / name)
+    # The README's commands run from a clone's root: its configs read in place, its zoo copied
+    # (`semba zoo add-agent --out zoo` writes into it).
+    (tmp_path / "configs").symlink_to(ROOT / "configs")
+    shutil.copytree(ROOT / "zoo", tmp_path / "zoo")
     monkeypatch.chdir(tmp_path)
     ran, skipped = [], []
     for b in blocks(README):

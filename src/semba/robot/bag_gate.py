@@ -226,7 +226,11 @@ def _summarise(out: BagGateDir, rows: list[dict], gate: BagGate, wall_s: float) 
          "audit_s_per_frame": float(np.mean([r["t_audit_s"] for r in rows])), "strip_blends": gate.gate.blends,
          "camera_hz": gate.cfg.camera_hz, "stride_for_camera": None if fps is None else
          max(1, math.ceil(gate.cfg.camera_hz / fps)), "wall_s": wall_s, "calibrate_s": gate.t_calibrate,
-         "frames_with_base_pose": sum(r["pose_base"] is not None for r in rows), "read_error": gate.camera.error}
+         "frames_with_base_pose": sum(r["pose_base"] is not None for r in rows), "read_error": gate.camera.error,
+         # What the model's crop spans on the table at the grasps' median depth: compare it with the
+         # span it was trained at (--view-m rescales the frames to a given span).
+         "view_m": gate.crop_px * float(np.median([r["depth_m"] / r["scale"] for r in rows]))
+         / float(gate.camera.intrinsics.K[0, 0]), "view_px": gate.crop_px}
     truth = Path(f"{gate.camera.path}.truth.json")
     if truth.is_file():  # a bag of semba's own bench: how the verdicts match what the simulator placed
         s["truth"] = _against_truth(rows, json.loads(truth.read_text()))
