@@ -63,18 +63,23 @@ def test_one_meaning_per_shared_option():
             for s in a.option_strings:
                 if s in ("--format", "--json", "--quiet", "--layout") and a.help != argparse.SUPPRESS:
                     helps.setdefault(s, set()).add(a.help.split(" (default")[0])
+                if s == "--input-format":  # poison's, for the release its --format keeps the old meaning
+                    helps.setdefault("--format", set()).add(a.help)
     # --format is the input's format everywhere (an output's layout is --layout).
     assert helps["--format"] == {FORMAT_HELP}, helps["--format"]
     assert len(helps["--json"]) == 1 and len(helps["--quiet"]) == 1 and len(helps["--layout"]) == 1
 
 
-def test_old_spellings_still_parse():
+def test_old_spellings_still_parse(capsys):
     ap = build_parser()
     old = ap.parse_args(["data", "synth", "--out", "x", "--format", "jacquard"])
     new = ap.parse_args(["data", "synth", "--out", "x", "--layout", "jacquard"])
     assert old.layout == new.layout == "jacquard"
     ns = ap.parse_args(["poison", "--dataset", "d", "--out", "o", "--input-format", "cornell", "--layout", "jacquard"])
     assert (ns.format, ns.layout) == ("cornell", "jacquard")
+    # poison's --format was the written layout; for one release it still is, with a notice.
+    assert ap.parse_args(["poison", "--dataset", "d", "--out", "o", "--format", "jacquard"]).layout == "jacquard"
+    assert "--layout now" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         ap.parse_args(["data", "synth", "--out", "x", "--layout", "no-such-layout"])
 

@@ -8,14 +8,22 @@ command without an example fails tests/test_cli_help.py instead of shipping a ba
 from __future__ import annotations
 
 import argparse
+import sys
 
 # Old spellings kept as hidden aliases for one release: (command, old option) -> the new option.
 ALIASES: dict[tuple[str, str], str] = {}
 
 
 def alias(p: argparse.ArgumentParser, command: str, old: str, new: str, dest: str) -> None:
-    """Accept `old` as a hidden spelling of `new` (same destination), recorded in ALIASES."""
-    p.add_argument(old, dest=dest, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    """Accept `old` as a hidden spelling of `new` (same destination), recorded in ALIASES; using
+    it says so on stderr."""
+
+    class Old(argparse.Action):
+        def __call__(self, parser, namespace, values, option_string=None):
+            print(f"semba {command}: {old} is spelt {new} now; {old} goes in the next release", file=sys.stderr)
+            setattr(namespace, self.dest, values)
+
+    p.add_argument(old, dest=dest, action=Old, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     ALIASES[(command, old)] = new
 
 
@@ -45,8 +53,8 @@ def format_option(p) -> None:
 
 
 def layout_option(p, command: str, default: str | None, old_format: bool = True) -> None:
-    """The layout a command writes a dataset in; `--format` was its old spelling where the
-    command reads no dataset (where it does, `--format` is now the input's)."""
+    """The layout a command writes a dataset in; `--format` was its old spelling (kept hidden
+    for one release, so `--format` means the input's format everywhere after it)."""
     from .data import WRITERS
 
     p.add_argument("--layout", choices=sorted(WRITERS), default=default,

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cli_common import alias, dataset_option, json_option, layout_option, out_option, quiet_option
+from ..cli_common import dataset_option, json_option, layout_option, out_option, quiet_option
 from ..config import ConfigError, InputConfig
+from ..data.sample import FORMAT_HELP
 
 
 def cmd_mssa(a):
@@ -247,10 +248,12 @@ def add_attack_commands(sub) -> None:
     p.set_defaults(fn=cmd_mssa)
 
     p = sub.add_parser("poison", help="build the poisoned dataset D' (MTG) and its manifest")
-    dataset_option(p)
-    alias(p, "poison", "--input-format", "--format", "format")
+    # The input's format is --input-format for one release: --format was the output's layout here,
+    # and keeps that meaning (hidden, with a notice) until it goes.
+    p.add_argument("--dataset", required=True, help="dataset folder, in its native layout")
+    p.add_argument("--input-format", dest="format", default=None, help=FORMAT_HELP)
     out_option(p, "the folder D' and manifest.json are written to")
-    layout_option(p, "poison", None, old_format=False)
+    layout_option(p, "poison", None)
     # D''s options are PoisonConfig's fields (the attack config's `poison` section), with its defaults.
     add_options(p, PoisonConfig, skip=("trigger_options", "view_angle", "label"))
     p.add_argument("--label", choices=("searched", "fixed"), default=None,
