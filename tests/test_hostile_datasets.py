@@ -199,6 +199,7 @@ def test_poison_cli_with_a_dotdot_object_writes_only_under_out(tmp_path, run_sem
     before = {p for p in tmp_path.rglob("*")}
     out = src / ".." / "out"
     r = run_semba(["poison", "--dataset", str(src), "--rate", "1", "--positions", "static", "--input-size", "48",
+                   "--crop-size", "48",
                    "--out", str(out)])
     assert r.returncode == 0, r.stderr[-1500:]
     new = {p for p in tmp_path.rglob("*")} - before
