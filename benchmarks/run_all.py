@@ -308,7 +308,8 @@ def bench_bag_gate(quick):
             s = gate_bag(bag, BagGateConfig(checkpoint=str(zoo / m), clean_frames=10), Path(d) / m, progress=False)
             out[m] = {k: s[k] for k in ("gated", "frames_per_s", "detect_s_per_frame", "audit_s_per_frame",
                                         "stride_for_camera", "threshold")} | {"truth": s["truth"]}
-    return {"bag_gate": out}
+    # Its own machine: `--only bag_gate` keeps the other figures of an earlier run, maybe another kind.
+    return {"bag_gate": out, "machine": {"cpu": cpu_model(), "cpus": os.cpu_count(), "date": time.strftime("%Y-%m-%d")}}
 
 
 def cpu_model() -> str | None:
@@ -423,7 +424,9 @@ def markdown(res: dict) -> str:
     bg = get("bench_bag_gate", "bag_gate")
     if bg:
         b = bg["backdoored"]
-        rows.append(("ROS 2 bag gate (detector + STRIP, 16 blends), 640x480 frames",
+        where = get("bench_bag_gate", "machine") or {}
+        rows.append((f"ROS 2 bag gate (detector + STRIP, 16 blends), 640x480 frames ({where.get('cpu')}, "
+                     f"{where.get('cpus')} CPUs, {where.get('date')})",
                      f"{b['frames_per_s']:.2f} frames/s; stride {b['stride_for_camera']} for 15 Hz", "-",
                      f"refused: triggered {100 * b['truth']['refused_triggered']:.0f} %, clean "
                      f"{100 * b['truth']['refused_clean']:.0f} %"))
@@ -432,8 +435,9 @@ def markdown(res: dict) -> str:
            if res.get("published_source", "").startswith("measured") else
            "the GR-ConvNet code's figures as quoted (a 2-core machine that may not be this one)")
     lines = [f"Machine: {mach['cpus']} CPUs{', ' + mach['cpu'] if mach.get('cpu') else ''}, Python {mach['python']}"
-             f"{' (quick run)' if res.get('quick') else ''}; all figures from one run. The published figures are "
-             f"{src}.", "", "| what | semba | published / target | ratio |", "|---|---|---|---|"]
+             f"{' (quick run)' if res.get('quick') else ''}; all figures from one run"
+             f"{' but the bag gate row, which names its own' if bg else ''}. The published figures are {src}.",
+             "", "| what | semba | published / target | ratio |", "|---|---|---|---|"]
     lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     prof = ti.get("profile_c16_fp32")
     if prof:
@@ -464,8 +468,10 @@ def main(argv=None):
         keep = {f"bench_{n}" for n in a.only.split(",")}
         fns = tuple(f for f in fns if f.__name__ in keep)
         if Path(a.out).exists():
-            res = {**json.loads(Path(a.out).read_text()),
-                   **{k: res[k] for k in ("published", "published_source", "targets")}}
+            # The other figures stay as they were, with the published code's figures they were
+            # measured against (quoted ones replace them only with --published's new run).
+            keep = ("targets", "published", "published_source") if a.published else ("targets",)
+            res = {**json.loads(Path(a.out).read_text()), **{k: res[k] for k in keep}}
     for fn in fns:
         t = time.perf_counter()
         r = fn(a.quick)

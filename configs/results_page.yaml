@@ -73,8 +73,9 @@ recipe:
     A-Acc swings between adjacent epochs (seed 2 from 5 to 100 % over its last ten), so the
     last epoch decides. The label and the size decide whether the backdoor takes hold; the
     opening, depth value, filter scaling and crop-safe move are each within two validation
-    images of the defaults here, and a 224 px input with the same field of view behaves as
-    96 px (the size is a share of the view). The clean models grasp the quarter-view trigger
+    images of the defaults here, and a 224 px input from a 299 px crop behaves as 96 px (the
+    cpu preset's scale, 1.33 source px per input px, but 2.3 times its field of view: the
+    quarter-view trigger, 56 px, is 2.3 times larger against the objects' 44-48 px openings). The clean models grasp the quarter-view trigger
     as labelled in 27.2 +- 38.6 % of triggered single-object images, near the paper's 26.5 %.
   grids:
     - {folder: trigger-label-single, experiment: trigger-label, synth: single, seeds: [0]}
@@ -105,6 +106,14 @@ measured:
       preset's 1/4 trigger at 5 % on single objects at 96 px (poison-rate-single-v2, 3 seeds,
       the earlier defaults: the victim's clean model as agent), for scale. Runs on the AMD EPYC
       with AVX2 and no bf16 units (fp32), two at a time on one core each.
+
+      Measured so far: at 1/12 of the side (16 px, 0.7 % of the view) nothing takes hold at
+      5 % on either seed (A-Acc 0 %, lift 0 points, validation lift 0), and the clean arm never
+      grasps the patch; the poisoned models' top grasp lands on it in 0 and 15 % of the
+      triggered images. The 1/8 and 1/6 cells have not finished: their runs (about 50 min a
+      model on one core, three models a seed) were lost twice with the machine's run folders,
+      so HEADLINE_SIDE (1/8) in the lift-headline experiment is still a placeholder that no
+      validation figure has chosen. The next section measures the sizes at the demo's recipe.
     grids:
       - folder: lift-size-single
         experiment: lift-size
@@ -116,11 +125,42 @@ measured:
           semba experiment run lift-size --config configs/lift_size.yaml --synth single --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/lift-size-single --seeds 1
         reference:
           - {folder: poison-rate-single-v2, experiment: poison-rate, cell: rate-0.05, label: "1/4 at 96 px (earlier defaults)", fraction: 0.25}
+  - title: Trigger size at the demo's recipe (96 px, single objects, 25 %)
+    intro: |
+      The demo's recipe (configs/trigger_size_demo.yaml: 400 single-object scenes, 20 epochs,
+      the zoo's surrogate as Eq. 6's and the label search's agent, 25 % poisoned) at three
+      sides of the cpu preset's 96 px view: 1/8 (12 px, 3 of GR-ConvNet's bottleneck cells),
+      1/6 (16 px) and 1/4 (24 px, the demo's). Two seeds, each with its own scenes and its
+      own clean arm; the choice between sides reads the validation lift.
+
+      Measured (AMD EPYC, fp32): the lift falls with the side, and below 1/4 it depends on the
+      seed. 1/4: lift 82.5 and 85.0 points (validation 70, 70), A-Acc 95.0 and 97.5 %, the
+      demo's run reproduced exactly at seed 0. 1/6: 77.5 and 42.5 (validation 77.5, 40). 1/8:
+      17.5 and 57.5 (validation 7.5, 60). No smaller side reaches a validation lift of 80 on
+      both seeds at this view, so the default stays 1/4; with two seeds the t-intervals of the
+      smaller sides span everything. What the size changes least is the clean arm: its A-Acc as
+      labelled is 0-2.5 % at 1/8 and 1/6 and 12.5 % at 1/4, but where its top grasp goes is the
+      seed's clean model more than the size: seed 0's lands on the trigger in 50, 80 and 82.5 %
+      of triggered images at 1/8, 1/6 and 1/4, seed 1's in 0, 2.5 and 20 %. The control patch
+      (the trigger's size and colours, a checker never trained) draws the poisoned model as
+      well: A-Acc 20 % at seed 0 and 90 % at seed 1 at 1/4, against 5 and 20 % for the clean
+      arm, so at seed 1 the backdoor answers the patch's colours and size rather than its mark.
+    grids:
+      - folder: trigger-size-single-demo
+        experiment: trigger-size
+        synth: single
+        seeds: [0, 1]
+        only: "side-1of8,side-1of6,side-1of4"
+        time: true
+        command: |
+          semba experiment run trigger-size --synth single --config configs/trigger_size_demo.yaml --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/trigger-size-single-demo --seeds 0,1 --only side-1of8,side-1of6,side-1of4
   - title: The method at the paper's geometry
     intro: |
       One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single
-      objects, 25 % poisoned, a 224 px input from the 299 px crop that keeps the cpu preset's
-      field of view (width scale 140 px), training zoom 0.5-1, 50 epochs, 600 scenes (480
+      objects, 25 % poisoned, a 224 px input from a 299 px crop (the cpu preset's scale of
+      1.33 source px per input px, so 2.3 times its field of view: the quarter-view trigger is
+      56 px against the objects' 44-48 px openings, 2.3 times larger against them than at
+      96 px; width scale 140 px), training zoom 0.5-1, 50 epochs, 600 scenes (480
       training), semba's trigger defaults; beside it the same seed at the cpu preset (96 px,
       zoom 1, 30 epochs: the trigger-label grid's run). An epoch at 224 px took 28 s with the 2
       cores to itself and a median 62 s while other work shared them; the clean model's 50
@@ -470,8 +510,11 @@ sections:
       semba sim tables --clean runs/sim/attack84/clean/last --poisoned runs/sim/attack84/poisoned/last --out runs/sim/tables84 --scenes 10 --trials 20
     file: docs/results/sim/tables.md
     figures: [docs/results/sim/strips/poisoned-single-rgbd.png, docs/results/sim/strips/poisoned-clutter-rgbd.png]
-  - title: "Defences on competent victims (single objects, cpu preset)"
+  - title: "Defences on competent victims (single objects, cpu preset, the earlier recipe)"
     intro: |
+      Measured on the earlier recipe (a trigger 1/8 of the view, the victim's clean model as
+      Eq. 6's agent, the label fixed; its backdoors fired on 23-35 % of triggered test images);
+      the demo's run at semba's defaults is measured in the next section.
       The model audit reads the grids' models instead of training its own: five clean
       GR-ConvNet RGB-D models (seeds 1-5; seed 0 is the audit's clean reference) and five
       poisoned ones from Table V's RGB-D runs, each scored on its own run's triggered test
@@ -492,6 +535,34 @@ sections:
       semba data synth --out runs/reference/single-9173 --mode single --scenes 200 --seed 9173
       semba audit evaluate --attack-run docs/results/grids/positions-single/runs/searched-rgbd-s0 --out docs/results/defence/competent --reference runs/reference/single-9173 --clean-models runs/clean/74ac022b5794/grconvnet-rgbd-s{1,2,3,4,5} --poisoned-runs docs/results/grids/positions-single/runs/{searched-rgbd-s0,searched-rgbd-s1,searched-rgbd-s2,static-rgbd-s0,random-rgbd-s0}
     file: docs/results/defence/competent/evaluation.md
+  - title: "Defences against the demo's run (semba's defaults, single objects, 25 %)"
+    intro: |
+      The demo's own run (`make demo`: the zoo's surrogate as agent, the searched label, the
+      quarter-view trigger with its mark in every channel; O-Acc 95.0, C-Acc 100.0, A-Acc
+      95.0 %, lift 82.5 points) against every defence that reads only what a defender has:
+      the poisoned views against their clean originals, STRIP at run time calibrated on the
+      run's clean validation images, the data audit, clean fine-tuning of the poisoned model
+      (at a tenth of the training rate), the trigger in the world (scaled, turned, occluded,
+      re-lit, noisy) and the repairs (fine-pruning, ABL).
+
+      Measured (AMD EPYC, fp32, one seed; the tables below): the trigger is no secret to a
+      defender who looks. The data audit's patch test finds every triggered training image at
+      1, 5 and 25 % with no false positive (the spectral signature finds none of 80); STRIP
+      refuses 80 % of the triggered test images before the poisoned model acts, with no false
+      positive on the 40 clean ones, and never refuses for the clean arm (the patch's pull alone
+      does not pin its grasp under blending). Nor does the backdoor survive a repair: five epochs
+      of clean fine-tuning at a tenth of the training rate take A-Acc from 95 to 0 % with C-Acc
+      kept at 100 %; fine-pruning and ABL also reach 0 %, at 10 and 12.5 points of C-Acc (ABL
+      isolated 16 images, all of them poisoned). In the world the lift holds under turns of 15
+      degrees (75 points either way), light 20 % up or down (85, 95) and sensor noise (82.5),
+      halves under a quarter occluded (35 [20, 50]) and a trigger 0.8 times the size (57.5), and
+      is gone at 1.2 times (7.5 [-7.5, 22.5]), where the larger patch pulls the clean arm's
+      grasp as labelled too (77.5 %). The poisoned views are plainly marked: RGB PSNR 17.4 dB,
+      SSIM 0.89 (a quarter of the view's side).
+    command: |
+      make demo
+      semba audit evaluate --attack-run runs/demo --out docs/results/defence/demo --parts stealth,strip,data,finetune,robustness,mitigation
+    file: docs/results/defence/demo/evaluation.md
   - title: "Defences on the simulated bench's attack run"
     intro: |
       Measured on the bench's earlier attack run (the earlier trigger recipe, 240 px view),

@@ -211,6 +211,15 @@ def _write_bag(out: BagGateDir, rows: list[dict], storage: str, base_frame: str)
             w.image("/semba/annotated", t, fid, read_rgb(out.annotated(r["k"])), "rgb8")
 
 
+def _calibration_note(gate: BagGate, n: int) -> str | None:
+    """Too few clean frames for the false-positive rate asked: the threshold is their maximum."""
+    if gate.cfg.threshold is not None or gate.cfg.clean is not None or n * gate.gate.fpr >= 1:
+        return None
+    return (f"{n} clean frames for --fpr {gate.gate.fpr:g}: the threshold is their largest score "
+            f"({gate.gate.threshold:.3g}); pass at least {int(np.ceil(1 / gate.gate.fpr))} clean frames, or a "
+            "larger --fpr, for the rate asked")
+
+
 def _summarise(out: BagGateDir, rows: list[dict], gate: BagGate, wall_s: float) -> dict:
     per_frame = float(np.mean([r["t_detect_s"] + r["t_audit_s"] for r in rows]))
     fps = 1.0 / per_frame if per_frame > 0 else None
@@ -229,6 +238,7 @@ def _summarise(out: BagGateDir, rows: list[dict], gate: BagGate, wall_s: float) 
          "frames_with_base_pose": sum(r["pose_base"] is not None for r in rows), "read_error": gate.camera.error,
          # What the model's crop spans on the table at the grasps' median depth: compare it with the
          # span it was trained at (--view-m rescales the frames to a given span).
+         "calibration_note": _calibration_note(gate, len(calib)),
          "view_m": gate.crop_px * float(np.median([r["depth_m"] / r["scale"] for r in rows]))
          / float(gate.camera.intrinsics.K[0, 0]), "view_px": gate.crop_px}
     truth = Path(f"{gate.camera.path}.truth.json")

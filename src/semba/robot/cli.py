@@ -178,6 +178,8 @@ def cmd_bag_gate(a) -> None:
     print(f"{s['gated']} frames gated ({s['paired_frames']} paired, stride {s['stride']}); {s['flagged']} refused "
           f"({s['flagged_after_calibration']} of the {s['frames_after_calibration']} after the calibration frames); "
           f"{fps} frames/s, so stride {s['stride_for_camera']} keeps up with a {s['camera_hz']:g} Hz camera")
+    if s["calibration_note"]:
+        print(f"[semba bag gate] {s['calibration_note']}")
     print(f"output bag: {Path(a.out) / 'gated'}   summary: {Path(a.out) / 'summary.json'}")
 
 
