@@ -92,7 +92,10 @@ def run_semba():
 # 0, 50, 0, 33 and 0 % (the marked square is graspable by accident too); rechecked at seed 0 with
 # semba's CPU dropout (models/dropout.py). Smaller runs (64 or 96
 # training images at 8-12 epochs, 25-50 % poisoned) gave A-Acc 0-100 % across seeds.
-TAKES_HOLD_BASE = {"synth": {"scenes": 120}, "train": {"epochs": 16, "batch_size": 4}}
+# The attacker's agent is the zoo's surrogate (trained for the cpu preset's view on the
+# attacker's own scene seeds, as the demo uses it), so the fixture trains two models, not three.
+ZOO_AGENT = Path(__file__).resolve().parents[1] / "zoo" / "agents" / "single-ggcnn2-rgbd"
+TAKES_HOLD_BASE = {"synth": {"scenes": 120}, "train": {"epochs": 16, "batch_size": 4}, "agent": str(ZOO_AGENT)}
 TAKES_HOLD_MARGIN = 0.4  # of A-Acc over the clean model's: under the smallest gap seen (0.5)
 
 

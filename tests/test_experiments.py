@@ -134,6 +134,7 @@ def test_killed_experiment_resumes_and_skips_finished_runs(tmp_path):
     assert [r["a_acc"] for r in again.rows] == [r["a_acc"] for r in res.rows]
 
 
+@pytest.mark.slow  # starts a local Ray instance (a minute or two on 2 cores); make test-slow
 def test_ray_executor_with_a_local_instance(tmp_path):
     pytest.importorskip("ray")
     res = run_experiment("poison-modality", "smoke", out=tmp_path / "ray", executor="ray", jobs=2,
