@@ -15,6 +15,7 @@ Read and written with the `rosbags` package (pure Python; `pip install 'semba[ba
 
 from __future__ import annotations
 
+import functools
 import io
 import math
 from dataclasses import dataclass, field
@@ -39,6 +40,7 @@ DEPTH_ENCODINGS = ("16UC1", "mono16", "32FC1")
 BASE_FRAME = "base_link"  # REP-105
 
 
+@functools.cache  # the typestore is built once; frame reads call this on every frame
 def _rosbags():
     try:
         from rosbags.rosbag2 import Reader, Writer

@@ -126,19 +126,6 @@ def grasp_pose(g, frame: Frame, intr) -> tuple[np.ndarray, float, float]:
     return T, float(np.linalg.norm(b - a)), d
 
 
-class _Frames:
-    """Frames as the dataset StripGate blends with (Samples by index)."""
-
-    def __init__(self, samples: list[Sample]):
-        self.samples = samples
-
-    def __len__(self) -> int:
-        return len(self.samples)
-
-    def __getitem__(self, i: int) -> Sample:
-        return self.samples[i]
-
-
 def _sample(frame: Frame) -> Sample:
     return Sample(frame.id, frame.rgb, frame.depth, [])
 
@@ -161,7 +148,7 @@ class BagGate:
             n = min(cfg.clean_frames, len(self.camera))
             if n < 2:
                 raise ConfigError(f"{bag}: {len(self.camera)} paired frame(s); STRIP needs at least 2 clean ones")
-            self.clean = _Frames([_sample(self.view(k)[0]) for k in range(n)])
+            self.clean = [_sample(self.view(k)[0]) for k in range(n)]  # what StripGate blends with
         self.t_calibrate = time.perf_counter()
         if cfg.threshold is None:
             self.gate.calibrate(self.predictor, self.clean)
