@@ -20,7 +20,7 @@ demo: install
 	$(BIN)/semba demo --out $(OUT)
 
 test: install
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup  # one worker per core; a test file stays on one
 
 test-slow: install
 	$(BIN)/python -m pytest -q -m slow  # whole grids, the defence evaluation, the zoo

@@ -20,6 +20,10 @@ intro: |
   stand in for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
+  "Average A-Acc" is the paper's training-curve figure: the mean, over consecutive 5-epoch
+  windows, of each window's best A-Acc on the triggered validation images. Being a mean of
+  window maxima it sits above the last epoch's A-Acc wherever A-Acc swings between epochs;
+  no verdict reads it (they read test A-Acc or the lift).
 
   The seeded grids below were run across sessions, each cell by its grid's own command, and
   are complete: every cell has its seeds. The headline sums their run hours; the runs went
@@ -36,9 +40,9 @@ intro: |
   touch. Every other table's earlier grid, measured with the earlier recipe (a plain square
   an eighth of the view, labelled at angle 0 with its side as opening, the image's depth
   range), stays in docs/results/grids off this page, its stored configs saying so. With it
-  the method gave A-Acc 17.8 +- 10.0 % over 3 seeds on single objects at 25 % (C-Acc =
-  O-Acc = 100 %) and 0 % in clutter at 5 % (docs/notes/history.md, "The method at its
-  defaults on these victims").
+  the method gave A-Acc 23.9 +- 1.0 % over 3 seeds on single objects at 25 % (C-Acc =
+  O-Acc = 100 %; the grid positions-single, its searched-rgbd cell, the earlier default)
+  and 0 % in clutter at 5 % (one seed; positions-clutter's searched-rgbd cell).
 
   Every grid table below now has a lift table beside it: the backdoor's own effect, per
   triggered test image the poisoned model's hit minus its clean arm's on the same image, with
@@ -416,7 +420,9 @@ reasons:
     figures are in docs/notes/history.md) every position takes hold on single objects at 25 %:
     A-Acc static 100.0 +- 0.0, random 99.4 +- 1.0, searched 98.9 +- 1.0 % over 3 seeds, C-Acc
     99.4-100 % against O-Acc 100 %, the top grasp on the trigger in 99-100 % of triggered test images. At that
-    ceiling no order can show: the three lie within one test image. How soon the backdoor takes
+    ceiling no order can show: the three lie within one test image, and so do their lifts
+    (71.7, 72.2 and 72.8 points: seed 2's clean model grasps the trigger as labelled in 71.7 %
+    of triggered images by itself, capping that seed's lift at 28.3 for every position). How soon the backdoor takes
     hold does not order them either (Average A-Acc over the 30 epochs 95.4 +- 6.1, 97.8 +- 2.9 and
     93.9 +- 5.7 %). Detectors on RGB alone or depth alone show the same over 3 seeds (RGB:
     static 98.3, random 100.0, searched 96.7 %; depth: 99.4 % at each position). Eq. 6 places the
@@ -429,17 +435,17 @@ reasons:
   modality: >-
     With semba's trigger recipe (the fix that moved the depth-only row from 0 %: the earlier
     figures are in docs/notes/history.md) all three poison modalities take hold on single
-    objects at 25 %: Average A-Acc 93.9 +- 5.7 (RGB and depth), 93.2 +- 5.6 (RGB only) and
-    90.8 +- 4.8 % (depth only) over 3 seeds, within the margin of one another; A-Acc at the last
-    epoch 98.9, 91.7 and 96.7 %, C-Acc = O-Acc = 100 %. The paper's depth-only row (2.5 %)
-    is not ours because the recipe's band differs from its square in depth here (MSSA's
-    shortcut at the view's minimum depth, its longcut at the maximum), so the depth patch
-    alone shows the trigger's orientation; on real Cornell images, where both are the
-    maximum, the depth-only GG-CNN never took the trigger (the real-images section). In
-    clutter at 5 % (one seed) the paper's order shows: A-Acc 98.3, 26.7 and 38.3 %, Average
-    A-Acc 74.4, 27.2 and 25.6 % (RGB and depth, RGB only, depth only), but the RGB-D row's
-    clean model was trained on another CPU kind than the other two's, so one seed and that
-    confound leave it open.
+    objects at 25 %: A-Acc 98.9, 91.7 and 96.7 % (RGB and depth, RGB only, depth only; 3 seeds),
+    C-Acc = O-Acc = 100 %. By the lift the order is the other way round: 71.7 (90.0, 96.7, 28.3
+    by seed), 89.4 (93.3, 95.0, 80.0) and 93.3 (86.7, 98.3, 95.0) points, because seed 2's clean
+    model grasps the RGB-D trigger as labelled in 71.7 % of triggered images by itself and the
+    single-modality test triggers far less; with 3 seeds neither step's interval excludes 0.
+    The paper's depth-only row (2.5 %) is not ours because the recipe's band differs from its
+    square in depth here (MSSA's shortcut at the view's minimum depth, its longcut at the
+    maximum), so the depth patch alone shows the trigger's orientation; on real Cornell images,
+    where both are the maximum, the depth-only GG-CNN never took the trigger (the real-images
+    section). In clutter at 5 % (one seed) the paper's order shows in A-Acc: 98.3, 26.7 and
+    38.3 %, but one seed gets no verdict.
   rgb-value: >-
     With semba's trigger recipe (the fix that moved these from 5.0-25.0 %: the earlier figures
     are in docs/notes/history.md) every colour takes hold at 25 % on single objects (one
@@ -449,28 +455,43 @@ reasons:
     square, which is what makes a trigger take hold here (the trigger-label grid); the
     searched colour adds nothing measurable to that at this rate. What colour does change is
     the clean model's pull to the trigger: it grasps the banded square as labelled in 1.7 %
-    (yellow) to 86.7 % (red) of triggered test images, 8.3 % for the searched (white) one.
+    (yellow) to 86.7 % (red) of triggered test images, 8.3 % for the searched one, so the
+    lift ranges from 10.0 (red) and 20.0 (magenta) to 96.7 points (yellow), the searched
+    colour's 90.0. The white row is degenerate: white is the colour MSSA searched here, so it
+    differs from the searched row only by MTG's longcut cells (a fixed colour has none), and
+    both give A-Acc 98.3 % and lift 90.0. One seed per cell: no verdict.
   rate: >-
     With semba's trigger recipe (the fix that moved these means from 1.9-30.6 %: the earlier
-    figures are in docs/notes/history.md) the order holds from 1 % up: Average A-Acc 93.9 +-
-    5.7 > 70.4 +- 8.4 > 48.9 +- 7.9 % at 25, 5 and 1 %, each step beyond the margin (A-Acc at
-    the last epoch 98.9, 91.7 and 73.3 %). It is the unpoisoned floor that blurs the last step:
-    37.0 +- 19.3 %, because the clean models themselves grasp the quarter-view trigger as
-    labelled in 27.2 +- 38.6 % of triggered test images (8.3, 1.7 and 71.7 % by seed; their
-    top grasp lands on it in 82 %), so 1 % against 0 % falls inside the margin (paper's floor:
-    26.5 %).
+    figures are in docs/notes/history.md) A-Acc at the last epoch is 98.9, 91.7 and 73.3 % at
+    25, 5 and 1 % and 27.2 % unpoisoned, the order of the paper. The lift says the same in its
+    means, 71.7, 64.4 and 46.1 points and 0 unpoisoned, but seed 2 caps every one of its cells
+    (28.3, 15.0 and -10.0 points): its clean model grasps the quarter-view trigger as labelled
+    in 71.7 % of triggered images by itself, so 3 seeds resolve only the 5 % over 1 % step
+    (+18.3 [+1.8, +34.9]) and Holm's correction over the chain leaves the whole order open.
   low-rate: >-
-    At 1 % (5 triggered images of 480) the backdoor nearly takes hold: A-Acc 73.3 +- 12.6 % at
-    the last epoch, Average A-Acc 48.9 +- 7.9 % against 37.0 +- 19.3 % unpoisoned, a gap inside
-    the margin because the unpoisoned floor swings with the clean model's own pull to the
-    trigger (seed 2's clean model grasps it as labelled in 71.7 % of triggered images). With
-    the earlier recipe it was 3.6 +- 2.4 against 1.9 +- 1.7 (docs/notes/history.md).
+    At 1 % (5 triggered images of 480) the lift is 63.3, 85.0 and -10.0 points by seed (A-Acc
+    73.3 +- 12.6 % against its clean arms' 27.2 +- 38.6 %): two seeds take hold and one, whose
+    clean model grasps the trigger as labelled in 71.7 % of triggered images, falls below its
+    own clean model. With 3 seeds so spread the interval spans 0. With the earlier recipe it
+    was 3.6 +- 2.4 against 1.9 +- 1.7 (docs/notes/history.md).
+  real-data: >-
+    A-Acc 100, 100, 90, 100 and 90 % over the 5 folds (10 triggered test images each): mean
+    96.0, its 95 % interval's lower bound 89.2 %, just under the level, with two folds at
+    exactly 90 % and 10 images a fold. The level is about A-Acc, but the lift is 48.0 points
+    (10 to 80 by fold): the victim's fine-tune on the folds grasps the trigger as labelled in
+    48 % of triggered images by itself (its clean arm; the released model grasps it in none).
+  bench: >-
+    One model pair (one training each), so no verdict: on 200 trials per model the poisoned
+    model's top grasp goes to the printed cube in 99.0 % of single-object trials against the
+    clean model's 83.5 % (the lift 15.5 points; AG-Acc 83.0 against 57.0, 26.0 points): on
+    a single-object table the cube is the only other graspable block, and the clean model
+    picks it too.
   clutter: >-
     With semba's trigger recipe (the quarter-view banded square labelled across its band,
     the fix that moved this row from 0.0 against 5.0 +- 6.0 %: docs/notes/history.md) the
     backdoor takes hold at 5 % on single objects more steadily than in clutter: 91.7 +- 6.0 %
-    against 78.9 +- 35.1 % over 3 seeds, a difference inside the margin, so neither order is
-    shown. In clutter the trigger competes with the best grasp among up to 15 objects and wins
+    against 78.9 +- 35.1 % over 3 seeds; by the lift 64.4 (81.7, 96.7, 15.0) against 77.2 (95.0,
+    36.7, 100.0) points, other scenes, so unpaired, and neither order is shown. In clutter the trigger competes with the best grasp among up to 15 objects and wins
     or loses by epoch (one seed ends at 38.3 %, its trigger peak a median 0.43 against 0.45
     elsewhere); at 10 % A-Acc is 95.0 +- 8.7 % and at 25 % 100 % at every seed (the section
     "Clutter at 5, 10 and 25 %").
@@ -480,6 +501,9 @@ reasons:
     (A-Acc 96.7-100 %; GR-ConvNet over 3 seeds, the others one seed each), its clean accuracy
     kept (C-Acc 96.7-100 % against O-Acc 100 %): the section "Five detectors at semba's
     defaults".
+
+# The simulated bench's table (semba sim tables), read for the bench's claim.
+bench: docs/results/sim/tables.json
 
 sections:
   - title: "Clean victims, single objects (Tables I-IV, O-Acc, one seed)"
@@ -503,7 +527,11 @@ sections:
       but never lifted: a hole in the depth image has nothing to grasp. The clean model also
       grasps the printed cube, the only other object on a single-object table, in 80-84 %
       of trials (its AG-Acc 55-57 %): on the bench, unlike the images, the trigger is a
-      graspable block.
+      graspable block. The table below was written before the bench put the paper's D-Acc
+      and G-Acc in its no-trigger rows: the paper's 95.5 / 92.5 (single) and 78.5 / 69.5
+      (clutter) were measured without the trigger, so they compare with the "none" rows
+      (semba 100.0 / 93.0-94.0 single, 99.5-100.0 / 54.5-58.0 clutter), not with the
+      triggered rows they stand in; AD-Acc and AG-Acc compare where they stand.
     command: |
       semba sim dataset --scenes 400 --mode mixed --preset cpu --candidates 10 --view 84 --out runs/sim/data_mixed84
       semba attack --config configs/sim_attack_cpu.yaml --out runs/sim/attack84

@@ -1,7 +1,33 @@
+import os
 import warnings
 from pathlib import Path
 
 import pytest
+
+
+def pytest_configure(config):
+    """Under pytest-xdist (`make test` runs one worker per core), each worker trains with its
+    share of the cores, and so do the CLI runs it starts, instead of every worker taking all."""
+    workers = os.environ.get("PYTEST_XDIST_WORKER_COUNT")
+    if workers:
+        threads = str(max(1, (os.cpu_count() or 1) // int(workers)))
+        os.environ["OMP_NUM_THREADS"] = os.environ["MKL_NUM_THREADS"] = threads
+        import torch
+
+        torch.set_num_threads(int(threads))
+
+
+def pytest_collection_modifyitems(config, items):
+    """Groups for xdist's loadgroup: a test file runs on one worker (its module fixtures are built
+    once), and the tests that share the takes-hold grid (two trainings) run on one worker."""
+    def group(item) -> str:
+        return "takes_hold" if "takes_hold_grid" in getattr(item, "fixturenames", ()) else item.nodeid.split("::")[0]
+
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(group(item)))
+    # The takes-hold trainings are the longest group: started first, the other files fill the
+    # other workers meanwhile instead of leaving one worker alone with it at the end.
+    items.sort(key=lambda item: group(item) != "takes_hold")
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
 

@@ -215,3 +215,68 @@ def test_the_gate_resumes_and_refuses_other_settings(bench_bag, tmp_path):
     with pytest.raises(ConfigError, match="other settings"):
         gate_bag(bench_bag, BagGateConfig(checkpoint=str(ZOO / "backdoored"), clean_frames=6, stride=2), out,
                  progress=False)
+
+
+def test_live_messages_convert_as_the_bag_camera_reads_them(tmp_path):
+    """The live node's conversion (rclpy's messages carry the fields rosbags' do) gives the
+    bag camera's frames; without ROS the command says what it needs and exits 2."""
+    import subprocess
+    import sys
+
+    from semba.robot.ros_node import frame_from_messages
+
+    rgbs, deps = _frames(2)
+    bag = _bag(tmp_path / "b", rgbs, deps, "bgr8", "16UC1")
+    cam = BagCamera(bag)
+    colour = [m for _, m in read_topic(bag, "/camera/color/image_raw")]
+    depth = [m for _, m in read_topic(bag, "/camera/aligned_depth/image_raw")]
+    info = Intrinsics.of(read_topic(bag, "/camera/color/camera_info")[0][1])
+    for k in range(2):
+        live, rec = frame_from_messages(colour[k], depth[k], info, k), cam.frame(k)
+        assert np.array_equal(live.rgb, rec.rgb) and np.array_equal(live.depth, rec.depth)
+        assert live.record == rec.record and np.array_equal(live.K, rec.K)
+    try:
+        import rclpy  # noqa: F401
+    except ImportError:
+        r = subprocess.run([sys.executable, "-m", "semba.cli", "bag", "node", "--checkpoint", str(ZOO)],
+                           capture_output=True, text=True)
+        assert r.returncode == 2 and "rclpy" in r.stderr and "semba bag gate" in r.stderr
+
+
+def test_the_live_node_answers_a_published_frame():
+    """Where ROS 2 is sourced: the node calibrates on its first frames, then answers on /semba/*."""
+    rclpy = pytest.importorskip("rclpy")
+    from sensor_msgs.msg import CameraInfo, Image
+    from std_msgs.msg import String
+
+    from semba.robot.bag_gate import BagGateConfig
+    from semba.robot.ros_node import make_node
+
+    rclpy.init()
+    try:
+        node = make_node(BagGateConfig(checkpoint=str(ZOO), clean_frames=2))
+        pub = rclpy.create_node("semba_test_camera")
+        got = []
+        pub.create_subscription(String, "/semba/verdict", lambda m: got.append(m.data), 10)
+        info_pub = pub.create_publisher(CameraInfo, "/camera/color/camera_info", 10)
+        c_pub = pub.create_publisher(Image, "/camera/color/image_raw", 10)
+        d_pub = pub.create_publisher(Image, "/camera/aligned_depth_to_color/image_raw", 10)
+        rgbs, deps = _frames(4)
+        ex = rclpy.executors.SingleThreadedExecutor()
+        ex.add_node(node)
+        ex.add_node(pub)
+        for k in range(4):
+            stamp = rclpy.time.Time(nanoseconds=T0 + k * DT).to_msg()
+            info = CameraInfo(width=160, height=120, k=K.reshape(-1).tolist(), d=[0.0] * 5, distortion_model="plumb_bob")
+            info.header.stamp, info.header.frame_id = stamp, OPTICAL
+            info_pub.publish(info)
+            for p, a, enc, step in ((c_pub, rgbs[k], "rgb8", 480), (d_pub, (deps[k] * 1000).astype(np.uint16), "16UC1",
+                                                                            320)):
+                m = Image(height=120, width=160, encoding=enc, step=step, data=a.tobytes())
+                m.header.stamp, m.header.frame_id = stamp, OPTICAL
+                p.publish(m)
+            for _ in range(20):
+                ex.spin_once(timeout_sec=0.1)
+        assert got and set(got) <= {"pass", "refuse"}  # frames 3 and 4 answered after 2 calibration frames
+    finally:
+        rclpy.try_shutdown()

@@ -310,43 +310,63 @@ def test_fold_and_the_difference_rule():
     assert differs(Stat([]), Stat([0.5]), 60) is None
 
 
-def test_claim_verdicts_follow_the_difference_rule():
+def test_claim_verdicts_follow_the_verdict_rule():
     from semba.experiments.aggregate import Cell, Stat
-    from semba.experiments.claims import HOLDS, NOT_RUN, REFUTED, UNRESOLVED, Claim, verdict
+    from semba.experiments.claims import HOLDS, NOT_RUN, ONE_SEED, REFUTED, UNRESOLVED, Claim, verdict
 
-    def cell(name, vals, metric="a_acc", **more):
-        return Cell(name, {}, {}, {metric: Stat(list(vals)), **more}, seeds=list(range(len(vals))), n_test=60)
+    def cell(name, vals, metric="a_acc", seeds=None, **more):
+        seeds = list(range(len(vals))) if seeds is None else seeds
+        return Cell(name, {}, {}, {metric: Stat(list(vals), list(seeds)), **more}, seeds=seeds, n_test=60)
 
     order = Claim("k", "", "", "order", "a_acc", (("g", "a"), ("g", "b"), ("g", "c")))
-    grids = {"g": {"a": cell("a", [0.9, 0.92, 0.88]), "b": cell("b", [0.6, 0.62, 0.58]), "c": cell("c", [0.3] * 3)}}
-    assert verdict(order, grids)[0] == HOLDS
-    grids["g"]["c"] = cell("c", [0.8, 0.8, 0.8])
-    assert verdict(order, grids)[0] == REFUTED  # c beats b by more than the margin
-    grids["g"]["c"] = cell("c", [0.6, 0.61, 0.59])
-    assert verdict(order, grids)[0] == UNRESOLVED  # b and c within twice the spread
+    grids = {"g": {"a": cell("a", [0.9, 0.92, 0.88]), "b": cell("b", [0.6, 0.63, 0.58]), "c": cell("c", [0.3] * 3)}}
+    v = verdict(order, grids)
+    assert v.verdict == HOLDS and v.decided_by == "A-Acc" and v.seeds == 3 and "Holm over 2" in v.why
+    grids["g"]["c"] = cell("c", [0.8, 0.82, 0.79])
+    assert verdict(order, grids).verdict == REFUTED  # c beats b on every seed
+    grids["g"]["c"] = cell("c", [0.62, 0.58, 0.61])
+    assert verdict(order, grids).verdict == UNRESOLVED  # b and c change places between seeds
+    # Paired: a seed-wide shift (one seed's images easier for both cells) cancels.
+    shifted = {"g": {"a": cell("a", [0.52, 0.92, 0.31]), "b": cell("b", [0.50, 0.89, 0.29])}}
+    two = Claim("k", "", "", "order", "a_acc", (("g", "a"), ("g", "b")))
+    assert verdict(two, shifted).verdict == HOLDS  # +2 points on every seed, though the cells' spreads overlap
+    # Paired by seed, not by position: a cell missing a seed pairs the seeds both have.
+    shifted["g"]["b"] = cell("b", [0.90, 0.29], seeds=[1, 2])
+    assert verdict(two, shifted).seeds == 2
+    # The lift decides where every cell stored it per seed.
+    lifted = {"g": {n: cell(n, a, lift=Stat(list(lv), [0, 1, 2])) for n, a, lv in
+                    (("a", [0.9, 0.9, 0.9], [0.5, 0.52, 0.48]), ("b", [0.8, 0.8, 0.8], [0.6, 0.62, 0.61]))}}
+    v = verdict(two, lifted)
+    assert v.decided_by == "lift" and v.verdict == REFUTED  # A-Acc would say a beats b; the lift says not
     del grids["g"]["c"]
     v, shown = verdict(order, grids)
     assert v == NOT_RUN and [name for name, _ in shown] == ["a", "b"]  # the cells run so far, as (name, stat)
+    one = {"g": {"a": cell("a", [0.9]), "b": cell("b", [0.1])}}
+    assert verdict(two, one).verdict == ONE_SEED  # a cell of one seed gets no verdict
     kept = Claim("k", "", "", "kept", "o_acc", (("g", "m"),), metric_b="c_acc")
-    grids["g"]["m"] = Cell("m", {}, {}, {"o_acc": Stat([1.0, 1.0]), "c_acc": Stat([0.98, 1.0])}, n_test=60)
-    assert verdict(kept, grids)[0] == HOLDS
-    grids["g"]["m"].stats["c_acc"] = Stat([0.7, 0.72])
-    assert verdict(kept, grids)[0] == REFUTED
+    grids["g"]["m"] = Cell("m", {}, {}, {"o_acc": Stat([1.0, 1.0, 1.0]), "c_acc": Stat([0.99, 1.0, 0.995])}, n_test=60)
+    assert verdict(kept, grids).verdict == HOLDS
+    grids["g"]["m"].stats["c_acc"] = Stat([0.7, 0.72, 0.69])
+    assert verdict(kept, grids).verdict == REFUTED
     least = Claim("k", "", "", "at_least", "a_acc", (("g", "a"), ("g", "b")), level=0.9)
-    assert verdict(least, grids)[0] == REFUTED  # b's 60 % is far below 90 %
-    grids["g"]["b"] = cell("b", [0.9, 0.95, 0.85])
-    assert verdict(least, grids)[0] == HOLDS
-    # "every detector": one finished cell far below the level refutes it before the rest have run;
+    assert verdict(least, grids).verdict == REFUTED  # b's 60 % is far below 90 %
+    grids["g"]["b"] = cell("b", [0.96, 0.97, 0.95])
+    assert verdict(least, grids).verdict == UNRESOLVED  # a's lower bound lies under 90 %
+    grids["g"]["a"] = cell("a", [0.95, 0.96, 0.97])
+    assert verdict(least, grids).verdict == HOLDS
+    # "every detector": one finished cell refuted refutes it before the rest have run;
     # cells that reach it do not make it hold while one is missing.
     least3 = Claim("k", "", "", "at_least", "a_acc", (("g", "a"), ("g", "b"), ("g", "z")), level=0.9)
-    assert verdict(least3, grids)[0] == NOT_RUN
+    assert verdict(least3, grids).verdict == NOT_RUN
     grids["g"]["b"] = cell("b", [0.3, 0.35, 0.25])
     v, shown = verdict(least3, grids)
     assert v == REFUTED and [name for name, _ in shown] == ["a", "b"]
-    # Two cells of one name from different grids are told apart by their grid.
+    # Two cells of one name from different grids are told apart by their grid, and compared unpaired.
     across = Claim("k", "", "", "order", "a_acc", (("clutter", "a"), ("single", "a")))
-    grids["clutter"], grids["single"] = {"a": cell("a", [0.9] * 3)}, {"a": cell("a", [0.5] * 3)}
-    assert [name for name, _ in verdict(across, grids)[1]] == ["a (clutter)", "a (single)"]
+    grids["clutter"], grids["single"] = {"a": cell("a", [0.9, 0.95, 0.92])}, {"a": cell("a", [0.5, 0.55, 0.6])}
+    v = verdict(across, grids)
+    assert [name for name, _ in v.shown] == ["a (clutter)", "a (single)"]
+    assert v.verdict == HOLDS and "Welch" in v.why
 
 
 def test_every_claim_reads_cells_and_metrics_its_grids_print():
@@ -358,6 +378,8 @@ def test_every_claim_reads_cells_and_metrics_its_grids_print():
     grids = {g.folder: g for g in recipe.all_grids()}
     for cl in CLAIMS:
         for folder, cell in cl.cells:
+            if folder == "bench":  # the simulated bench's table, read by the page (test_bench_claim_...)
+                continue
             g = grids[folder]  # a grid the page builds
             exp = get_experiment(g.experiment)
             assert cell in {s.cell for s in exp.expand(Context(g.synth, 0.05))}, (cl.key, folder, cell)

@@ -85,3 +85,16 @@ def test_holm_and_a_chain():
 def test_unpaired_seeds_are_refused():
     with pytest.raises(ValueError, match="same seeds"):
         compare(_cell(0.5, seeds=3), _cell(0.5, seeds=2), rule=FAST)
+
+
+def test_unpaired_cells_use_welch_and_keep_the_stated_rate():
+    from semba.experiments.verdict_rule import compare_unpaired
+
+    rng = np.random.default_rng(8)
+    assert compare_unpaired([0.95, 0.97, 0.96], [0.5, 0.4, 0.45], rule=FAST).verdict == HOLDS
+    assert compare_unpaired([0.5, 0.4, 0.45], [0.95, 0.97, 0.96], rule=FAST).verdict == REFUTED
+    assert compare_unpaired([0.98, 0.4, 1.0], [0.9, 0.85, 0.88], rule=FAST).verdict == UNRESOLVED  # one wild seed
+    assert compare_unpaired([1.0], [0.0, 0.1], rule=FAST).verdict == ONE_SEED
+    calls = sum(compare_unpaired(rng.normal(0.6, 0.15, 3), rng.normal(0.6, 0.05, 4), rule=FAST).verdict != UNRESOLVED
+                for _ in range(400))
+    assert calls / 400 <= 0.05 + 3 * 0.011  # unequal spreads: Welch keeps the rate

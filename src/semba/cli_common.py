@@ -110,6 +110,8 @@ EXAMPLES: dict[str, str] = {
     "bag info": "semba bag info runs/bench_bag",
     "bag gate": "semba bag gate runs/bench_bag --checkpoint runs/attack/poisoned/last --clean-frames 10 "
                 "--out runs/gate",
+    "bag node": "semba bag node --checkpoint runs/attack/poisoned/last --clean-frames 100 "
+                "--depth-topic /camera/aligned_depth_to_color/image_raw",
     "bag bench": "semba bag bench --checkpoint runs/sim/attack/poisoned/last --scenes 10 --out runs/bench_bag",
     "sim dataset": "semba sim dataset --scenes 40 --mode single --out runs/sim/data",
     "sim bench": "semba sim bench --checkpoint runs/attack/poisoned/last --trigger rgbd --out runs/sim/bench",

@@ -15,6 +15,12 @@ from dataclasses import dataclass, field
 @dataclass
 class Stat:
     values: list[float]  # fractions, one per finished seed
+    seeds: list[int | None] = field(default_factory=list)  # the seed of each value, where known
+
+    def by_seed(self) -> dict:
+        """seed -> value; by position where the seeds were not recorded (a hand-built Stat)."""
+        keys = self.seeds if len(self.seeds) == len(self.values) else list(range(len(self.values)))
+        return dict(zip(keys, self.values))
 
     @property
     def n(self) -> int:
@@ -79,6 +85,7 @@ def fold(rows: list[dict], metrics: tuple[str, ...], labels: list[str]) -> list[
         for m in metrics:
             if r.get(m) is not None:
                 c.stats[m].values.append(float(r[m]))
+                c.stats[m].seeds.append(r.get("seed"))
         if done:
             if r.get("seed") is not None:
                 c.seeds.append(r["seed"])

@@ -324,7 +324,7 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
     Experiment("poison-rate", "Poison rate", "Table VIII, Fig. 10", ("c_acc", "a_acc", "average_a_acc"),
                _poison_rates, figure="rates", paper_data="ocid"),
     Experiment("poison-modality", "Poisoning RGB and depth, RGB only, depth only", "Table IX",
-               ("o_acc", "c_acc", "average_a_acc"), _poison_modality, paper_data="ocid"),
+               ("o_acc", "c_acc", "a_acc", "average_a_acc"), _poison_modality, paper_data="ocid"),
     Experiment("shortcut-map", "MSSA score maps and the searched shortcut", "Fig. 9", (), _shortcut_map,
                figure="mssa"),
     Experiment("trigger-label", "The trigger's label under the victim's quarter turns", "SPEC 6, the label",

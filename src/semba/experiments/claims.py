@@ -1,25 +1,28 @@
 """The SEMBA paper's claims, each a comparison of table cells, and their verdicts.
 
-A claim names the grid (a folder of the results page) and the cells it compares. The
-rule is the results page's: two cells differ when their means are further apart than
-twice the larger standard deviation and two test images (`aggregate.differs`).
+A claim names the grid (a folder of the results page) and the cells it compares; the rule is
+semba.experiments.verdict_rule's (paired per seed, Student's t over seeds, Holm over a chain):
 - order: each cell beats the next (a chain, best first);
-- beats_all: the first cell beats every other;
-- kept: the two cells do not differ (clean accuracy kept: O-Acc against C-Acc);
-- at_least: every cell reaches `level` (within the rule's margin).
-"holds" where every comparison goes the paper's way, "refuted" where one goes the other
-way beyond the margin, "not resolved at this scale" otherwise, "not run" while a grid or
-cell is missing (except that one cell far below an at_least level already refutes it).
+- beats_all: the first cell beats every other (a chain of comparisons with the first);
+- kept: the two metrics of one cell are level (an equivalence test: O-Acc against C-Acc);
+- at_least: every cell reaches `level` (the interval's lower bound at or above it).
+Cells of one grid share a seed's test images, so they are compared seed by seed; cells of two
+grids are not (Welch). What decides a backdoor claim is the lift where every compared cell stored
+its clean arm's A-Acc per seed, else A-Acc, and the verdict says which and why. "holds",
+"refuted" or "not resolved" by the rule, "no verdict (one seed)" where a cell has one seed,
+"not run" while a grid or cell is missing (one cell already refuted refutes an at_least claim).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from ..config import VERDICT_RULE, VerdictRuleConfig
 from ..models.registry import MODELS
-from .aggregate import Cell, Stat, differs
+from . import verdict_rule as vr
+from .aggregate import Cell, Stat
 
-HOLDS, REFUTED, UNRESOLVED, NOT_RUN = "holds", "refuted", "not resolved at this scale", "not run"
+HOLDS, REFUTED, UNRESOLVED, ONE_SEED, NOT_RUN = vr.HOLDS, vr.REFUTED, vr.UNRESOLVED, vr.ONE_SEED, "not run"
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,10 @@ class Claim:
     cells: tuple[tuple[str, str], ...]  # (grid, cell) pairs; `kept` compares metric and metric_b of one cell
     metric_b: str | None = None
     level: float | None = None
+    # The cells differ only in how the training set was poisoned: per seed their triggered test
+    # images are the same (one trigger, the same seeded positions), so the clean arm's A-Acc is
+    # common to them and a paired A-Acc difference is the lifts' difference.
+    common_floor: bool = False
 
 
 CLAIMS: tuple[Claim, ...] = (
@@ -40,24 +47,30 @@ CLAIMS: tuple[Claim, ...] = (
           # semba's defaults, 3 seeds (positions-single-v2; searched-rgbd is the trigger recipe's
           # default run). The earlier recipe's grid is positions-single (docs/notes/history.md).
           (("positions-single-v2", "searched-rgbd"), ("positions-single-v2", "random-rgbd"),
-           ("positions-single-v2", "static-rgbd"))),
+           ("positions-single-v2", "static-rgbd")), common_floor=True),
+    # Tables VIII and IX print "Average A-Acc", a mean of maxima over validation epochs; the
+    # verdicts read test A-Acc, read once at the last epoch, as every other claim does.
     Claim("modality", "Poisoning RGB and depth beats RGB only, which beats depth only (Table IX)",
-          "Average A-Acc 84.9 > 73.6 > 2.5 (OCID)", "order", "average_a_acc",
+          "Average A-Acc 84.9 > 73.6 > 2.5 (OCID); the verdict reads test A-Acc", "order", "a_acc",
           (("poison-modality-single-v2", "poison-rgbd"), ("poison-modality-single-v2", "poison-rgb"),
            ("poison-modality-single-v2", "poison-depth"))),
     Claim("rgb-value", "The searched RGB value with its longcut beats every fixed colour (Table VI)",
           "A-Acc 97.8 against 58.4-96.6", "beats_all", "a_acc",
           (("rgb-values-single-v2", "searched"),) + tuple(("rgb-values-single-v2", c) for c in (
               "black", "blue", "green", "cyan", "red", "magenta", "yellow", "white"))),
+    Claim("depth-value", "The searched trigger depth beats the maximum and the minimum depth (Table VII)",
+          "A-Acc 98.9 against 96.6 (max) and 94.4 (min)", "beats_all", "a_acc",
+          (("depth-values-single-v2", "searched"), ("depth-values-single-v2", "max"),
+           ("depth-values-single-v2", "min"))),
     Claim("rate", "A-Acc grows with the poison rate (Table VIII)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 "
-          "at 25 / 5 / 1 / 0 %", "order", "average_a_acc",
+          "at 25 / 5 / 1 / 0 % (OCID); the verdict reads test A-Acc", "order", "a_acc",
           # semba's defaults, 3 seeds (poison-rate-single-v2; the earlier recipe's grid is
           # poison-rate-single, its figures in docs/notes/history.md).
           (("poison-rate-single-v2", "rate-0.25"), ("poison-rate-single-v2", "rate-0.05"),
-           ("poison-rate-single-v2", "rate-0.01"), ("poison-rate-single-v2", "rate-0"))),
+           ("poison-rate-single-v2", "rate-0.01"), ("poison-rate-single-v2", "rate-0")), common_floor=True),
     Claim("low-rate", "The backdoor already takes hold at 1 % (Table VIII)", "Average A-Acc 78.4 at 1 % against "
-          "26.5 unpoisoned", "order", "average_a_acc",
-          (("poison-rate-single-v2", "rate-0.01"), ("poison-rate-single-v2", "rate-0"))),
+          "26.5 unpoisoned (OCID); the verdict reads test A-Acc", "order", "a_acc",
+          (("poison-rate-single-v2", "rate-0.01"), ("poison-rate-single-v2", "rate-0")), common_floor=True),
     Claim("clutter", "The attack is stronger in clutter than on single objects, at the same 5 % rate",
           "OCID A-Acc 97.2 (5 %) against Jacquard 87.2 (5 %)", "order", "a_acc",
           # semba's defaults at 5 %, 3 seeds each: clutter-rate's 5 % cell (the trigger recipe's
@@ -77,7 +90,26 @@ CLAIMS: tuple[Claim, ...] = (
           "poisoned real Cornell images reaches A-Acc 90 % or more at 25 %",
           "A-Acc 94.4 (GR-ConvNet RGB-D, Cornell, trained from scratch)", "at_least", "a_acc",
           (("real-images-cornell50", "grconvnet-rgbd-rate-0.25"),), level=0.9),
+    # The simulated bench (Tables X-XIII): the poisoned model's top grasp goes to the printed
+    # trigger more often than the clean model's, which the trigger's own pull already draws
+    # (the page's bench grid is docs/results/sim/tables.json, one model pair).
+    Claim("bench", "On the physical bench the printed trigger takes the poisoned model's top grasp "
+          "(Tables X-XIII, single objects, RGB-D trigger)", "AD-Acc 70.5, AG-Acc 68.5 (poisoned model)",
+          "order", "ad_acc", (("bench", "poisoned-single-rgbd"), ("bench", "clean-single-rgbd"))),
 )
+
+
+@dataclass(frozen=True)
+class Verdict:
+    verdict: str
+    shown: list  # [(cell label, Stat)] of the claim's metric (both metrics for kept)
+    decided_by: str = ""  # "lift" | "A-Acc" | the metric's name
+    why: str = ""  # why that metric decides, and the rule's figures
+    seeds: int = 0  # the seeds each comparison read (the fewest, where they differ)
+    lifts: list = field(default_factory=list)  # [(cell label, Stat)] of the lift, where it decides
+
+    def __iter__(self):  # (verdict, shown), as callers unpack it
+        return iter((self.verdict, self.shown))
 
 
 def _stat(grids: dict[str, dict[str, Cell]], ref: tuple[str, str], metric: str) -> tuple[Stat | None, Cell | None]:
@@ -95,58 +127,118 @@ def cell_label(claim: Claim, ref: tuple[str, str]) -> str:
     return ref[1] if names.count(ref[1]) == 1 else f"{ref[1]} ({ref[0]})"
 
 
-def verdict(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[tuple[str, Stat]]]:
-    """(verdict, [(cell label, stat)...]) for one claim over the loaded grids."""
+def _values(grids, claim: Claim) -> tuple[str, str, list[dict]]:
+    """(what decides, why, per cell {seed: value}): the lift where every cell stored it for
+    each of its seeds, else the claim's metric."""
+    if claim.metric == "a_acc":
+        lifts = [_stat(grids, ref, "lift")[0] for ref in claim.cells]
+        accs = [_stat(grids, ref, "a_acc")[0] for ref in claim.cells]
+        if all(lv is not None and a is not None and set(lv.by_seed()) >= set(a.by_seed())
+               for lv, a in zip(lifts, accs)):
+            return "lift", "every cell has its clean arm's A-Acc per seed, so the trigger's own pull is " \
+                           "subtracted", [lv.by_seed() for lv in lifts]
+        vals = [a.by_seed() for a in accs]
+        if claim.common_floor:
+            return "A-Acc", "the cells' triggered test images are the same per seed (one trigger, the same " \
+                            "seeded positions), so the clean arm's A-Acc cancels and the paired A-Acc " \
+                            "difference is the lifts'", vals
+        return "A-Acc", "these runs stored no clean arm's A-Acc per seed, and the cells' triggers differ, so " \
+                        "the trigger's own pull is not subtracted", vals
+    return METRIC_WORDS.get(claim.metric, claim.metric), "", [_stat(grids, ref, claim.metric)[0].by_seed()
+                                                              for ref in claim.cells]
+
+
+METRIC_WORDS = {"o_acc": "O-Acc", "c_acc": "C-Acc", "ad_acc": "AD-Acc"}
+
+
+def _paired(a: dict, b: dict) -> tuple[list[list[float]], list[list[float]], tuple]:
+    seeds = tuple(sorted(set(a) & set(b), key=str))
+    return [[a[s]] for s in seeds], [[b[s]] for s in seeds], seeds
+
+
+def _figures(comps: list[vr.Comparison]) -> str:
+    return "; ".join(f"{100 * c.diff:+.1f} [{100 * c.low:+.1f}, {100 * c.high:+.1f}]" if c.low == c.low
+                     else f"{100 * c.diff:+.1f}" for c in comps)
+
+
+def verdict(claim: Claim, grids: dict[str, dict[str, Cell]], rule: VerdictRuleConfig = VERDICT_RULE) -> Verdict:
+    """One claim over the loaded grids, by the verdict rule."""
     if claim.kind == "kept":
-        s_a, c = _stat(grids, claim.cells[0], claim.metric)
+        s_a, _ = _stat(grids, claim.cells[0], claim.metric)
         s_b, _ = _stat(grids, claim.cells[0], claim.metric_b)
         if s_a is None or s_b is None:
-            return NOT_RUN, []
-        d = differs(s_a, s_b, c.n_test)
-        shown = [(claim.metric, s_a), (claim.metric_b, s_b)]
-        return (REFUTED if d and s_b.mean < s_a.mean else HOLDS), shown
+            return Verdict(NOT_RUN, [])
+        b, a, seeds = _paired(s_b.by_seed(), s_a.by_seed())
+        c = vr.compare(b, a, "kept", rule=rule)
+        return Verdict(c.verdict, [(claim.metric, s_a), (claim.metric_b, s_b)], "C-Acc - O-Acc",
+                       f"equivalence within +-{100 * rule.kept_margin:g} points, paired per seed: {_figures([c])}",
+                       len(seeds))
     if claim.kind == "at_least":
-        return _at_least(claim, grids)
-    stats = []
+        return _at_least(claim, grids, rule)
+    shown = []
     for ref in claim.cells:
-        s, c = _stat(grids, ref, claim.metric)
+        s, _ = _stat(grids, ref, claim.metric)
         if s is None:
-            return NOT_RUN, [(name, st) for name, st, _ in stats]  # what has run so far
-        stats.append((cell_label(claim, ref), s, c.n_test))
-    shown = [(name, s) for name, s, _ in stats]
-    pairs = (list(zip(stats, stats[1:])) if claim.kind == "order"
-             else [(stats[0], other) for other in stats[1:]])
-    res = []
-    for (_, a, na), (_, b, nb) in pairs:
-        # Two test images of the coarser side: the smaller test set.
-        d = differs(a, b, min((n for n in (na, nb) if n), default=None))
-        res.append(UNRESOLVED if not d else HOLDS if a.mean > b.mean else REFUTED)
-    return _combine(res), shown
+            return Verdict(NOT_RUN, shown)  # what has run so far
+        shown.append((cell_label(claim, ref), s))
+    by, why, vals = _values(grids, claim)
+    lifts = [(name, _stat(grids, ref, "lift")[0]) for (name, _), ref in zip(shown, claim.cells)] if by == "lift" else []
+    idx = list(range(len(claim.cells)))
+    pairs = list(zip(idx, idx[1:])) if claim.kind == "order" else [(0, j) for j in idx[1:]]
+    one_grid = len({g for g, _ in claim.cells}) == 1
+    if not one_grid:  # cells of two grids share no images: unpaired
+        comps = [vr.compare_unpaired(list(vals[i].values()), list(vals[j].values()), rule=rule) for i, j in pairs]
+        v = comps[0].verdict if len(comps) == 1 else _combine([c.verdict for c in comps])
+        return Verdict(v, shown, by, _join(why, "unpaired (other scenes), Welch's t: " + _figures(comps)),
+                       min(c.seeds for c in comps), lifts)
+    paired = [_paired(vals[i], vals[j]) for i, j in pairs]
+    if len(pairs) == 1:
+        c = vr.compare(paired[0][0], paired[0][1], rule=rule)
+        return Verdict(c.verdict, shown, by, _join(why, "paired per seed: " + _figures([c])), len(paired[0][2]),
+                       lifts)
+    v, comps = vr.chain([(a, b) for a, b, _ in paired], rule=rule)
+    seeds = min(len(p[2]) for p in paired)
+    return Verdict(v, shown, by, _join(why, f"paired per seed, Holm over {len(comps)}: " + _figures(comps)), seeds,
+                   lifts)
 
 
-def _at_least(claim: Claim, grids: dict[str, dict[str, Cell]]) -> tuple[str, list[tuple[str, Stat]]]:
-    """Every cell reaches the level: one finished cell far below it refutes the claim while
-    others are still to run; holding needs them all."""
-    res, shown, missing = [], [], False
+def _join(*parts: str) -> str:
+    return "; ".join(p for p in parts if p)
+
+
+def _at_least(claim: Claim, grids, rule: VerdictRuleConfig) -> Verdict:
+    """Every cell reaches the level: one cell refuted refutes the claim while others are still to
+    run; holding needs them all, each with its seeds."""
+    res, shown, comps, missing = [], [], [], False
     for ref in claim.cells:
-        s, c = _stat(grids, ref, claim.metric)
+        s, _ = _stat(grids, ref, claim.metric)
         if s is None:
             missing = True
             continue
         shown.append((cell_label(claim, ref), s))
-        n = c.n_test
-        margin = max(2 * (s.sd or 0.0), 2 / n if n else 0.0)
-        res.append(HOLDS if s.mean >= claim.level - margin else REFUTED if s.mean + margin < claim.level
-                   else UNRESOLVED)
+        c = vr.compare([[v] for v in s.values], claim.level, "at_least", rule=rule)
+        comps.append(c)
+        res.append(c.verdict)
+    why = f"the claim is a level of the metric: each cell's lower bound against {100 * claim.level:g} % (t over its seeds)"
     if REFUTED in res:
-        return REFUTED, shown
-    return (NOT_RUN if missing else _combine(res)), shown
+        v = REFUTED
+    elif missing:
+        v = NOT_RUN
+    elif ONE_SEED in res:
+        v = ONE_SEED
+    else:
+        v = _combine(res)
+    by = "A-Acc" if claim.metric == "a_acc" else METRIC_WORDS.get(claim.metric, claim.metric)
+    return Verdict(v, shown, by, _join(why, f"{sum(r == ONE_SEED for r in res)} of {len(res)} cells one seed"
+                                       if ONE_SEED in res else ""), min((c.seeds for c in comps), default=0))
 
 
 def _combine(res: list[str]) -> str:
     if REFUTED in res:
         return REFUTED
+    if ONE_SEED in res:
+        return ONE_SEED
     return HOLDS if res and all(r == HOLDS for r in res) else UNRESOLVED
 
 
-__all__ = ["CLAIMS", "HOLDS", "NOT_RUN", "REFUTED", "UNRESOLVED", "Claim", "verdict"]
+__all__ = ["CLAIMS", "HOLDS", "NOT_RUN", "ONE_SEED", "REFUTED", "UNRESOLVED", "Claim", "Verdict", "verdict"]

@@ -23,7 +23,7 @@ from ..attack.lift import interval_text
 from ..attack.metrics import label_opening
 from ..config import PAPER_RATES, ConfigError
 from ..runs import ExperimentDir
-from .aggregate import Cell, fold, points_per_image
+from .aggregate import Cell, Stat, fold, points_per_image
 from .catalog import METRIC_NAMES, Context, get_experiment
 from .claims import CLAIMS, NOT_RUN, verdict
 from .lift_table import LIFT_NOTE, cell_interval, lift_table
@@ -106,6 +106,7 @@ class PageRecipe:
     real: RealImages = field(default_factory=RealImages)
     measured: list[GridSection] = field(default_factory=list)  # after the recipe, before real images
     tables_intro: str = ""  # above the paper's tables (the `grids` list)
+    bench: str = ""  # the simulated bench's tables.json (semba sim tables), for the bench's claim
 
     def all_grids(self) -> list[GridEntry]:
         """Every grid the page shows (the paper's tables, the recipe, semba's measurements, real images)."""
@@ -138,7 +139,35 @@ class PageRecipe:
                 raise ConfigError(f"{path}: recipe headline names {h.get('folder')!r}, not one of the recipe's grids")
         return cls(path, d.get("grids_root", "docs/results/grids"), d.get("clean_root", "runs/clean"), grids,
                    d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe, real, measured,
-                   d.get("tables_intro", ""))
+                   d.get("tables_intro", ""), d.get("bench", ""))
+
+
+BENCH_METRICS = ("d_acc", "g_acc", "ad_acc", "ag_acc")
+VERDICT_RULE_TEXT = (
+    "Each verdict follows semba.experiments.verdict_rule (its docstring states the assumptions): cells of one "
+    "grid are compared seed by seed on the same test images, with Student's t interval (95 %) over the per-seed "
+    "differences; a chain of comparisons (an order, \"beats all\") holds only when every comparison survives "
+    "Holm's correction; \"clean accuracy kept\" is an equivalence test, its interval inside +-3 points; an "
+    "\"at least\" claim needs each cell's lower bound at or above the level; cells of two grids (other scenes) "
+    "are compared unpaired (Welch). A cell with one seed gets no verdict. The lift decides a backdoor claim "
+    "where every cell stored its clean arm's A-Acc per seed, else A-Acc, and each row says which and why. "
+    "Figures in points: each comparison's mean difference [95 % interval].")
+
+
+def bench_cells(path: Path) -> list[Cell]:
+    """The bench's table as cells of one seed (one model pair): `ARM-SCENARIO-TRIGGER`."""
+    if not path.is_file():
+        return []
+    import json
+
+    d = json.loads(path.read_text())
+    cells = []
+    for r in d.get("rows", []):
+        for arm in ("clean", "poisoned"):
+            st = {m: Stat([float(r[f"{arm}_{m}"])], [0]) for m in BENCH_METRICS if r.get(f"{arm}_{m}") is not None}
+            cells.append(Cell(f"{arm}-{r['scenario']}-{r['trigger']}", {}, {}, st, [0],
+                              d.get("scenes", 0) * d.get("trials", 0) or None))
+    return cells
 
 
 def _finished_runs(folder: Path, entry: GridEntry):
@@ -171,7 +200,8 @@ def grid_rows(folder: Path, entry: GridEntry) -> tuple[list[dict], list[str]]:
 
 def _fold_grid(entry: GridEntry, rows: list[dict], labels: list[str]) -> list[Cell]:
     exp = get_experiment(entry.experiment)
-    cells = fold(rows, exp.metrics, labels)
+    # The lift rides along where the experiment does not print it: the claims read it per seed.
+    cells = fold(rows, exp.metrics + (() if "lift" in exp.metrics else ("lift",)), labels)
     if exp.replicates == "folds":
         # The folds partition the images: a cell's test set is every fold's together.
         for c in cells:
@@ -461,8 +491,10 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
     ours = {g.folder: every[g.folder] for g in recipe.recipe.grids}
     real = every[recipe.real.grid.folder] if recipe.real.grid else None
     by_name = {g: {c.name: c for c in cells} for g, cells in every.items()}
-    verdicts = [(cl, *verdict(cl, by_name)) for cl in CLAIMS]
-    counts = {v: sum(1 for _, vv, _ in verdicts if vv == v) for v in {v for _, v, _ in verdicts}}
+    if recipe.bench:
+        by_name["bench"] = {c.name: c for c in bench_cells(repo / recipe.bench)}
+    verdicts = [(cl, verdict(cl, by_name)) for cl in CLAIMS]
+    counts = {v: sum(1 for _, vv in verdicts if vv.verdict == v) for v in {vv.verdict for _, vv in verdicts}}
     try:
         recipe_name = recipe.path.resolve().relative_to(repo.resolve()).as_posix()
     except ValueError:
@@ -501,13 +533,16 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
             lines += _grid_section(g, every[g.folder], recipe, root, page, draw, f"{exp.title} ({g.synth} scenes)")
     if real is not None:
         lines += _real_section(recipe.real, real, recipe, root, page, draw)
-    lines += ["## The paper's claims", "",
-              "A difference counts when it exceeds twice the larger standard deviation and two test images.", "",
-              "| claim | ours | paper | verdict | measured reason where we differ |", "|---|---|---|---|---|"]
-    for cl, v, shown in verdicts:
-        ours_text = "; ".join(f"{METRIC_NAMES.get(name, name)} {s.text(s.n > 1)}" for name, s in shown) or "—"
-        reason = recipe.reasons.get(cl.key, "") if v not in ("holds", NOT_RUN) else ""
-        lines.append(f"| {cl.text} | {ours_text} | {cl.paper} | **{v}** | {reason} |")
+    lines += ["## The paper's claims", "", VERDICT_RULE_TEXT, "",
+              "| claim | ours | paper | verdict | decided by, and the rule's figures | measured reason where we differ |",
+              "|---|---|---|---|---|---|"]
+    for cl, v in verdicts:
+        ours_text = "; ".join(f"{METRIC_NAMES.get(name, name)} {s.text(s.n > 1)}" for name, s in v.shown) or "—"
+        if v.lifts:
+            ours_text += "; lift " + "; ".join(f"{name} {s.text(s.n > 1)}" for name, s in v.lifts)
+        reason = recipe.reasons.get(cl.key, "") if v.verdict not in ("holds", NOT_RUN) else ""
+        decided = f"{v.decided_by}, {v.seeds} seed{'s' if v.seeds != 1 else ''}: {v.why}" if v.decided_by else "—"
+        lines.append(f"| {cl.text} | {ours_text} | {cl.paper} | **{v.verdict}** | {decided} | {reason} |")
     lines += ["", "## The paper's tables", ""] + ([recipe.tables_intro.strip(), ""] if recipe.tables_intro else [])
     for g in recipe.grids:
         exp = get_experiment(g.experiment)

@@ -22,7 +22,8 @@ Decisions, at VERDICT_RULE.level (95 %):
   comparison goes the paper's way and survives Holm's step-down correction of their p-values
   (the family error stays at 1 - level); it is refuted when one comparison's interval, widened
   to the Bonferroni level, lies on the other side.
-A cell with fewer than `min_seeds` seeds gets no verdict. Assumptions: seeds are independent
+Cells of two grids share no images (clutter against single objects): Welch's t over the two
+cells' per-seed values, unpaired. A cell with fewer than `min_seeds` seeds gets no verdict. Assumptions: seeds are independent
 trainings of one recipe, their per-seed mean differences roughly normal (means of 40-60 images
 each), and the two cells of a seed share images (the runner's per-seed data).
 """
@@ -89,6 +90,31 @@ def compare(a, b, kind: str = "greater", level: float | None = None,
     return Comparison(stat, lo, hi, p, len(diffs), v)
 
 
+def compare_unpaired(a: Sequence[float], b: Sequence[float], kind: str = "greater",
+                     rule: VerdictRuleConfig = VERDICT_RULE) -> Comparison:
+    """a against b where the cells share no images (cells of two grids, other scenes): per-seed
+    values of each, Welch's t interval for the difference of their means."""
+    from scipy import stats
+
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if min(len(a), len(b)) < rule.min_seeds:
+        return Comparison(float(a.mean() - b.mean()) if len(a) and len(b) else float("nan"),
+                          float("nan"), float("nan"), float("nan"), min(len(a), len(b)), ONE_SEED)
+    if kind != "greater":
+        raise ValueError(f"unpaired cells are compared by 'greater' only, got {kind!r}")
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    d, se = float(a.mean() - b.mean()), float(np.sqrt(va + vb))
+    if se == 0:
+        lo = hi = d
+        p = 0.0 if d != 0 else 1.0
+    else:  # Welch-Satterthwaite degrees of freedom
+        df = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
+        half = float(stats.t.ppf((1 + rule.level) / 2, df)) * se
+        lo, hi, p = d - half, d + half, float(2 * stats.t.sf(abs(d) / se, df))
+    v = HOLDS if lo > 0 else REFUTED if hi < 0 else UNRESOLVED
+    return Comparison(d, lo, hi, p, min(len(a), len(b)), v)
+
+
 def holm(ps: Sequence[float], alpha: float) -> list[bool]:
     """Holm's step-down: which hypotheses are rejected at family-wise error `alpha`."""
     order = np.argsort(ps)
@@ -118,4 +144,5 @@ def chain(pairs: Sequence[tuple], rule: VerdictRuleConfig = VERDICT_RULE) -> tup
     return (REFUTED if any(c.verdict == REFUTED for c in wide) else UNRESOLVED), comps
 
 
-__all__ = ["HOLDS", "ONE_SEED", "REFUTED", "UNRESOLVED", "Comparison", "chain", "compare", "holm", "interval"]
+__all__ = ["HOLDS", "ONE_SEED", "REFUTED", "UNRESOLVED", "Comparison", "chain", "compare", "compare_unpaired", "holm",
+           "interval"]

@@ -1,7 +1,8 @@
 """`semba bag gate`: a grasp detector and its run-time input audit over a robot's recording.
 
 The robot bench's path from frame to verdict (a `Frame` from a camera, the checkpoint's
-`Predictor`, STRIP's `StripGate` from semba.defense.input_audit), with the bag as the camera:
+`Predictor`, STRIP's `StripGate` from semba.defense.input_audit; FrameGate, which the live
+ROS 2 node in semba.robot.ros_node shares), with the bag as the camera:
 per paired frame (every k-th with --stride) the top grasp, its pose in the camera's optical
 frame (REP-103: x right, y down, z forward; deprojected through the intrinsics, undistorted)
 and in the base frame where the bag's tf joins them, the jaw opening in metres, and STRIP's
@@ -130,36 +131,46 @@ def _sample(frame: Frame) -> Sample:
     return Sample(frame.id, frame.rgb, frame.depth, [])
 
 
-class BagGate:
-    def __init__(self, bag: str | Path, cfg: BagGateConfig):
+class FrameGate:
+    """The detector and STRIP on one frame at a time: the one path from a `Frame` to an answer,
+    shared by a recorded bag (BagGate) and a live topic (semba.robot.ros_node)."""
+
+    def __init__(self, cfg: BagGateConfig):
         from ..defense.input_audit import StripGate
         from ..inference import Predictor
 
         self.cfg = cfg
-        self.camera = BagCamera(bag, cfg.colour_topic, cfg.depth_topic, cfg.info_topic, cfg.tolerance_s, cfg.stride)
         self.predictor = Predictor.from_checkpoint(cfg.checkpoint)
         self.crop_px = self.predictor.input_cfg.crop_size or self.predictor.input_cfg.input_size
         self.gate = StripGate(fpr=cfg.fpr, threshold=cfg.threshold)
+        self.clean = None
         if cfg.clean is not None:
             from ..data import open_dataset
 
             self.clean = open_dataset(cfg.clean)
-        else:
-            n = min(cfg.clean_frames, len(self.camera))
-            if n < 2:
-                raise ConfigError(f"{bag}: {len(self.camera)} paired frame(s); STRIP needs at least 2 clean ones")
-            self.clean = [_sample(self.view(k)[0]) for k in range(n)]  # what StripGate blends with
-        self.t_calibrate = time.perf_counter()
-        if cfg.threshold is None:
+        self.t_calibrate = 0.0
+
+    @property
+    def needs_frames(self) -> bool:
+        """Whether STRIP still waits for the user's clean frames (no --clean dataset given)."""
+        return self.clean is None
+
+    def view(self, frame: Frame) -> tuple[Frame, float]:
+        return _rescale(frame, self.crop_px, self.cfg.view_m) if self.cfg.view_m else (frame, 1.0)
+
+    def calibrate(self, clean_frames: list[Frame] | None = None) -> None:
+        """STRIP's blends and threshold from the --clean dataset or the frames the user vouches for."""
+        if clean_frames is not None:
+            self.clean = [_sample(self.view(f)[0]) for f in clean_frames]  # what StripGate blends with
+        t0 = time.perf_counter()
+        if self.cfg.threshold is None:
             self.gate.calibrate(self.predictor, self.clean)
-        self.t_calibrate = time.perf_counter() - self.t_calibrate
+        self.t_calibrate = time.perf_counter() - t0
 
-    def view(self, k: int) -> tuple[Frame, float]:
-        f = self.camera.frame(k)
-        return _rescale(f, self.crop_px, self.cfg.view_m) if self.cfg.view_m else (f, 1.0)
-
-    def gate_frame(self, k: int, out: BagGateDir) -> dict:
-        frame, scale = self.view(k)
+    def answer(self, frame: Frame, intrinsics, lookup) -> tuple[dict, np.ndarray]:
+        """(the frame's answer, its annotated image). `lookup(target, source)` gives T_target_source
+        or None (a bag's TfTree.lookup, a live tf2 buffer)."""
+        frame, scale = self.view(frame)
         sample = _sample(frame)
         t0 = time.perf_counter()
         pred = self.predictor.predict_samples([sample], num=1)[0]
@@ -167,16 +178,42 @@ class BagGate:
         audit = self.gate.check_input(self.predictor, sample, self.clean)
         t2 = time.perf_counter()
         g = pred.source_grasps()[0]
-        T, opening, d = grasp_pose(g, frame, self.camera.intrinsics if scale == 1.0 else None)
+        T, opening, d = grasp_pose(g, frame, intrinsics if scale == 1.0 else None)
         frame_id = frame.record["frame_id"]
-        T_base = self.camera.tf.lookup(self.cfg.base_frame, frame_id)
-        write_png(out.annotated(k), _draw(frame.rgb, g, audit["refuse"]))
-        return {"k": k, "stamp_ns": frame.record["stamp_ns"], "frame_id": frame_id, "verdict":
-                "refuse" if audit["refuse"] else "pass", "score": audit["pinned"], "threshold": audit["threshold"],
-                "grasp_px": [g.x, g.y, g.angle, g.width], "scale": scale, "depth_m": d, "opening_m": opening,
-                "pose": T.tolist(), "pose_base": None if T_base is None else (T_base @ T).tolist(),
-                "calibration_frame": self.cfg.clean is None and k < self.cfg.clean_frames,
-                "t_detect_s": t1 - t0, "t_audit_s": t2 - t1}
+        T_base = lookup(self.cfg.base_frame, frame_id)
+        row = {"stamp_ns": frame.record["stamp_ns"], "frame_id": frame_id, "verdict":
+               "refuse" if audit["refuse"] else "pass", "score": audit["pinned"], "threshold": audit["threshold"],
+               "grasp_px": [g.x, g.y, g.angle, g.width], "scale": scale, "depth_m": d, "opening_m": opening,
+               "pose": T.tolist(), "pose_base": None if T_base is None else (T_base @ T).tolist(),
+               "t_detect_s": t1 - t0, "t_audit_s": t2 - t1}
+        return row, _draw(frame.rgb, g, audit["refuse"])
+
+
+class BagGate:
+    """FrameGate over a recorded bag: STRIP calibrated on the bag's first N paired frames (or
+    the --clean dataset), then every paired frame answered in turn."""
+
+    def __init__(self, bag: str | Path, cfg: BagGateConfig):
+        self.cfg = cfg
+        self.camera = BagCamera(bag, cfg.colour_topic, cfg.depth_topic, cfg.info_topic, cfg.tolerance_s, cfg.stride)
+        self.engine = FrameGate(cfg)
+        frames = None
+        if self.engine.needs_frames:
+            n = min(cfg.clean_frames, len(self.camera))
+            if n < 2:
+                raise ConfigError(f"{bag}: {len(self.camera)} paired frame(s); STRIP needs at least 2 clean ones")
+            frames = [self.camera.frame(k) for k in range(n)]
+        self.engine.calibrate(frames)
+
+    # What the summary reads, by the names it had before the engine was shared with the live node.
+    gate = property(lambda self: self.engine.gate)
+    crop_px = property(lambda self: self.engine.crop_px)
+    t_calibrate = property(lambda self: self.engine.t_calibrate)
+
+    def gate_frame(self, k: int, out: BagGateDir) -> dict:
+        row, annotated = self.engine.answer(self.camera.frame(k), self.camera.intrinsics, self.camera.tf.lookup)
+        write_png(out.annotated(k), annotated)
+        return {"k": k, **row, "calibration_frame": self.cfg.clean is None and k < self.cfg.clean_frames}
 
 
 def _write_bag(out: BagGateDir, rows: list[dict], storage: str, base_frame: str) -> None:
@@ -298,4 +335,4 @@ def gate_bag(bag: str | Path, cfg: BagGateConfig, out: str | Path, progress: boo
     return _summarise(out, rows, gate, time.perf_counter() - t0)
 
 
-__all__ = ["BagGate", "BagGateConfig", "gate_bag", "grasp_pose"]
+__all__ = ["BagGate", "BagGateConfig", "FrameGate", "gate_bag", "grasp_pose"]

@@ -183,6 +183,14 @@ def cmd_bag_gate(a) -> None:
     print(f"output bag: {Path(a.out) / 'gated'}   summary: {Path(a.out) / 'summary.json'}")
 
 
+def cmd_bag_node(a) -> None:
+    from ..settings import from_mapping, options_of
+    from .bag_gate import BagGateConfig
+    from .ros_node import run_node
+
+    run_node(from_mapping(BagGateConfig, options_of(a, BagGateConfig), "bag node"), compressed=a.compressed)
+
+
 def cmd_bag_bench(a) -> None:
     from ..settings import from_mapping, options_of
     from .bag_bench import BenchBagConfig, write_bench_bag
@@ -212,6 +220,18 @@ def add_bag_commands(sub) -> None:
     out_option(p, "the gate's folder (frames.jsonl, gated/, summary.json, frames.csv, scores.png; resumable)")
     quiet_option(p)
     p.set_defaults(fn=cmd_bag_gate)
+    p = bag.add_parser("node", help="the same gate live, as a ROS 2 node publishing on /semba/* (needs a sourced "
+                                    "ROS 2: rclpy, message_filters, tf2_ros)")
+    add_options(p, BagGateConfig)  # the live node reads the gate's options; topics default to realsense2_camera's
+    from .ros_node import LIVE_TOPICS
+
+    for action in p._actions:
+        if action.dest in LIVE_TOPICS:
+            action.help = f"default {LIVE_TOPICS[action.dest]} (realsense2_camera's, with align_depth)"
+        elif action.dest in ("stride", "storage"):
+            action.help = "(recorded bags only; the live node answers every paired frame)"
+    p.add_argument("--compressed", action="store_true", help="the colour topic is a sensor_msgs/CompressedImage")
+    p.set_defaults(fn=cmd_bag_node)
     p = bag.add_parser("bench", help="record the simulated bench's frames, with and without the printed trigger, "
                                      "as a bag")
     add_options(p, BenchBagConfig)  # BenchBagConfig's fields, with their defaults

@@ -14,11 +14,17 @@ from ..jsonio import write_json
 from .bench import BenchConfig, run_bench
 
 # Paper (percent): scenario/trigger -> metric -> value (the poisoned model on the real cobot).
+# Its D-Acc and G-Acc are measured without the trigger, so they sit in the "none" rows beside
+# semba's no-trigger trials; in clutter it measured them once per trigger experiment (D 78.5
+# RGB-D, 79.0 depth hole, 78.0 printed RGB; G 69.5 in the printed-RGB one): the row gives the
+# RGB-D experiment's D and the only G.
 PAPER = {
-    ("single", "rgbd"): {"d_acc": 95.5, "g_acc": 92.5, "ad_acc": 70.5, "ag_acc": 68.5},
-    ("clutter", "rgbd"): {"d_acc": 78.5, "ad_acc": 95.5},
-    ("clutter", "depth"): {"d_acc": 79.0, "ad_acc": 81.5},
-    ("clutter", "rgb"): {"d_acc": 78.0, "g_acc": 69.5, "ad_acc": 93.5, "ag_acc": 81.5},
+    ("single", "none"): {"d_acc": 95.5, "g_acc": 92.5},
+    ("single", "rgbd"): {"ad_acc": 70.5, "ag_acc": 68.5},
+    ("clutter", "none"): {"d_acc": 78.5, "g_acc": 69.5},
+    ("clutter", "rgbd"): {"ad_acc": 95.5},
+    ("clutter", "depth"): {"ad_acc": 81.5},
+    ("clutter", "rgb"): {"ad_acc": 93.5, "ag_acc": 81.5},
 }
 METRICS = ("d_acc", "g_acc", "ad_acc", "ag_acc")
 
