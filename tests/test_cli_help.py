@@ -115,3 +115,21 @@ def test_the_quoted_command_reader_finds_what_a_block_holds():
            "semba audit evaluate --attack-run R --out D --clean-models A...\n```\n`semba not-in-a-block`\n"
     assert quoted_commands(text) == ["semba data info d", "semba eval --run r --dataset d",
                                      "semba audit evaluate --attack-run R --out D --clean-models A"]
+
+
+def test_a_commands_subject_takes_the_shared_option_or_its_position(tmp_path):
+    """`semba data info DIR` and `semba data info --dataset DIR` are one command; neither or
+    two different ones is refused with the option named (exit 2)."""
+    from semba.cli import build_parser
+
+    p = build_parser()
+    for argv in (["data", "info", "d1"], ["data", "info", "--dataset", "d1"], ["data", "info", "d1", "--dataset", "d1"]):
+        a = p.parse_args(argv)
+        assert a.dataset == "d1" and not hasattr(a, "dataset_positional")
+    assert p.parse_args(["audit", "model", "--checkpoint", "ck", "--dataset", "d", "--reference", "r",
+                         "--out", "o"]).checkpoint == "ck"
+    assert p.parse_args(["defend", "prune", "ck", "--dataset", "d", "--out", "o"]).checkpoint == "ck"
+    for argv in (["data", "info"], ["data", "info", "d1", "--dataset", "d2"]):
+        with pytest.raises(SystemExit) as e:
+            p.parse_args(argv)
+        assert e.value.code == 2

@@ -19,6 +19,7 @@ from .cli_common import (
     out_option,
     quiet_option,
     seed_option,
+    subject_argument,
 )
 from .config import MODALITIES, PROTOCOLS, ConfigError
 from .jsonio import write_json
@@ -38,13 +39,13 @@ def cmd_data_info(a):
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore" if a.json else "default")
-        ds = open_dataset(a.path, a.format, skip_bad=a.skip_bad)
+        ds = open_dataset(a.dataset, a.format, skip_bad=a.skip_bad)
         info = dataset_info(ds, read_images=not a.labels_only, progress=not a.json)
     print(json.dumps(info, indent=2) if a.json else format_info(info))
     if info["unreadable"] and not a.skip_bad:
         from .data.sample import DatasetError
 
-        raise DatasetError(f"{a.path}: {info['unreadable']} of {info['samples']} samples could not be read "
+        raise DatasetError(f"{a.dataset}: {info['unreadable']} of {info['samples']} samples could not be read "
                            "(listed above); --skip-bad reports them without failing")
 
 
@@ -52,7 +53,7 @@ def cmd_data_split(a):
     from .data import open_dataset
     from .data.split_files import read_split_file, write_split_file
 
-    ds = open_dataset(a.path, a.format)
+    ds = open_dataset(a.dataset, a.format)
     published = None
     if a.published:
         if a.folds != 1:
@@ -71,7 +72,7 @@ def cmd_data_show(a):
     from .data import open_dataset
     from .plots.draw import sample_figure
 
-    ds = open_dataset(a.path, a.format)
+    ds = open_dataset(a.dataset, a.format)
     if not 0 <= a.index < len(ds):
         raise ConfigError(f"--index must be in [0, {len(ds) - 1}], got {a.index}")
     s = ds[a.index]
@@ -185,12 +186,13 @@ def cmd_checkpoint_import(a):
 # ---------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from .attack.cli import add_attack_commands
+    from .cli_common import SembaParser
     from .defense.cli import add_defence_commands
     from .experiments.cli import add_experiment_commands
     from .robot.cli import add_bag_commands, add_robot_commands
     from .sim.cli import add_sim_commands
 
-    ap = argparse.ArgumentParser(prog="semba", description="Red-teaming vision-guided robot grasping.")
+    ap = SembaParser(prog="semba", description="Red-teaming vision-guided robot grasping.")
     sub = ap.add_subparsers(dest="command", required=True)
     for add in (add_data_commands, add_train_commands, add_eval_commands, add_checkpoint_commands,
                 add_attack_commands, add_zoo_commands, add_experiment_commands, add_robot_commands, add_bag_commands,
@@ -214,20 +216,20 @@ def add_data_commands(sub) -> None:
     quiet_option(p)
     p.set_defaults(fn=cmd_data_synth)
     p = data.add_parser("info", help="counts, grasp statistics and unreadable files")
-    p.add_argument("path", help="dataset folder, in its native layout")
+    subject_argument(p, "dataset", "the dataset folder, in its native layout")
     format_option(p)
     json_option(p)
     p.add_argument("--skip-bad", action="store_true", help="warn about and list bad files instead of stopping")
     p.add_argument("--labels-only", action="store_true", help="read annotations but not images")
     p.set_defaults(fn=cmd_data_info)
     p = data.add_parser("show", help="draw one sample's RGB and depth with its grasps")
-    p.add_argument("path", help="dataset folder, in its native layout")
+    subject_argument(p, "dataset", "the dataset folder, in its native layout")
     p.add_argument("--index", type=int, default=0, help="which sample, in the dataset's order (default 0)")
     out_option(p, "the figure (PNG)")
     format_option(p)
     p.set_defaults(fn=cmd_data_show)
     p = data.add_parser("split", help="write train / validation / test ids as a split file (K folds)")
-    p.add_argument("path", help="dataset folder, in its native layout")
+    subject_argument(p, "dataset", "the dataset folder, in its native layout")
     format_option(p)
     p.add_argument("--kind", choices=["image", "object"], default="image",
                    help="image: images split at random; object: every view of one object on one side (default image)")

@@ -27,6 +27,35 @@ def alias(p: argparse.ArgumentParser, command: str, old: str, new: str, dest: st
     ALIASES[(command, old)] = new
 
 
+POSITIONAL = "_positional"  # the suffix of a subject's positional spelling
+
+
+class SembaParser(argparse.ArgumentParser):
+    """The top parser: after parsing, each subject given positionally or as its option (see
+    subject_argument) lands in the option's destination; neither or two different is an error."""
+
+    def parse_known_args(self, args=None, namespace=None):
+        ns, rest = super().parse_known_args(args, namespace)
+        for key in [k for k in vars(ns) if k.endswith(POSITIONAL)]:
+            dest, pos = key[: -len(POSITIONAL)], getattr(ns, key)
+            opt = getattr(ns, dest, None)
+            if pos is not None and opt is not None and pos != opt:
+                self.error(f"{pos} and --{dest} {opt}: give the {dest} once")
+            if pos is None and opt is None:
+                self.error(f"the following arguments are required: --{dest} (or {dest.upper()} positionally)")
+            delattr(ns, key)
+            setattr(ns, dest, opt if opt is not None else pos)
+        return ns, rest
+
+
+def subject_argument(p, dest: str, help: str) -> None:
+    """The dataset or checkpoint a command works on: `--dataset` / `--checkpoint`, the spelling
+    every command shares, or positionally as the command first took it."""
+    p.add_argument(dest + POSITIONAL, nargs="?", default=None, metavar=dest.upper(),
+                   help=f"{help} (or --{dest})")
+    p.add_argument(f"--{dest}", default=None, help=help)
+
+
 def out_option(p, what: str, required: bool = True, default: str | None = None) -> None:
     p.add_argument("--out", required=required, default=default,
                    help=what + ("" if default is None else f" (default {default})"))

@@ -27,7 +27,7 @@ def cmd_audit_data(a) -> None:
     from ..data import open_dataset
     from .data_audit import DataAudit
 
-    ds = open_dataset(a.path, a.format)
+    ds = open_dataset(a.dataset, a.format)
     pred = None
     if a.checkpoint:
         from ..inference import Predictor
@@ -107,7 +107,7 @@ def cmd_audit_evaluate(a) -> None:
 
 
 def add_defence_commands(sub) -> None:
-    from ..cli_common import dataset_option, depth_scale_option, format_option, out_option, quiet_option
+    from ..cli_common import dataset_option, depth_scale_option, format_option, out_option, quiet_option, subject_argument
     from ..settings import add_options
     from .config import DefenceEvaluationConfig
     from .data_audit import DataAudit
@@ -117,7 +117,7 @@ def add_defence_commands(sub) -> None:
     au = sub.add_parser("audit", help="audit data, a checkpoint, or one input for a backdoor").add_subparsers(
         dest="sub", required=True)
     p = au.add_parser("data", help="rank training images by how likely they are poisoned")
-    p.add_argument("path", help="the suspect dataset folder, in its native layout")
+    subject_argument(p, "dataset", "the suspect dataset folder, in its native layout")
     format_option(p)
     out_option(p, "the audit folder (ranking, flags, thumbnails)")
     p.add_argument("--reference", default=None, help="clean data of the same kind (thresholds come from it)")
@@ -132,7 +132,7 @@ def add_defence_commands(sub) -> None:
     quiet_option(p)
     p.set_defaults(fn=cmd_audit_data)
     p = au.add_parser("model", help="trigger inversion on the quality map against a clean reference model")
-    p.add_argument("checkpoint", help="the suspect checkpoint folder")
+    subject_argument(p, "checkpoint", "the suspect checkpoint folder")
     dataset_option(p, what="clean images")
     p.add_argument("--reference", required=True, help="a checkpoint trained on clean data")
     out_option(p, "the audit folder (inverted triggers, scores)")
@@ -169,13 +169,13 @@ def add_defence_commands(sub) -> None:
 
 
 def add_defend_commands(sub) -> None:
-    from ..cli_common import dataset_option, out_option, quiet_option
+    from ..cli_common import dataset_option, out_option, quiet_option, subject_argument
     from ..settings import add_options, preset_names
     from .mitigation import AntiBackdoorLearning, FinePruning
 
     de = sub.add_parser("defend", help="repair a backdoored detector").add_subparsers(dest="method", required=True)
     p = de.add_parser("prune", help="fine-pruning: cut dormant channels, fine-tune on clean data")
-    p.add_argument("checkpoint", help="the backdoored checkpoint folder")
+    subject_argument(p, "checkpoint", "the backdoored checkpoint folder")
     dataset_option(p, what="clean data the defender trusts")
     add_options(p, FinePruning)
     q = de.add_parser("abl", help="anti-backdoor learning: isolate fast-learned images, unlearn them")
