@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import DEPTH_PNG_SCALE_M  # OCID depth PNGs hold millimetres
 from ..grasp import Grasp
 from .imageio import check_same_size, clean_depth, read_gray, read_rgb
 from .paths import is_inside
@@ -19,7 +20,6 @@ from .rectfile import parse_rect_file
 from .sample import DatasetError, GraspDataset, Problem, Sample, report
 
 MASK_DIRS = ("seg_mask_labeled_combi", "seg_mask_instances_combi", "seg_mask_labeled")
-DEPTH_SCALE_M = 0.001  # OCID depth PNGs hold millimetres
 
 
 class OCIDDataset(GraspDataset):
@@ -86,7 +86,7 @@ class OCIDDataset(GraspDataset):
         raw = read_gray(dpath)
         if raw.ndim != 2 or raw.dtype not in (np.uint16, np.int32, np.uint8):
             raise DatasetError(f"{dpath}: expected a 16-bit single-channel depth PNG, got {raw.dtype} {raw.shape}")
-        depth = clean_depth(raw.astype(np.float32) * DEPTH_SCALE_M, dpath, meta)
+        depth = clean_depth(raw.astype(np.float32) * DEPTH_PNG_SCALE_M, dpath, meta)
         check_same_size(rgb, depth, dpath)
         mask = None
         for d in MASK_DIRS:
