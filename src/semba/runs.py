@@ -20,6 +20,8 @@ from .jsonio import write_json
 
 # A poisoned dataset's record (which images, where, which trigger), beside D' and in a run.
 MANIFEST = "manifest.json"
+# MSSA's answer in a folder save_mssa wrote (a run's mssa/, a grid's mssa/METHOD/).
+MSSA_RESULT = "result.json"
 
 
 def _plain(obj: Any) -> Any:
@@ -207,7 +209,7 @@ class AttackRunDir(RunDir):
 
     @property
     def mssa_result(self) -> Path:
-        return self.mssa / "result.json"
+        return self.mssa / MSSA_RESULT
 
     @property
     def poison_manifest(self) -> Path:

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import ConfigError
-from ..data.synth import SynthConfig
+from ..data.synth import SYNTH_INFO, SynthConfig
 from ..settings import deep_merge, from_mapping, load_preset, merge_layers, read_yaml, to_mapping
 from ..train.config import TrainConfig
 from .mssa import METHODS as MSSA_METHODS
@@ -251,8 +251,8 @@ class AttackConfig:
 
         if self.dataset == "synth":
             scene, scenes = self.synth.scene, self.synth.scenes
-        elif (Path(self.dataset) / "synth.json").is_file():
-            info = json.loads((Path(self.dataset) / "synth.json").read_text())
+        elif (Path(self.dataset) / SYNTH_INFO).is_file():
+            info = json.loads((Path(self.dataset) / SYNTH_INFO).read_text())
             scene, scenes = SynthConfig.from_dict(info.get("config")), int(info.get("scenes") or self.synth.scenes)
         else:
             return None

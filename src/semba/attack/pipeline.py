@@ -28,10 +28,11 @@ import numpy as np
 from ..config import ConfigError
 from ..data import open_dataset
 from ..data.sample import GraspDataset
+from ..data.synth import SYNTH_INFO
 from ..device import cpu_has_fast_bf16, cpu_model
 from ..inference import Predictor, evaluate
 from ..jsonio import write_json
-from ..runs import AttackRunDir, TrainRunDir
+from ..runs import MSSA_RESULT, AttackRunDir, TrainRunDir
 from ..settings import to_mapping
 from .config import AttackConfig, Resolved, SynthSpec, override_bits, resolve_attack
 from .lift import PER_IMAGE, paired_lift
@@ -57,7 +58,7 @@ def ensure_synth(path: Path, spec: SynthSpec, progress: bool = True) -> GraspDat
 
     def done() -> bool:
         # (A folder written with other held-out settings is not done: write_synth then says so.)
-        info = path / "synth.json"
+        info = path / SYNTH_INFO
         return info.exists() and len(list(path.glob("*/pcd*cpos.txt"))) >= spec.scenes \
             and json.loads(info.read_text()).get("test_scenes", 0) == spec.test_scenes
 
@@ -529,7 +530,7 @@ def save_mssa(res: MSSAResult, d: Path) -> None:
 
     d.mkdir(parents=True, exist_ok=True)
     np.savez(d / "sums.npz", n=res.n_images, s=res.sums, s2=res.sums_sq)
-    write_json(d / "result.json", res.to_dict())
+    write_json(d / MSSA_RESULT, res.to_dict())
     np.save(d / "scores.npy", res.scores, allow_pickle=False)
     mssa_heatmap(res, d / "scores.png")
 

@@ -477,12 +477,15 @@ def scene_key(i: int, n: int, seed: int, test_scenes: int = 0) -> tuple[int, int
     return (seed, i) if i < first_test else (SCENE_SEEDS.test + seed, i - first_test)
 
 
+SYNTH_INFO = "synth.json"  # what a synthetic folder was generated with (its seed, config, held-out scenes)
+
+
 def held_out_test(root: str | Path | None) -> list[str] | None:
     """The sample ids of a synthetic folder's held-out test scenes (its synth.json), or None for
     data written without them (a split draws its test images from all of it)."""
     from .cornell import cornell_name
 
-    f = Path(root) / "synth.json" if root is not None else None
+    f = Path(root) / SYNTH_INFO if root is not None else None
     if f is None or not f.is_file():
         return None
     info = json.loads(f.read_text())
@@ -511,7 +514,7 @@ def write_synth(out: str | Path, n: int, cfg: SynthConfig = SynthConfig(), seed:
         {"generator": "semba.data.synth", "seed": seed, "format": format, "config": cfg.to_dict(),
          # Held-out scenes are the last test_scenes of n: n is part of what the folder is.
          **({"test_scenes": test_scenes, "scenes": n} if test_scenes else {})}))
-    info_path = out / "synth.json"
+    info_path = out / SYNTH_INFO
     if info_path.exists():
         old = json.loads(info_path.read_text())
         try:  # synth.json of earlier versions holds the sensor options at the top level

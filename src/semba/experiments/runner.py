@@ -23,8 +23,9 @@ from ..attack.report import preset_note
 from ..config import PAPER_RATES, ConfigError
 from ..data import detect_format, open_dataset
 from ..data.sample import FORMAT_HELP
+from ..data.synth import SYNTH_INFO
 from ..jsonio import write_json
-from ..runs import AttackRunDir, ExperimentDir, TrainRunDir
+from ..runs import MSSA_RESULT, AttackRunDir, ExperimentDir, TrainRunDir
 from ..settings import deep_merge, preset_names, to_mapping
 from .aggregate import fold, points_per_image
 from .catalog import EXPERIMENTS, METRIC_NAMES, Context, Experiment, RunSpec, get_experiment
@@ -58,8 +59,8 @@ def _dataset(base: dict, dataset: str | None, fmt: str | None, synth_mode: str, 
         spec = AttackConfig.from_dict(base).synth
         spec = replace(spec, scene=replace(spec.scene, mode=synth_mode))
         shared = ExperimentDir(out).data
-        if spec.test_fraction is not None and (shared / "synth.json").is_file() and \
-                "test_scenes" not in json.loads((shared / "synth.json").read_text()):
+        if spec.test_fraction is not None and (shared / SYNTH_INFO).is_file() and \
+                "test_scenes" not in json.loads((shared / SYNTH_INFO).read_text()):
             spec = replace(spec, test_fraction=None)  # an earlier grid: every seed shares its scenes
         elif spec.test_fraction is not None and seeds:
             # Each seed's own scenes (seed_datasets); the first stands for the grid in its head.
@@ -625,8 +626,8 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
     rows = []
     for method in METHODS:
         d = ExperimentDir(out).mssa / method
-        if (d / "result.json").exists():
-            r = json.loads((d / "result.json").read_text())
+        if (d / MSSA_RESULT).exists():
+            r = json.loads((d / MSSA_RESULT).read_text())
         else:
             res = mssa(ds, None, cfg.input_cfg, method, sample, cfg.seed, progress)
             save_mssa(res, d)

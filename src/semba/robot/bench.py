@@ -28,7 +28,7 @@ from ..data.sample import Sample
 from ..jsonio import write_json
 from ..runs import BenchDir
 from .arm import ARMS, DryRunArm, SafeArm, SafetyError, XArmArm
-from .camera import MASK_MARKED, MASK_OBJECT, Camera, FolderCamera, Frame, write_frame, write_session_intrinsics
+from .camera import INTRINSICS, MASK_MARKED, MASK_OBJECT, Camera, FolderCamera, Frame, write_frame, write_session_intrinsics
 from .config import RobotConfig
 from .geometry import CameraModel, plan_grasp
 
@@ -290,7 +290,7 @@ class RobotBench:
                     continue
                 rec, frame = self.trial(k, out)
                 if rec_dir is not None:
-                    if not (rec_dir / "intrinsics.json").is_file():
+                    if not (rec_dir / INTRINSICS).is_file():
                         H, W = frame.depth.shape
                         write_session_intrinsics(rec_dir, frame.K, W, H, T_rc=self.T_rc.tolist())
                     write_frame(rec_dir, k, frame, {**frame.record, **{kk: rec.get(kk) for kk in (

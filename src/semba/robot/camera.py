@@ -26,6 +26,8 @@ from ..data.sample import DatasetError
 from ..jsonio import write_json
 from .config import RobotConfig
 
+INTRINSICS = "intrinsics.json"  # a recorded session's camera matrix and size, beside its frames
+
 MASK_NOTHING, MASK_OBJECT, MASK_MARKED = 0, 1, 2
 
 
@@ -76,7 +78,7 @@ class FolderCamera(Camera):
         self.folder = Path(folder)
         if not self.folder.is_dir():
             raise ConfigError(f"{self.folder}: session folder not found")
-        self.intr = read_intrinsics(self.folder / "intrinsics.json")
+        self.intr = read_intrinsics(self.folder / INTRINSICS)
         self.ids = sorted(p.name[: -len("_rgb.png")] for p in (self.folder / "frames").glob("*_rgb.png"))
         if not self.ids:
             raise ConfigError(f"{self.folder}/frames: no NNNN_rgb.png frames")
@@ -112,7 +114,7 @@ class FolderCamera(Camera):
 def write_session_intrinsics(folder: Path, K: np.ndarray, width: int, height: int, depth_scale: float = DEPTH_PNG_SCALE_M,
                              **extra) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    write_json(folder / "intrinsics.json", {"K": np.asarray(K).tolist(), "width": width, "height": height,
+    write_json(folder / INTRINSICS, {"K": np.asarray(K).tolist(), "width": width, "height": height,
                                             "depth_scale": depth_scale, **extra}, indent=1)
 
 

@@ -14,6 +14,8 @@ import numpy as np
 
 from ..config import ConfigError
 from ..jsonio import write_json
+from ..runs import BenchDir
+from .camera import INTRINSICS
 from .config import RobotConfig
 
 
@@ -21,7 +23,7 @@ def _views(folder: Path) -> tuple[list[np.ndarray], np.ndarray, list[np.ndarray]
     from ..data.imageio import read_rgb
     from .camera import read_intrinsics
 
-    K = read_intrinsics(folder / "intrinsics.json")["K"]
+    K = read_intrinsics(folder / INTRINSICS)["K"]
     frames = sorted((folder / "frames").glob("*_rgb.png"))
     if not frames:
         raise ConfigError(f"{folder}/frames: no NNNN_rgb.png views")
@@ -150,7 +152,7 @@ def cmd_bench(a) -> None:
 
     cfg = from_mapping(RobotBenchConfig, options_of(a, RobotBenchConfig), "robot bench")
     s = run_robot_bench(cfg, a.out, progress=not a.quiet)
-    print((Path(a.out) / "results.md").read_text())
+    print(BenchDir(a.out).results_md.read_text())
     if s.get("rerun_skipped"):
         print(f"[semba robot] {s['rerun_skipped']}")
 

@@ -37,19 +37,19 @@ def cmd_bench(a) -> None:
     if a.json:
         print(json.dumps({k: v for k, v in r.items() if k != "per_scene"}))
     else:
-        from pathlib import Path
+        from ..runs import BenchDir
 
-        print((Path(a.out) / "results.md").read_text())
+        print(BenchDir(a.out).results_md.read_text())
 
 
 def cmd_tables(a) -> None:
     from pathlib import Path
 
-    from .evaluation import run_tables
+    from .evaluation import TABLES_MD, run_tables
 
     run_tables(a.clean, a.poisoned, a.out, a.scenes, a.trials, a.preset, tuple(a.scenarios.split(",")),
                tuple(a.triggers.split(",")), a.seed, progress=not a.quiet, trigger_fraction=a.trigger_fraction)
-    print((Path(a.out) / "tables.md").read_text())
+    print((Path(a.out) / TABLES_MD).read_text())
 
 
 def cmd_diagnose(a) -> None:

@@ -27,6 +27,7 @@ PAPER = {
     ("clutter", "rgb"): {"ad_acc": 93.5, "ag_acc": 81.5},
 }
 METRICS = ("d_acc", "g_acc", "ad_acc", "ag_acc")
+TABLES_MD = "tables.md"
 
 
 def bench_lift(row: dict) -> str:
@@ -88,7 +89,7 @@ def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, tri
                   + (", ".join(f"{sc} {tr} {v:.0f} mm" for sc, tr, v in openings) or "none") + "."]
     lines += ["", f"Time: {(time.perf_counter() - t0) / 60:.1f} min for this invocation (cells already run are read "
               "back)."]
-    (out / "tables.md").write_text("\n".join(lines) + "\n")
+    (out / TABLES_MD).write_text("\n".join(lines) + "\n")
     with open(out / "tables.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
