@@ -124,7 +124,7 @@ def bench_train_infer(quick):
     from semba.device import resolve_precision
     from semba.inference import Predictor
     from semba.models import build_model
-    from semba.perf import matmul_peak, profile_table, step_flops, train_step
+    from semba.perf import machine_peak, profile_table, step_flops, train_step
 
     ds = cornell()
     if ds is None:
@@ -135,8 +135,11 @@ def bench_train_infer(quick):
     auto = resolve_precision("auto", torch.device("cpu"))
     res["auto_precision"] = auto
     precisions = sorted({"fp32", auto})
-    # The roofline, measured here: the matmul peak per precision and each step's FLOPs.
-    res["peak_gflops"] = {p: matmul_peak({"fp32": torch.float32, "bf16": torch.bfloat16}[p]) / 1e9 for p in precisions}
+    # The roofline, measured here: the fastest of several kernels per precision (each one kept)
+    # and each step's FLOPs.
+    measured = {p: machine_peak({"fp32": torch.float32, "bf16": torch.bfloat16}[p]) for p in precisions}
+    res["peak_gflops"] = {p: best / 1e9 for p, (best, _) in measured.items()}
+    res["peak_kernels_gflops"] = {p: {k: v / 1e9 for k, v in each.items()} for p, (_, each) in measured.items()}
     # keyed as the JSON file keeps them
     res["step_gflop_per_sample"] = {str(c): step_flops(channel_size=c) / 1e9 for c in (16, 32)}
 
@@ -366,8 +369,12 @@ def markdown(res: dict) -> str:
     ti = res.get("bench_train_infer", {})
     peaks = ti.get("peak_gflops", {})
     if peaks:
-        rows.append(("matmul peak, 2048 x 2048 (the roofline)", " / ".join(f"{v:.0f} GFLOP/s ({p})" for p, v in
-                                                                        sorted(peaks.items())), "—", "—"))
+        kernels = ti.get("peak_kernels_gflops", {})
+        for p in sorted(kernels):
+            rows.append((f"peak kernels, {p} (the roofline is the fastest)",
+                         ", ".join(f"{k} {v:.0f}" for k, v in kernels[p].items()) + " GFLOP/s", "—", "—"))
+        rows.append(("the roofline: the fastest peak kernel" if kernels else "matmul peak, 2048 x 2048 (the roofline)",
+                     " / ".join(f"{v:.0f} GFLOP/s ({p})" for p, v in sorted(peaks.items())), "—", "—"))
     for c in (16, 32):
         ref = pub[f"train_sps_c{c}"]
         gf = ti.get("step_gflop_per_sample", {}).get(str(c))

@@ -67,3 +67,28 @@ def test_step_flops_grow_with_the_input_area_and_the_channels():
     f32, f64 = step_flops(channel_size=8, side=32), step_flops(channel_size=8, side=64)
     assert 3.8 < f64 / f32 < 4.2  # convolutions: FLOPs per pixel
     assert step_flops(channel_size=16, side=32) > 3 * f32  # the widest layers go as C^2
+
+
+def test_no_training_step_runs_above_the_machines_peak():
+    """The roofline is the fastest of several kernels (benchmarks share against it): GR-ConvNet
+    C=32, whose 224 px step scored 131 % of the matmul alone on one CPU kind, stays under it
+    (at 112 px here, a quarter of the work: the same convolutions on a smaller map)."""
+    import time
+
+    from semba.models import build_model
+    from semba.perf import PEAK_CONVS, machine_peak, step_flops, train_step
+
+    peak, each = machine_peak(repeats=2)
+    assert peak == max(each.values()) and len(each) == 1 + len(PEAK_CONVS) and min(each.values()) > 0
+    torch.manual_seed(0)
+    step = train_step(build_model("grconvnet", "rgbd", channel_size=32).train())
+    g = torch.Generator().manual_seed(0)
+    x, y = torch.randn(4, 4, 112, 112, generator=g), torch.randn(4, 4, 112, 112, generator=g)
+    step(x, y)  # warm-up
+    best = 0.0
+    for _ in range(2):
+        t = time.perf_counter()
+        step(x, y)
+        best = max(best, 4 / (time.perf_counter() - t))
+    share = best * step_flops(channel_size=32, side=112) / peak
+    assert 0 < share <= 1, (share, each)

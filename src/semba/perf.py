@@ -1,7 +1,12 @@
-"""How much of the machine a training step uses: the matmul peak, a step's FLOPs, its profile.
+"""How much of the machine a training step uses: the machine's peak, a step's FLOPs, its profile.
 
 The benchmarks (benchmarks/run_all.py) report each training figure as samples/s and as a share
-of the peak measured on the machine they run on, so a figure says what is left to gain.
+of the peak measured on the machine they run on, so a figure says what is left to gain. The
+peak is the fastest of several kernels, each timed in the same run: a large matmul and oneDNN's
+3 x 3 and 1 x 1 convolutions at many channels (channels-last, as training runs). One kernel
+alone is not a roofline: on one CPU kind torch's matmul takes a BLAS path that reaches 151-164
+GFLOP/s fp32 while the convolution reaches 365 on the same cores, and a training step built of
+convolutions then scores above 100 % of the matmul.
 """
 
 from __future__ import annotations
@@ -15,6 +20,9 @@ from .device import autocast
 from .models import build_model, grasp_loss
 
 PEAK_SIDE = 2048  # a square matmul large enough to reach the BLAS's sustained rate on a CPU
+# Convolutions large enough to reach oneDNN's sustained rate: (kernel, channels in = out,
+# spatial side, batch).
+PEAK_CONVS = {"conv 3x3, 512 channels": (3, 512, 28, 4), "conv 1x1, 512 channels": (1, 512, 28, 8)}
 
 
 def matmul_peak(dtype: torch.dtype = torch.float32, side: int = PEAK_SIDE, repeats: int = 10) -> float:
@@ -29,6 +37,40 @@ def matmul_peak(dtype: torch.dtype = torch.float32, side: int = PEAK_SIDE, repea
             a @ b
         best = max(best, 2 * side**3 * repeats / (time.perf_counter() - t))
     return best
+
+
+def conv_peak(kernel: int, channels: int, side: int, batch: int, dtype: torch.dtype = torch.float32,
+              repeats: int = 5) -> float:
+    """FLOP/s of a channels-last forward convolution (stride 1, same padding), best of three windows."""
+    conv = torch.nn.Conv2d(channels, channels, kernel, padding=kernel // 2, bias=False).to(
+        dtype=dtype, memory_format=torch.channels_last)
+    x = torch.randn(batch, channels, side, side, dtype=dtype).contiguous(memory_format=torch.channels_last)
+    flops = 2 * batch * channels * channels * kernel * kernel * side * side
+    best = 0.0
+    with torch.no_grad():
+        for _ in range(2):
+            conv(x)
+        for _ in range(3):
+            t = time.perf_counter()
+            for _ in range(repeats):
+                conv(x)
+            best = max(best, flops * repeats / (time.perf_counter() - t))
+    return best
+
+
+def peaks(dtype: torch.dtype = torch.float32, repeats: int | None = None) -> dict[str, float]:
+    """FLOP/s of each peak kernel on this machine, in `dtype`: the matmul and PEAK_CONVS
+    (repeats: calls per timing window; None: each kernel's default)."""
+    r = {} if repeats is None else {"repeats": repeats}
+    out = {f"matmul {PEAK_SIDE} x {PEAK_SIDE}": matmul_peak(dtype, **r)}
+    out.update({name: conv_peak(*shape, dtype=dtype, **r) for name, shape in PEAK_CONVS.items()})
+    return out
+
+
+def machine_peak(dtype: torch.dtype = torch.float32, repeats: int | None = None) -> tuple[float, dict[str, float]]:
+    """(the fastest kernel's FLOP/s, every kernel's): the roofline a share is measured against."""
+    each = peaks(dtype, repeats)
+    return max(each.values()), each
 
 
 def train_step(model: torch.nn.Module, precision: str = "fp32", lr: float = 1e-3, channels_last: bool = True):
