@@ -156,3 +156,25 @@ def test_no_function_is_longer_than_the_limit():
             if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.end_lineno - n.lineno + 1 > MAX_FUNCTION_LINES:
                 long.append(f"{_module(p)}.{n.name}: {n.end_lineno - n.lineno + 1} lines")
     assert long == []
+
+
+def test_a_file_name_is_spelled_in_one_module():
+    """A run folder's file names come from their owner (runs.py's types, or the one module that
+    writes and reads the file): a name spelled in two modules is two places to change. (Inside
+    an f-string a name is part of a message, not a path.)"""
+    import ast
+    import re
+    from collections import defaultdict
+
+    name = re.compile(r"^[A-Za-z0-9_.-]+\.(json|jsonl|csv|md|png|yaml|safetensors|txt|npz|npy|mcap)$")
+    where = defaultdict(set)
+    src = Path(__file__).resolve().parents[1] / "src" / "semba"
+    for f in src.rglob("*.py"):
+        tree = ast.parse(f.read_text())
+        message = {id(n) for s in ast.walk(tree) if isinstance(s, ast.JoinedStr) for n in ast.walk(s)}
+        for node in ast.walk(tree):
+            if id(node) not in message and isinstance(node, ast.Constant) and isinstance(node.value, str) \
+                    and name.match(node.value):
+                where[node.value].add(f.relative_to(src).as_posix())
+    spread = {n: sorted(m) for n, m in where.items() if len(m) > 1}
+    assert not spread, spread

@@ -22,6 +22,9 @@ from .jsonio import write_json
 MANIFEST = "manifest.json"
 # MSSA's answer in a folder save_mssa wrote (a run's mssa/, a grid's mssa/METHOD/).
 MSSA_RESULT = "result.json"
+MSSA_SCORES = "scores.png"  # ... and its score map
+# Per-epoch A-Acc and C-Acc: a run's training curves, a grid's one curve per cell.
+CURVES = "curves.png"
 
 
 def _plain(obj: Any) -> Any:
@@ -320,6 +323,19 @@ class ExperimentDir(RunDir):
     @property
     def table_csv(self) -> Path:
         return self.path / "table.csv"
+
+    # The grid's own figures beside its bar chart (the runner draws them, the page redraws them).
+    @property
+    def rate_curves(self) -> Path:
+        return self.figures / CURVES
+
+    @property
+    def size_figure(self) -> Path:
+        return self.figures / "sizes.png"
+
+    @property
+    def lift_size_figure(self) -> Path:
+        return self.figures / "lift_sizes.png"
 
 
 class BenchDir(RunDir):

@@ -32,7 +32,7 @@ from ..data.synth import SYNTH_INFO
 from ..device import cpu_has_fast_bf16, cpu_model
 from ..inference import Predictor, evaluate
 from ..jsonio import write_json
-from ..runs import MSSA_RESULT, AttackRunDir, TrainRunDir
+from ..runs import CURVES, MSSA_RESULT, MSSA_SCORES, AttackRunDir, TrainRunDir
 from ..settings import to_mapping
 from .config import AttackConfig, Resolved, SynthSpec, override_bits, resolve_attack
 from .lift import PER_IMAGE, paired_lift
@@ -496,7 +496,7 @@ class AttackRun:
 
         fig = self.dir.figures
         mssa_heatmap(res, fig / "mssa_scores.png")
-        curves_figure(hist, fig / "curves.png")
+        curves_figure(hist, fig / CURVES)
         k = min(self.cfg.panels, len(test_idx))
         cp = pois_pred.predict_samples([ds[i] for i in test_idx[:k]])
         for j in range(k):
@@ -532,7 +532,7 @@ def save_mssa(res: MSSAResult, d: Path) -> None:
     np.savez(d / "sums.npz", n=res.n_images, s=res.sums, s2=res.sums_sq)
     write_json(d / MSSA_RESULT, res.to_dict())
     np.save(d / "scores.npy", res.scores, allow_pickle=False)
-    mssa_heatmap(res, d / "scores.png")
+    mssa_heatmap(res, d / MSSA_SCORES)
 
 
 def run_attack(cfg: AttackConfig | Resolved | dict | str | Path, out: str | Path, progress: bool = True) -> dict:

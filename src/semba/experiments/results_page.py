@@ -301,13 +301,13 @@ def _draw_grid_figures(folder: Path, entry: GridEntry, cells: list[Cell]) -> Non
         _, found = _finished_runs(folder, entry)
         curves = [(" ".join(str(v) for v in spec.row.values()), r["a_acc_curve"], r.get("c_acc_curve") or [])
                   for spec, _, _, r in found if r.get("a_acc_curve")]
-        rate_curves(curves, ExperimentDir(folder).figures / "curves.png")
+        rate_curves(curves, ExperimentDir(folder).rate_curves)
     if exp.figure == "sizes":
         _, found = _finished_runs(folder, entry)
-        size_curve([(spec.row["side"], r) for spec, _, _, r in found], ExperimentDir(folder).figures / "sizes.png")
+        size_curve([(spec.row["side"], r) for spec, _, _, r in found], ExperimentDir(folder).size_figure)
     if exp.figure == "lift-sizes":
         _, found = _finished_runs(folder, entry)
-        lift_curve([(spec.row["side"], r) for spec, _, _, r in found], ExperimentDir(folder).figures / "lift_sizes.png",
+        lift_curve([(spec.row["side"], r) for spec, _, _, r in found], ExperimentDir(folder).lift_size_figure,
                    _reference_points(entry, folder.parent))
 
 

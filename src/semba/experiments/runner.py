@@ -25,7 +25,7 @@ from ..data import detect_format, open_dataset
 from ..data.sample import FORMAT_HELP
 from ..data.synth import SYNTH_INFO
 from ..jsonio import write_json
-from ..runs import MSSA_RESULT, AttackRunDir, ExperimentDir, TrainRunDir
+from ..runs import MSSA_RESULT, MSSA_SCORES, AttackRunDir, ExperimentDir, TrainRunDir
 from ..settings import deep_merge, preset_names, to_mapping
 from .aggregate import fold, points_per_image
 from .catalog import EXPERIMENTS, METRIC_NAMES, Context, Experiment, RunSpec, get_experiment
@@ -596,11 +596,11 @@ def _figures(exp: Experiment, res: ExperimentResult) -> list[Path]:
             done = rd.read_json(rd.results.name) if rd.results.exists() else {}
             if done.get("a_acc_curve"):
                 curves.append((str(r["poison_rate"]), done["a_acc_curve"], done.get("c_acc_curve") or []))
-        figs.append(rate_curves(curves, fig_dir / "curves.png"))
+        figs.append(rate_curves(curves, ExperimentDir(res.out).rate_curves))
     if exp.figure == "lift-sizes":
-        figs.append(lift_curve(_side_runs(res.out, rows), fig_dir / "lift_sizes.png"))
+        figs.append(lift_curve(_side_runs(res.out, rows), ExperimentDir(res.out).lift_size_figure))
     if exp.figure == "sizes":
-        figs.append(size_curve(_side_runs(res.out, rows), fig_dir / "sizes.png"))
+        figs.append(size_curve(_side_runs(res.out, rows), ExperimentDir(res.out).size_figure))
     return figs
 
 
@@ -645,7 +645,7 @@ def _shortcut_map(exp: Experiment, base: dict, ctx: Context, out: Path, t0: floa
         lines.append(f"| {r['method']} | {r['shortcut']} | {r['longcut']} | {r['shortcut_pixel']} | {r['n_images']} "
                      f"| {want if want else '—'} |")
     for method in METHODS:
-        src = ExperimentDir(out).mssa / method / "scores.png"
+        src = ExperimentDir(out).mssa / method / MSSA_SCORES
         dst = fig_dir / f"scores_{method}.png"
         compact_png(src, dst)  # the page's copy: a 128-colour palette keeps it well under 300 KB
         lines.append(f"\n![{method}](figures/{dst.name})")
