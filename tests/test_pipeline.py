@@ -13,7 +13,15 @@ def test_smoke_attack_end_to_end_and_resume(tmp_path):
     for k in ("o_acc", "c_acc", "a_acc", "poison_rate", "model", "modality", "preset"):
         assert k in r
     assert r["preset"] == "smoke" and r["poison_rate"] == 0.25 and r["n_poisoned"] == round(0.25 * r["n_train"])
-    assert 0 <= r["a_acc"] <= 1 and len(r["a_acc_curve"]) == 2
+    assert len(r["a_acc_curve"]) == 2
+    # Each total is its per-image hits' mean on the same images, and the lift their paired
+    # difference (both arms scored on the same triggered test images).
+    pi = r["per_image"]
+    for key, total in (("o", "o_acc"), ("c", "c_acc"), ("a", "a_acc"), ("a_clean", "a_acc_clean_model")):
+        assert r[total] == pytest.approx(sum(h["correct"] for h in pi[key]) / len(pi[key])), key
+    assert [h["id"] for h in pi["a"]] == [h["id"] for h in pi["a_clean"]]
+    assert r["lift"] == pytest.approx(r["a_acc"] - r["a_acc_clean_model"])
+    assert r["lift_ci"][0] <= r["lift"] <= r["lift_ci"][1]
     # The results name the CPU kind that trained them (runs on different kinds differ in their bits).
     cpuinfo = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
     assert r["machine"]["cpu_model"] in cpuinfo and (bool(r["machine"]["cpu_model"]) or not cpuinfo)
