@@ -5,7 +5,7 @@ and tf) on a live camera: colour and aligned depth paired by header stamp with m
 ApproximateTimeSynchronizer (slop = tolerance_s), the latest CameraInfo, the base frame from a
 tf2 buffer. STRIP is calibrated on the first `clean_frames` paired frames (the user vouches
 that the cell is clean while they stream), on a `clean` dataset, or not at all with a fixed
-`threshold`; frames before calibration ends get no answer. It publishes what the gated bag
+`threshold` (STRIP still blends with the first frames); frames before that get no answer. It publishes what the gated bag
 holds, on the same topics: /semba/grasp and /semba/grasp_base (geometry_msgs/PoseStamped),
 /semba/opening_m and /semba/score (std_msgs/Float32), /semba/verdict (std_msgs/String: pass or
 refuse), /semba/annotated (sensor_msgs/Image, rgb8), stamped with the colour frame.
@@ -82,11 +82,11 @@ def make_node(cfg: BagGateConfig, compressed: bool = False):
             self.k = 0
             self.tf = tf2_ros.Buffer()
             self.tf_listener = tf2_ros.TransformListener(self.tf, self)
-            if not self.engine.needs_frames or cfg.threshold is not None:
+            # STRIP blends each frame with clean ones: without a --clean dataset the first
+            # clean_frames paired frames are those (and set the threshold unless one is given).
+            self.calibrated = not self.engine.needs_frames
+            if self.calibrated:
                 self.engine.calibrate()
-                self.calibrated = True
-            else:
-                self.calibrated = False
             self.create_subscription(CameraInfo, cfg.info_topic, self.on_info, 10)
             subs = [mf.Subscriber(self, CompressedImage if compressed else Image, cfg.colour_topic),
                     mf.Subscriber(self, Image, cfg.depth_topic)]
