@@ -4,9 +4,9 @@ The same FrameGate as `semba bag gate` (the detector, STRIP, the pose through th
 and tf) on a live camera: colour and aligned depth paired by header stamp with message_filters'
 ApproximateTimeSynchronizer (slop = tolerance_s), the latest CameraInfo, the base frame from a
 tf2 buffer. STRIP is calibrated on the first `clean_frames` paired frames (the user vouches
-that the cell is clean while they stream), on a `clean` dataset, or not at all with a fixed
-`threshold` (STRIP still blends with the first frames); frames before that get no answer. It publishes what the gated bag
-holds, on the same topics: /semba/grasp and /semba/grasp_base (geometry_msgs/PoseStamped),
+that the cell is clean while they stream) or on a `clean` dataset; with a fixed `threshold` it
+still blends with those frames. Frames before that get no answer. It publishes what the gated
+bag holds, on the same topics: /semba/grasp and /semba/grasp_base (geometry_msgs/PoseStamped),
 /semba/opening_m and /semba/score (std_msgs/Float32), /semba/verdict (std_msgs/String: pass or
 refuse), /semba/annotated (sensor_msgs/Image, rgb8), stamped with the colour frame.
 
