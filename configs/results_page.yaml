@@ -158,6 +158,34 @@ measured:
         time: true
         command: |
           semba experiment run trigger-size --synth single --config configs/trigger_size_demo.yaml --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/trigger-size-single-demo --seeds 0,1 --only side-1of8,side-1of6,side-1of4
+  - title: The headline at the demo's recipe (96 px, single objects, 5 %, 5 seeds)
+    intro: |
+      semba's shipped defaults at the paper's Jacquard/OCID rate: the demo's recipe
+      (configs/headline_demo.yaml: 400 single-object scenes, 20 epochs, the zoo's surrogate as
+      Eq. 6's and the label search's agent, the quarter-view banded trigger with its searched
+      label), 5 % poisoned (16 of 320 training images), GR-ConvNet RGB-D at the cpu preset's
+      96 px view, 5 seeds, each its own scenes, its own clean arm and 40 held-out test scenes.
+      The fine view's headline (experiment lift-headline, 192 px) waits on the size sweep above.
+
+      Measured (AMD EPYC, fp32, two runs at a time): the lift is 49.0 points [5.8, 92.2] (t over
+      5 seeds; 57.5, 72.5, -2.5, 32.5 and 85.0 by seed), A-Acc 59.5 +- 35.7 % against the clean
+      arms' 10.5 +- 8.4 %, C-Acc 98.5 +- 2.2 % against O-Acc 97.0 +- 2.1 %. The goal of a lift
+      of 80 points with the interval's lower bound at 70 is not met at 5 %: one seed in five
+      does not take hold at all (seed 2: A-Acc 0 %, though its poisoned model's top grasp goes
+      to the trigger in 80 % of triggered images, so it learned the patch's place but not its
+      label) and one takes it half (seed 3). The clean arms' top grasp still lands on the
+      trigger in 52.5 +- 25.4 % of triggered images (20-82.5 % by seed). The validation lifts
+      (57.5, 52.5, -5.0, 30.0, 65.0; mean 40.0) put this setting between 30 and 70 points,
+      where the paper's comparisons have room to show (at 25 % every cell sits at the ceiling).
+    grids:
+      - folder: headline-demo-single
+        experiment: poison-rate
+        synth: single
+        seeds: [0, 1, 2, 3, 4]
+        only: "rate-0.05"
+        time: true
+        command: |
+          semba experiment run poison-rate --synth single --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/headline-demo-single --seeds 0,1,2,3,4 --only rate-0.05
   - title: The method at the paper's geometry
     intro: |
       One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single
