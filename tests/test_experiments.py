@@ -172,6 +172,8 @@ def test_bad_options_fail_before_any_work(tmp_path):
         run_experiment("depth-values", "smoke", out=tmp_path / "d", base={"epochz": 3})
     with pytest.raises(ConfigError, match="shortcut"):
         run_experiment("depth-values", "smoke", out=tmp_path / "e", base={"shortcut": [0, 2, 0, 1]})
+    with pytest.raises(ConfigError, match="--rate"):
+        run_experiment("depth-values", "smoke", out=tmp_path / "h", rate=1.5)
     with pytest.raises(ConfigError, match="matches no run"):
         run_experiment("depth-values", "smoke", out=tmp_path / "g", only=["purple"])
     run_experiment("shortcut-map", "smoke", out=tmp_path / "f", progress=False)
@@ -214,13 +216,15 @@ def test_victims_trains_clean_models_only(tmp_path):
 
 def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     out = tmp_path / "seeded"
-    res = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1], progress=False)
+    # At a rate of the user's (--rate), not the data's paper rate (25 % on single objects).
+    res = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1], progress=False, rate=0.5)
     assert sorted(r["run"] for r in res.rows) == ["max-s0", "max-s1"]
     assert {r["seed"] for r in res.rows} == {0, 1}
     # Each seed trains its own clean model and its own poisoned one.
     cfgs = [json.loads((out / "runs" / r / "attack.json").read_text()) for r in ("max-s0", "max-s1")]
     assert cfgs[0]["clean_dir"] != cfgs[1]["clean_dir"] and cfgs[0]["clean_dir"].endswith("-s0")
     assert (cfgs[0]["train"]["seed"], cfgs[1]["train"]["seed"]) == (0, 1)
+    assert cfgs[0]["poison"]["rate"] == cfgs[1]["poison"]["rate"] == 0.5
     # Each seed draws its own scenes, its test scenes from the held-out range, so one seed's test
     # images are no other seed's training images.
     from semba.config import SCENE_SEEDS
@@ -242,17 +246,20 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     assert cell["a_acc"]["values"] == vals and cell["a_acc"]["n"] == 2
     assert abs(cell["a_acc"]["mean"] - sum(vals) / 2) < 1e-12
     # A seed added later runs only the new runs.
-    more = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1, 2], progress=False)
+    more = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1, 2], progress=False, rate=0.5)
     assert len(more.rows) == 3 and not more.failed
+    # The grid keeps its rate: an invocation at another one is refused, naming it.
+    with pytest.raises(ConfigError, match="rate"):
+        run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0], progress=False)
     # A later invocation for part of the grid still tables the whole grid.
-    part = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0], progress=False)
+    part = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0], progress=False, rate=0.5)
     assert sorted(r["run"] for r in part.rows) == ["max-s0", "max-s1", "max-s2"]
     assert "| max | 0,1,2 |" in part.table_path.read_text()
     # Kept results without their checkpoints (a grid spanning sessions): nothing retrains.
     import shutil
 
     shutil.rmtree(out / "clean")
-    again = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1, 2], progress=False)
+    again = run_experiment("depth-values", "smoke", out=out, only=["max"], seeds=[0, 1, 2], progress=False, rate=0.5)
     assert not (out / "clean").exists() or not any((out / "clean").rglob("done.json"))
     assert [r["a_acc"] for r in again.rows] == [r["a_acc"] for r in more.rows]
     # The results page reads the grid's run folders: three seeds of `max`, the others not run.
@@ -263,7 +270,8 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     out.rename(grids / "depth-values-single")
     recipe = tmp_path / "page.yaml"
     recipe.write_text(f"grids_root: {grids}\nclean_root: runs/clean\ngrids:\n"
-                      "  - {folder: depth-values-single, experiment: depth-values, synth: clutter, seeds: [0, 1, 2]}\n")
+                      "  - {folder: depth-values-single, experiment: depth-values, synth: clutter, seeds: [0, 1, 2], "
+                      "rate: 0.5}\n")
     fig = grids / "depth-values-single" / "figures" / "depth-values.png"
     fig.unlink()
     write_page(recipe, tmp_path / "results.md", tmp_path, check=True)
@@ -277,7 +285,7 @@ def test_seeded_grid_folds_seeds_into_mean_and_spread(tmp_path):
     sd = (sum((v - mean) ** 2 for v in vals) / 2) ** 0.5
     assert "| max | 0,1,2 |" in page and f"{mean:.1f} +- {sd:.1f}" in page
     assert "| min | — |" in page and "3 runs finished, in 1 of 3 cells" in page
-    assert f"--out {grids}/depth-values-single --seeds 0,1,2" in page
+    assert f"--out {grids}/depth-values-single --rate 0.5 --seeds 0,1,2" in page
     # Beside the table, where the triggered top grasps went, from the same run folders.
     from semba.experiments.results_page import GridEntry, grid_diagnosis
 

@@ -45,6 +45,7 @@ class GridEntry:
     jobs: int = 2  # runs at a time in its command (224 px runs go faster one at a time on 2 cores)
     # Points of other grids a figure shows beside this grid's ({folder, experiment, cell, label, fraction}).
     reference: list[dict] = field(default_factory=list)
+    rate: float | None = None  # the runner's --rate (default: the paper's rate for the data)
 
     def shows(self, name: str, names: set[str]) -> bool:
         """Whether the page shows cell `name`: every cell, unless each of the grid's invocations
@@ -58,7 +59,7 @@ class GridEntry:
         if self.command:
             return [self.command.strip()]
         base = (f"semba experiment run {self.experiment} --synth {self.synth} --jobs {self.jobs} --clean-root {clean_root} "
-                f"--share-root {root} --out {root}/{self.folder}")
+                f"--share-root {root} --out {root}/{self.folder}" + (f" --rate {self.rate:g}" if self.rate else ""))
         out = [f"{base} --seeds {','.join(map(str, self.seeds))}" + (f" --only {self.only}" if self.only else "")]
         out += [f"{base} --seeds {','.join(map(str, m['seeds']))} --only {m['only']}" for m in self.more]
         return out
@@ -172,7 +173,8 @@ def bench_cells(path: Path) -> list[Cell]:
 
 def _finished_runs(folder: Path, entry: GridEntry):
     """(specs, [(spec, run name, seed, results)...]): the grid's cells and its finished runs."""
-    specs = get_experiment(entry.experiment).expand(Context(entry.synth, PAPER_RATES.get(entry.synth, 0.05)))
+    rate = PAPER_RATES.get(entry.synth, 0.05) if entry.rate is None else entry.rate
+    specs = get_experiment(entry.experiment).expand(Context(entry.synth, rate))
     names = {sp.name for sp in specs}
     specs = [sp for sp in specs if entry.shows(sp.name, names)]
     return specs, finished_runs(specs, ExperimentDir(folder).runs)

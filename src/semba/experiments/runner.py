@@ -184,6 +184,9 @@ class GridRequest:
         "help": "a folder of other grids: a run identical to a finished one there takes its results"})
     inits: list[str] | None = field(default=None, metadata={
         "flag": "--init", "help": "comma-separated semba checkpoints an experiment fine-tunes (real-images)"})
+    rate: float | None = field(default=None, metadata={
+        "help": "the poison rate of the cells that take the data's rate (default: the paper's for the data, "
+                "25 % single objects, 5 % clutter); a grid at another rate goes in its own --out"})
 
     def check(self, exp: Experiment) -> None:
         """Options that cannot work, refused before anything is written."""
@@ -193,6 +196,8 @@ class GridRequest:
             raise ConfigError(f"{self.name} repeats each cell over the folds of its split file; --seeds does not apply")
         if self.inits and exp.prepare is None:
             raise ConfigError(f"{self.name} trains from scratch; --init applies to real-images")
+        if self.rate is not None and not 0 < self.rate < 1:
+            raise ConfigError(f"--rate must lie in (0, 1), got {self.rate}")
 
     def check_seeds(self) -> None:
         s = self.seeds
@@ -227,7 +232,7 @@ def run_grid(req: GridRequest) -> ExperimentResult:
     base, out = _open_grid(req)
     data_entries, kind = _dataset(base, req.dataset, req.fmt, req.synth_mode, out, req.progress, req.seeds)
     base = {**base, **data_entries}
-    ctx = Context(kind, PAPER_RATES.get(kind, 0.05))
+    ctx = Context(kind, PAPER_RATES.get(kind, 0.05) if req.rate is None else req.rate)
     if exp.prepare is not None:
         out.mkdir(parents=True, exist_ok=True)
         ctx = exp.prepare(ctx, base, out, req.inits or [])
@@ -252,7 +257,8 @@ def _open_grid(req: GridRequest) -> tuple[dict, Path]:
     out = Path(req.out) if req.out else default_out(req.name, req.preset, kind_guess)
     asked = {"experiment": req.name, "preset": req.preset, "dataset": req.dataset, "format": req.fmt,
              "synth_mode": req.synth_mode, "base": base,
-             **({"inits": [str(Path(i).resolve()) for i in req.inits]} if req.inits else {})}
+             **({"inits": [str(Path(i).resolve()) for i in req.inits]} if req.inits else {}),
+             **({"rate": req.rate} if req.rate is not None else {})}
     # Experiments recorded before the config tree hold a flat base: read it in today's form.
     ExperimentDir(out).guard(asked, normalise=lambda old: {**old, "base": normalise(old.get("base"))})
     return base, out
