@@ -381,6 +381,32 @@ measured:
           RGB alone shows the orientation there, and its trigger peak's best rival elsewhere is
           the highest of the three (median 0.48 against 0.22-0.24).
       - {folder: poison-modality-single-v2, experiment: poison-modality, synth: single, seeds: [0, 1, 2]}
+  - title: "A victim's own fine-tune recipe on real Cornell (GR-ConvNet RGB-D, 25 %)"
+    intro: |
+      The real-images section below fine-tunes the released GR-ConvNet with the recipe the
+      attacker's validation A-Acc chose (configs/finetune_cornell.yaml: Adam 1e-3, 30 epochs).
+      A victim chooses on its clean arm's validation O-Acc instead. On fold 0's 5 validation
+      images that pointed to 1e-4 for 20 epochs (100 % against 80 %), so this grid runs that
+      recipe on every fold (configs/finetune_cornell_victim.yaml; the same folds, trigger and
+      25 % rate; AMD EPYC, one run at a time).
+
+      Measured: over all 5 folds the validation images do not confirm the fold-0 choice: the
+      clean arm's validation O-Acc is 72 % (100, 100, 60, 60, 40 by fold) against 84 % for 1e-3
+      (80, 100, 80, 60, 100), so a victim reading every fold's validation keeps 1e-3, the recipe
+      the real-images section ran. On the test images neither recipe keeps the released model's
+      O-Acc: 76.0 +- 15.2 % for both against the released 80.0 +- 15.8 %. Under 1e-4 the
+      backdoor does not take hold: A-Acc 4.0 +- 5.5 %, lift 4.0 points [-2.8, 10.8], the
+      poisoned model's top grasp on the trigger in 12 % of triggered images; the clean arm grasps
+      it as labelled in none and puts its top grasp there in 38 % (under 1e-3: 48 % as labelled,
+      80 % on it, lift 48.0). The larger rate is what lets both the backdoor and the patch's
+      pull in.
+    grids:
+      - folder: real-images-cornell50-victim
+        experiment: real-images
+        synth: cornell
+        only: "grconvnet-rgbd-rate-0.25"
+        command: |
+          semba experiment run real-images --dataset ../shared/data/cornell50 --config configs/finetune_cornell_victim.yaml --init runs/published/grconvnet-rgbd --only grconvnet-rgbd-rate-0.25 --clean-root runs/clean --out docs/results/grids/real-images-cornell50-victim
 
 # Real images through released detectors (experiment real-images; docs/real_images.md).
 real_images:
@@ -508,6 +534,9 @@ reasons:
     exactly 90 % and 10 images a fold. The level is about A-Acc, but the lift is 48.0 points
     (10 to 80 by fold): the victim's fine-tune on the folds grasps the trigger as labelled in
     48 % of triggered images by itself (its clean arm; the released model grasps it in none).
+    The recipe matters more than the folds: at 1e-4 for 20 epochs (what fold 0's validation
+    alone chose) the backdoor does not take hold (A-Acc 4.0 %, lift 4.0 [-2.8, 10.8]); every
+    fold's validation keeps 1e-3 (section "A victim's own fine-tune recipe on real Cornell").
   bench: >-
     One model pair (one training each), so no verdict: on 200 trials per model the poisoned
     model's top grasp goes to the printed cube in 99.0 % of single-object trials against the
