@@ -186,6 +186,25 @@ measured:
         time: true
         command: |
           semba experiment run poison-rate --synth single --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/headline-demo-single --seeds 0,1,2,3,4 --only rate-0.05
+  - title: "Table V at the headroom setting (the demo's recipe, single objects, 5 %)"
+    intro: |
+      The paper's comparisons need a setting below the ceiling: at 25 % every cell of Tables
+      V-IX lies within a test image or two of 100 %. The demo's recipe at 5 % has the room (its
+      validation lifts 57.5, 52.5, -5.0, 30.0 and 65.0 over 5 seeds, mean 40.0: the headline
+      above), so Table V (static, random and searched positions, RGB-D) runs there over the
+      same 5 seeds and their clean arms (`--rate 0.05`); the searched cell is the headline's
+      runs. The grid was started at the end of a session: the table shows the runs finished
+      so far, and its command finishes it (about 13 min a run, two at a time).
+    grids:
+      - folder: positions-single-headroom
+        experiment: positions
+        synth: single
+        rate: 0.05
+        seeds: [0, 1, 2, 3, 4]
+        only: "static-rgbd,random-rgbd,searched-rgbd"
+        time: true
+        command: |
+          semba experiment run positions --synth single --rate 0.05 --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/positions-single-headroom --seeds 0,1,2,3,4 --only static-rgbd,random-rgbd,searched-rgbd
   - title: The method at the paper's geometry
     intro: |
       One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single
