@@ -195,6 +195,12 @@ measured:
       same 5 seeds and their clean arms (`--rate 0.05`); the searched cell is the headline's
       runs. The grid was started at the end of a session: the table shows the runs finished
       so far, and its command finishes it (about 13 min a run, two at a time).
+
+      Measured so far (AMD EPYC, fp32): static positions lift at least as much as searched ones
+      at every seed run, on the same triggered test images and clean arms (the clean arm's A-Acc
+      is the same in both cells of a seed): 72.5, 82.5, -2.5 and 57.5 points at seeds 0-3
+      against the searched cell's 57.5, 72.5, -2.5 and 32.5. Seed 2 takes the backdoor at
+      neither. The random cell and seed 4 are still to run.
     grids:
       - folder: positions-single-headroom
         experiment: positions
