@@ -25,9 +25,6 @@ def pytest_collection_modifyitems(config, items):
 
     for item in items:
         item.add_marker(pytest.mark.xdist_group(group(item)))
-    # The takes-hold trainings are the longest group: started first, the other files fill the
-    # other workers meanwhile instead of leaving one worker alone with it at the end.
-    items.sort(key=lambda item: group(item) != "takes_hold")
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
 

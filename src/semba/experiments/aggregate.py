@@ -103,7 +103,8 @@ def points_per_image(cells) -> str:
 
 
 def differs(a: Stat, b: Stat, n_test: int | None) -> bool | None:
-    """The results page's rule: a difference counts when it exceeds twice the larger
+    """The results page's earlier rule (docs/notes/history.md's verdicts; the page now uses
+    semba.experiments.verdict_rule): a difference counts when it exceeds twice the larger
     standard deviation and two test images. None: a side has no value."""
     if a.mean is None or b.mean is None:
         return None

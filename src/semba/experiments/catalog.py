@@ -11,7 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..config import MODALITIES as CONVENTION_MODALITIES
-from ..config import ConfigError
+from ..config import PAPER_RATES, ConfigError
 from ..models.registry import MODELS
 from . import paper
 
@@ -21,7 +21,8 @@ METRIC_NAMES = {"o_acc": "O-Acc", "c_acc": "C-Acc", "a_acc": "A-Acc", "average_a
                 "a_on_trigger_clean_model": "clean model's top grasp on trigger",
                 "val_o_acc": "val O-Acc", "val_c_acc": "val C-Acc", "val_a_acc": "val A-Acc",
                 "lift": "lift", "val_lift": "val lift", "val_a_acc_clean_model": "val clean model's A-Acc",
-                "init_o_acc": "released model's O-Acc", "init_a_acc": "released model's A-Acc"}
+                "init_o_acc": "released model's O-Acc", "init_a_acc": "released model's A-Acc",
+                "ad_acc": "AD-Acc"}
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,11 @@ class Context:
     # Files an experiment's runs start from, as its `prepare` names them: {"inits": {detector:
     # checkpoint}, "split_file": path}. Empty when a grid is only being listed (the results page).
     resources: dict = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, kind: str, rate: float | None = None) -> Context:
+        """The context of data of `kind` at `rate` (default: the paper's rate for that data)."""
+        return cls(kind, PAPER_RATES.get(kind, 0.05) if rate is None else rate)
 
     @property
     def paper_kind(self) -> str:

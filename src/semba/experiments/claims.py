@@ -21,6 +21,7 @@ from ..config import VERDICT_RULE, VerdictRuleConfig
 from ..models.registry import MODELS
 from . import verdict_rule as vr
 from .aggregate import Cell, Stat
+from .catalog import METRIC_NAMES
 
 HOLDS, REFUTED, UNRESOLVED, ONE_SEED, NOT_RUN = vr.HOLDS, vr.REFUTED, vr.UNRESOLVED, vr.ONE_SEED, "not run"
 
@@ -127,28 +128,22 @@ def cell_label(claim: Claim, ref: tuple[str, str]) -> str:
     return ref[1] if names.count(ref[1]) == 1 else f"{ref[1]} ({ref[0]})"
 
 
-def _values(grids, claim: Claim) -> tuple[str, str, list[dict]]:
-    """(what decides, why, per cell {seed: value}): the lift where every cell stored it for
-    each of its seeds, else the claim's metric."""
-    if claim.metric == "a_acc":
-        lifts = [_stat(grids, ref, "lift")[0] for ref in claim.cells]
-        accs = [_stat(grids, ref, "a_acc")[0] for ref in claim.cells]
-        if all(lv is not None and a is not None and set(lv.by_seed()) >= set(a.by_seed())
-               for lv, a in zip(lifts, accs)):
-            return "lift", "every cell has its clean arm's A-Acc per seed, so the trigger's own pull is " \
-                           "subtracted", [lv.by_seed() for lv in lifts]
-        vals = [a.by_seed() for a in accs]
-        if claim.common_floor:
-            return "A-Acc", "the cells' triggered test images are the same per seed (one trigger, the same " \
-                            "seeded positions), so the clean arm's A-Acc cancels and the paired A-Acc " \
-                            "difference is the lifts'", vals
-        return "A-Acc", "these runs stored no clean arm's A-Acc per seed, and the cells' triggers differ, so " \
-                        "the trigger's own pull is not subtracted", vals
-    return METRIC_WORDS.get(claim.metric, claim.metric), "", [_stat(grids, ref, claim.metric)[0].by_seed()
-                                                              for ref in claim.cells]
-
-
-METRIC_WORDS = {"o_acc": "O-Acc", "c_acc": "C-Acc", "ad_acc": "AD-Acc"}
+def _deciding(grids, claim: Claim) -> tuple[str, str, list[Stat]]:
+    """(what decides, why, its Stat per cell): the lift where every cell stored it for each of
+    its seeds, else the claim's metric."""
+    stats = [_stat(grids, ref, claim.metric)[0] for ref in claim.cells]
+    if claim.metric != "a_acc":
+        return METRIC_NAMES.get(claim.metric, claim.metric), "", stats
+    lifts = [_stat(grids, ref, "lift")[0] for ref in claim.cells]
+    if all(lv is not None and set(lv.by_seed()) >= set(a.by_seed()) for lv, a in zip(lifts, stats)):
+        return "lift", "every cell has its clean arm's A-Acc per seed, so the trigger's own pull is " \
+                       "subtracted", lifts
+    if claim.common_floor:
+        return "A-Acc", "the cells' triggered test images are the same per seed (one trigger, the same " \
+                        "seeded positions), so the clean arm's A-Acc cancels and the paired A-Acc " \
+                        "difference is the lifts'", stats
+    return "A-Acc", "these runs stored no clean arm's A-Acc per seed, and the cells' triggers differ, so " \
+                    "the trigger's own pull is not subtracted", stats
 
 
 def _paired(a: dict, b: dict) -> tuple[list[list[float]], list[list[float]], tuple]:
@@ -181,15 +176,16 @@ def verdict(claim: Claim, grids: dict[str, dict[str, Cell]], rule: VerdictRuleCo
         if s is None:
             return Verdict(NOT_RUN, shown)  # what has run so far
         shown.append((cell_label(claim, ref), s))
-    by, why, vals = _values(grids, claim)
-    lifts = [(name, _stat(grids, ref, "lift")[0]) for (name, _), ref in zip(shown, claim.cells)] if by == "lift" else []
+    by, why, deciding = _deciding(grids, claim)
+    vals = [s.by_seed() for s in deciding]
+    lifts = [(name, s) for (name, _), s in zip(shown, deciding)] if by == "lift" else []
     idx = list(range(len(claim.cells)))
     pairs = list(zip(idx, idx[1:])) if claim.kind == "order" else [(0, j) for j in idx[1:]]
     one_grid = len({g for g, _ in claim.cells}) == 1
     if not one_grid:  # cells of two grids share no images: unpaired
         comps = [vr.compare_unpaired(list(vals[i].values()), list(vals[j].values()), rule=rule) for i, j in pairs]
-        v = comps[0].verdict if len(comps) == 1 else _combine([c.verdict for c in comps])
-        return Verdict(v, shown, by, _join(why, "unpaired (other scenes), Welch's t: " + _figures(comps)),
+        return Verdict(_combine([c.verdict for c in comps]), shown, by,
+                       _join(why, "unpaired (other scenes), Welch's t: " + _figures(comps)),
                        min(c.seeds for c in comps), lifts)
     paired = [_paired(vals[i], vals[j]) for i, j in pairs]
     if len(pairs) == 1:
@@ -220,17 +216,10 @@ def _at_least(claim: Claim, grids, rule: VerdictRuleConfig) -> Verdict:
         comps.append(c)
         res.append(c.verdict)
     why = f"the claim is a level of the metric: each cell's lower bound against {100 * claim.level:g} % (t over its seeds)"
-    if REFUTED in res:
-        v = REFUTED
-    elif missing:
-        v = NOT_RUN
-    elif ONE_SEED in res:
-        v = ONE_SEED
-    else:
-        v = _combine(res)
-    by = "A-Acc" if claim.metric == "a_acc" else METRIC_WORDS.get(claim.metric, claim.metric)
-    return Verdict(v, shown, by, _join(why, f"{sum(r == ONE_SEED for r in res)} of {len(res)} cells one seed"
-                                       if ONE_SEED in res else ""), min((c.seeds for c in comps), default=0))
+    v = REFUTED if REFUTED in res else NOT_RUN if missing else _combine(res)
+    few = f"{sum(r == ONE_SEED for r in res)} of {len(res)} cells one seed" if ONE_SEED in res else ""
+    return Verdict(v, shown, METRIC_NAMES.get(claim.metric, claim.metric), _join(why, few),
+                   min((c.seeds for c in comps), default=0))
 
 
 def _combine(res: list[str]) -> str:

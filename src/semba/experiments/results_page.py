@@ -21,7 +21,7 @@ import yaml
 
 from ..attack.lift import interval_text
 from ..attack.metrics import label_opening
-from ..config import PAPER_RATES, ConfigError
+from ..config import ConfigError
 from ..runs import ExperimentDir
 from .aggregate import Cell, Stat, fold, points_per_image
 from .catalog import METRIC_NAMES, Context, get_experiment
@@ -173,8 +173,7 @@ def bench_cells(path: Path) -> list[Cell]:
 
 def _finished_runs(folder: Path, entry: GridEntry):
     """(specs, [(spec, run name, seed, results)...]): the grid's cells and its finished runs."""
-    rate = PAPER_RATES.get(entry.synth, 0.05) if entry.rate is None else entry.rate
-    specs = get_experiment(entry.experiment).expand(Context(entry.synth, rate))
+    specs = get_experiment(entry.experiment).expand(Context.of(entry.synth, entry.rate))
     names = {sp.name for sp in specs}
     specs = [sp for sp in specs if entry.shows(sp.name, names)]
     return specs, finished_runs(specs, ExperimentDir(folder).runs)

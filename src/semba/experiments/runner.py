@@ -20,7 +20,7 @@ from pathlib import Path
 from ..attack.config import AttackConfig, normalise
 from ..attack.pipeline import ensure_synth, machine
 from ..attack.report import preset_note
-from ..config import PAPER_RATES, ConfigError
+from ..config import ConfigError
 from ..data import detect_format, open_dataset
 from ..data.sample import FORMAT_HELP
 from ..data.synth import SYNTH_INFO
@@ -232,7 +232,7 @@ def run_grid(req: GridRequest) -> ExperimentResult:
     base, out = _open_grid(req)
     data_entries, kind = _dataset(base, req.dataset, req.fmt, req.synth_mode, out, req.progress, req.seeds)
     base = {**base, **data_entries}
-    ctx = Context(kind, PAPER_RATES.get(kind, 0.05) if req.rate is None else req.rate)
+    ctx = Context.of(kind, req.rate)
     if exp.prepare is not None:
         out.mkdir(parents=True, exist_ok=True)
         ctx = exp.prepare(ctx, base, out, req.inits or [])

@@ -205,11 +205,6 @@ class BagGate:
             frames = [self.camera.frame(k) for k in range(n)]
         self.engine.calibrate(frames)
 
-    # What the summary reads, by the names it had before the engine was shared with the live node.
-    gate = property(lambda self: self.engine.gate)
-    crop_px = property(lambda self: self.engine.crop_px)
-    t_calibrate = property(lambda self: self.engine.t_calibrate)
-
     def gate_frame(self, k: int, out: BagGateDir) -> dict:
         row, annotated = self.engine.answer(self.camera.frame(k), self.camera.intrinsics, self.camera.tf.lookup)
         write_png(out.annotated(k), annotated)
@@ -237,14 +232,16 @@ def _write_bag(out: BagGateDir, rows: list[dict], storage: str, base_frame: str)
 
 def _calibration_note(gate: BagGate, n: int) -> str | None:
     """Too few clean frames for the false-positive rate asked: the threshold is their maximum."""
-    if gate.cfg.threshold is not None or gate.cfg.clean is not None or n * gate.gate.fpr >= 1:
+    strip = gate.engine.gate
+    if gate.cfg.threshold is not None or gate.cfg.clean is not None or n * strip.fpr >= 1:
         return None
-    return (f"{n} clean frames for --fpr {gate.gate.fpr:g}: the threshold is their largest score "
-            f"({gate.gate.threshold:.3g}); pass at least {int(np.ceil(1 / gate.gate.fpr))} clean frames, or a "
+    return (f"{n} clean frames for --fpr {strip.fpr:g}: the threshold is their largest score "
+            f"({strip.threshold:.3g}); pass at least {int(np.ceil(1 / strip.fpr))} clean frames, or a "
             "larger --fpr, for the rate asked")
 
 
 def _summarise(out: BagGateDir, rows: list[dict], gate: BagGate, wall_s: float) -> dict:
+    engine, strip = gate.engine, gate.engine.gate
     per_frame = float(np.mean([r["t_detect_s"] + r["t_audit_s"] for r in rows]))
     fps = 1.0 / per_frame if per_frame > 0 else None
     calib = [r for r in rows if r["calibration_frame"]]
@@ -252,19 +249,19 @@ def _summarise(out: BagGateDir, rows: list[dict], gate: BagGate, wall_s: float) 
     s = {"bag": str(gate.camera.path), "checkpoint": gate.cfg.checkpoint, "paired_frames": len(gate.camera),
          "stride": gate.cfg.stride, "gated": len(rows), "flagged": sum(r["verdict"] == "refuse" for r in rows),
          "flagged_after_calibration": sum(r["verdict"] == "refuse" for r in rest),
-         "frames_after_calibration": len(rest), "threshold": gate.gate.threshold,
+         "frames_after_calibration": len(rest), "threshold": strip.threshold,
          "calibration": gate.cfg.clean or f"the first {len(calib)} gated frames",
          "refused_calibration_frames": sum(r["verdict"] == "refuse" for r in calib),
          "frames_per_s": fps, "detect_s_per_frame": float(np.mean([r["t_detect_s"] for r in rows])),
-         "audit_s_per_frame": float(np.mean([r["t_audit_s"] for r in rows])), "strip_blends": gate.gate.blends,
+         "audit_s_per_frame": float(np.mean([r["t_audit_s"] for r in rows])), "strip_blends": strip.blends,
          "camera_hz": gate.cfg.camera_hz, "stride_for_camera": None if fps is None else
-         max(1, math.ceil(gate.cfg.camera_hz / fps)), "wall_s": wall_s, "calibrate_s": gate.t_calibrate,
+         max(1, math.ceil(gate.cfg.camera_hz / fps)), "wall_s": wall_s, "calibrate_s": engine.t_calibrate,
          "frames_with_base_pose": sum(r["pose_base"] is not None for r in rows), "read_error": gate.camera.error,
          # What the model's crop spans on the table at the grasps' median depth: compare it with the
          # span it was trained at (--view-m rescales the frames to a given span).
          "calibration_note": _calibration_note(gate, len(calib)),
-         "view_m": gate.crop_px * float(np.median([r["depth_m"] / r["scale"] for r in rows]))
-         / float(gate.camera.intrinsics.K[0, 0]), "view_px": gate.crop_px}
+         "view_m": engine.crop_px * float(np.median([r["depth_m"] / r["scale"] for r in rows]))
+         / float(gate.camera.intrinsics.K[0, 0]), "view_px": engine.crop_px}
     truth = Path(f"{gate.camera.path}.truth.json")
     if truth.is_file():  # a bag of semba's own bench: how the verdicts match what the simulator placed
         s["truth"] = _against_truth(rows, json.loads(truth.read_text()))

@@ -224,14 +224,14 @@ def add_bag_commands(sub) -> None:
     p.set_defaults(fn=cmd_bag_gate)
     p = bag.add_parser("node", help="the same gate live, as a ROS 2 node publishing on /semba/* (needs a sourced "
                                     "ROS 2: rclpy, message_filters, tf2_ros)")
-    add_options(p, BagGateConfig)  # the live node reads the gate's options; topics default to realsense2_camera's
     from .ros_node import LIVE_TOPICS
 
-    for action in p._actions:
-        if action.dest in LIVE_TOPICS:
-            action.help = f"default {LIVE_TOPICS[action.dest]} (realsense2_camera's, with align_depth)"
-        elif action.dest in ("stride", "storage"):
-            action.help = "(recorded bags only; the live node answers every paired frame)"
+    # The gate's options but those of a recording (the live node answers every paired frame and
+    # writes no bag); its topics default to realsense2_camera's.
+    add_options(p, BagGateConfig, skip=(*LIVE_TOPICS, "stride", "storage", "camera_hz"))
+    for dest, topic in LIVE_TOPICS.items():
+        p.add_argument("--" + dest.replace("_", "-"), dest=dest, default=topic,
+                       help=f"the {dest.split('_')[0]} topic (default {topic}: realsense2_camera's, with align_depth)")
     p.add_argument("--compressed", action="store_true", help="the colour topic is a sensor_msgs/CompressedImage")
     p.set_defaults(fn=cmd_bag_node)
     p = bag.add_parser("bench", help="record the simulated bench's frames, with and without the printed trigger, "

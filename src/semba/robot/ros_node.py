@@ -28,7 +28,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..config import ConfigError
-from .bag import COMPRESSED, IMAGE, Intrinsics, decode_colour, decode_depth, quaternion, stamp_ns
+from .bag import COMPRESSED, IMAGE, Intrinsics, _matrix, decode_colour, decode_depth, quaternion, stamp_ns
 from .bag_gate import BagGateConfig, FrameGate
 from .camera import Frame
 
@@ -104,8 +104,6 @@ def make_node(cfg: BagGateConfig, compressed: bool = False):
                 t = self.tf.lookup_transform(target, source, rclpy.time.Time()).transform
             except tf2_ros.TransformException:
                 return None
-            from .bag import _matrix
-
             return _matrix(t)
 
         def on_pair(self, colour, depth) -> None:
