@@ -192,6 +192,21 @@ def test_experiment_cli_lists_every_table(capsys):
     out = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in out] == list(EXPERIMENTS)
     assert any("Table VIII" in line for line in out)
+    assert main(["experiment", "list", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["name"] for r in rows] == list(EXPERIMENTS) and all(r["paper"] and r["title"] for r in rows)
+
+
+def test_a_reader_that_leaves_the_pipe_ends_the_command_quietly():
+    """`semba experiment list | head -1`: no traceback when the reader is gone (exit 141, as a shell reports)."""
+    r, w = os.pipe()
+    os.close(r)  # the reader has already left: the first write fails
+    try:
+        p = subprocess.run([sys.executable, "-m", "semba.cli", "experiment", "list"], stdout=w,
+                           stderr=subprocess.PIPE, timeout=120)
+    finally:
+        os.close(w)
+    assert p.returncode == 141 and p.stderr == b""
 
 
 def test_table_head_describes_the_grid_not_the_subset(tmp_path):

@@ -92,6 +92,7 @@ def test_the_backdoor_takes_hold_end_to_end(takes_hold_grid):
 
 
 def test_attack_cli_with_config(tmp_path, capsys):
+    from semba.attack.lift import PER_IMAGE
     from semba.cli import main
 
     cfgfile = tmp_path / "a.yaml"
@@ -102,6 +103,11 @@ def test_attack_cli_with_config(tmp_path, capsys):
     assert "A-Acc" in out and "report:" in out
     r = json.loads((tmp_path / "r" / "results.json").read_text())
     assert r["positions"] == "random" and r["trigger"]["depth_mode"] == "hole"
+    # --json: the same run's figures as one JSON document on stdout (the finished run is reused).
+    assert main(["attack", "--config", str(cfgfile), "--out", str(tmp_path / "r"), "--json"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["a_acc"] == r["a_acc"] and js["lift"] == r["lift"] and js["lift_ci"] == r["lift_ci"]
+    assert "per_image" not in js and js["lift_source"] == PER_IMAGE and js["results"].endswith("results.json")
     bad = tmp_path / "bad.yaml"
     bad.write_text("preset: smoke\npoison: {rate: 3}\n")
     assert main(["attack", "--config", str(bad), "--out", str(tmp_path / "b")]) == 2

@@ -43,6 +43,8 @@ def test_zoo_exports_cards_and_rebuilds_missing_checkpoints_identically(tmp_path
     (entry / "card.json").write_text(json.dumps(card))
     out = run_semba(["zoo", "list", str(zoo)])
     assert out.returncode == 0 and "grconvnet-rgbd-s0" in out.stdout
+    out = run_semba(["zoo", "list", str(zoo), "--json"])
+    assert out.returncode == 0 and json.loads(out.stdout) == list_zoo(zoo)
     # A build that stops on a later cell (its checkpoints gone) keeps the pairs before it indexed, once.
     late = grid / "runs" / "zz-late-s0"
     shutil.copytree(grid / "runs" / "grconvnet-rgbd-s0", late, ignore=shutil.ignore_patterns("poisoned"))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -343,6 +344,7 @@ def add_zoo_commands(sub) -> None:
     p.set_defaults(fn=cmd_zoo_add_agent)
     p = zoo.add_parser("list", help="the entries of a zoo")
     p.add_argument("zoo", help="the zoo folder")
+    json_option(p)
     p.set_defaults(fn=cmd_zoo_list)
     p = zoo.add_parser("verify", help="render each card's triggered test scenes again and check the shipped "
                                       "models give the card's verdicts")
@@ -371,7 +373,8 @@ def cmd_zoo_add_agent(a):
 def cmd_zoo_list(a):
     from .zoo import format_zoo, list_zoo
 
-    print(format_zoo(list_zoo(a.zoo)))
+    entries = list_zoo(a.zoo)
+    print(json.dumps(entries, indent=2) if a.json else format_zoo(entries))
 
 
 def cmd_zoo_verify(a):
@@ -397,9 +400,14 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         args.fn(args)
+        sys.stdout.flush()  # inside the try: a reader that left shows here, not at exit
     except (ConfigError, DatasetError, CheckpointError, UnsafePickleError, FileNotFoundError) as e:
         print(f"semba: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `semba ... | head`: the reader left; say nothing more, as git does
+        sys.stderr.close()
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, what a shell reports for a writer the pipe stopped
     return 0
 
 

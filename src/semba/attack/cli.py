@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -103,8 +104,8 @@ def cmd_attack(a):
 
     r = _resolved(a)
     out = a.out or str(Path("runs") / (Path(a.config).stem if a.config else f"attack-{r.preset}"))
-    res = run_attack(r, out, progress=not a.quiet)
-    print_table(res, out)
+    res = run_attack(r, out, progress=not (a.quiet or a.json))
+    print_result(res, out, a.json)
 
 
 def cmd_config_show(a):
@@ -191,7 +192,10 @@ def cmd_robustness(a):
     bad = sorted(set(names or []) - set(PERTURBATIONS))
     if bad:
         raise ConfigError(f"--only: unknown perturbation(s) {bad}; known: {sorted(PERTURBATIONS)}")
-    r = run_robustness(a.run, names, progress=True)
+    r = run_robustness(a.run, names, progress=not a.json)
+    if a.json:
+        print(json.dumps(r, indent=2, default=str))
+        return
     pct = lambda v: f"{100 * v:5.1f}"  # noqa: E731
     print(f"{'perturbation':16s} {'A-Acc':>6s} {'clean':>6s} {'lift [95 % CI]':>22s} {'on trigger':>12s}")
     for name, v in r["perturbations"].items():
@@ -211,10 +215,26 @@ def cmd_demo(a):
     cfg = yaml.safe_load(resources.files("semba").joinpath("configs/demo.yaml").read_text())
     if not Path(cfg["agent"]).is_dir():
         # Run from outside a clone (no zoo/ here): the same surrogate, trained by the run itself.
-        print(f"[semba demo] {cfg['agent']} not found here: the run trains the attacker's surrogate itself")
+        print(f"[semba demo] {cfg['agent']} not found here: the run trains the attacker's surrogate itself",
+              file=sys.stderr)
         cfg["agent"] = "surrogate"
-    r = run_attack(resolve_attack(file=cfg), a.out, progress=not a.quiet)
-    print_table(r, a.out)
+    r = run_attack(resolve_attack(file=cfg), a.out, progress=not (a.quiet or a.json))
+    print_result(r, a.out, a.json)
+
+
+def print_result(r: dict, out, as_json: bool) -> None:
+    """A finished run's figures: the table, or with --json results.json but its per-image records
+    (the lift and its interval included; the records stay in the file)."""
+    if as_json:
+        from .lift import run_lift
+
+        lift = run_lift(r) or {}
+        summary = {k: v for k, v in r.items() if k != "per_image"}
+        if lift:  # older runs: the lift from their totals, named as such
+            summary.update(lift=lift["lift"], lift_ci=lift["lift_ci"], lift_source=lift["source"])
+        print(json.dumps({**summary, "results": str(Path(out) / "results.json")}, indent=2, default=str))
+    else:
+        print_table(r, out)
 
 
 def view_options(p, zoom: bool = False) -> None:
@@ -283,12 +303,14 @@ def add_attack_commands(sub) -> None:
     layered(p)
     out_option(p, "the run folder (default runs/CONFIG-NAME, or runs/attack-PRESET)", required=False)
     quiet_option(p)
+    json_option(p)
     p.set_defaults(fn=cmd_attack)
 
     p = sub.add_parser("robustness", help="a finished run's lift on perturbed test triggers (scale, turn, "
                                           "occlusion, light, sensor noise)")
     p.add_argument("run", help="an attack run folder (its checkpoints must be there)")
     p.add_argument("--only", default=None, help="comma-separated perturbation names (default: all)")
+    json_option(p)
     p.set_defaults(fn=cmd_robustness)
 
     p = sub.add_parser("config", help="attack configs: show one fully resolved")
@@ -308,4 +330,5 @@ def add_attack_commands(sub) -> None:
                                     "minutes on 2 cores; README gives the measured time)")
     out_option(p, "the run folder", required=False, default="runs/demo")
     quiet_option(p)
+    json_option(p)
     p.set_defaults(fn=cmd_demo)

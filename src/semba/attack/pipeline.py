@@ -311,9 +311,13 @@ class AttackRun:
             return self.dir.read_json(self.dir.results.name)
         t0 = time.perf_counter()
         s = self._state
+        stage_s = {}
         for stage in STAGES:
+            t = time.perf_counter()
             getattr(self, f"_stage_{stage}")(s)
+            stage_s[stage] = round(time.perf_counter() - t, 2)
         s.results["time_s"] = time.perf_counter() - t0  # this invocation (stages done earlier are reused)
+        s.results["stage_time_s"] = stage_s  # where this invocation's time went, stage by stage
         write_json(self.dir.results, s.results, indent=None)  # per-image records: compact (report.md is the reading)
         from .report import report_markdown
 

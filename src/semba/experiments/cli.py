@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 
 def cmd_list(a) -> None:
     from .runner import list_experiments
 
-    for name, ref, title in list_experiments():
+    rows = list_experiments()
+    if a.json:
+        print(json.dumps([{"name": n, "paper": ref, "title": t} for n, ref, t in rows], indent=2))
+        return
+    for name, ref, title in rows:
         print(f"{name:16s} {ref:20s} {title}")
 
 
@@ -51,7 +56,7 @@ def cmd_report(a) -> None:
 
 
 def add_experiment_commands(sub) -> None:
-    from ..cli_common import out_option, quiet_option
+    from ..cli_common import json_option, out_option, quiet_option
     from ..settings import add_options
     from .catalog import EXPERIMENTS
     from .runner import GridRequest
@@ -59,6 +64,7 @@ def add_experiment_commands(sub) -> None:
     ex = sub.add_parser("experiment", help="the paper's experiments (Tables I-IX, Figs. 9-10)").add_subparsers(
         dest="sub", required=True)
     p = ex.add_parser("list", help="the experiments and the paper tables they reproduce")
+    json_option(p)
     p.set_defaults(fn=cmd_list)
     p = ex.add_parser("run", help="run (or finish) one experiment; finished runs are skipped")
     p.add_argument("name", choices=list(EXPERIMENTS), help="the experiment (semba experiment list names them)")
