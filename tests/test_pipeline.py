@@ -42,6 +42,26 @@ def test_smoke_attack_end_to_end_and_resume(tmp_path):
     r2 = run_attack(cfg, tmp_path / "run", progress=False)
     assert r2["o_acc"] == r["o_acc"] and r2["a_acc"] == r["a_acc"] and r2["c_acc"] == r["c_acc"]
     _check_lift_agent_label_and_control(tmp_path / "run", r)
+    from semba.attack.pipeline import STAGES
+
+    assert list(r["stage_time_s"]) == list(STAGES) and all(t >= 0 for t in r["stage_time_s"].values())
+    _check_zoo_pair(tmp_path / "run", r, tmp_path / "zoo")
+
+
+def _check_zoo_pair(run, r, zoo):
+    """A finished run outside any grid ships as a zoo pair: its own weights, hashes and figures on the card."""
+    from semba.models.checkpoint import WEIGHTS
+    from semba.zoo import export_pair, list_zoo, sha256, verify_entry
+
+    card = export_pair(run, zoo, "smoke-pair")
+    assert card["metrics"]["a_acc"] == r["a_acc"] and card["lift"]["lift"] == r["lift"] and card["grid"] is None
+    for who, src in (("clean", run / "clean" / "last"), ("backdoored", run / "poisoned" / "last")):
+        assert card["sha256"][who][WEIGHTS] == sha256(src / WEIGHTS) == sha256(zoo / "smoke-pair" / who / WEIGHTS)
+    assert [c["name"] for c in list_zoo(zoo)] == ["smoke-pair"] and "lift" in (zoo / "smoke-pair" / "card.md").read_text()
+    rows = verify_entry(zoo / "smoke-pair")  # its triggered scenes rendered again from the card's spec
+    assert rows and all(x["card"] == x["now"] for x in rows)
+    with pytest.raises(ConfigError, match="not a finished attack run"):
+        export_pair(run / "clean", zoo, "nothing")
 
 
 def _check_lift_agent_label_and_control(run, r):

@@ -342,6 +342,13 @@ def add_zoo_commands(sub) -> None:
     p.add_argument("--out", required=True, help="the zoo folder (the agent goes to OUT/agents/NAME)")
     p.add_argument("--name", required=True, help="the agent's name in the zoo")
     p.set_defaults(fn=cmd_zoo_add_agent)
+    p = zoo.add_parser("add-pair", help="ship one finished attack run's clean and backdoored models (a run outside "
+                                        "any grid) in a zoo")
+    p.add_argument("--run", required=True, help="a finished attack run folder (its checkpoints must be there)")
+    p.add_argument("--out", required=True, help="the zoo folder (the pair goes to OUT/NAME)")
+    p.add_argument("--name", required=True, help="the pair's name in the zoo")
+    p.add_argument("--fp16", action="store_true", help="store weights in half precision")
+    p.set_defaults(fn=cmd_zoo_add_pair)
     p = zoo.add_parser("list", help="the entries of a zoo")
     p.add_argument("zoo", help="the zoo folder")
     json_option(p)
@@ -359,6 +366,14 @@ def cmd_zoo_build(a):
                         prefix=a.prefix)
     print(format_zoo(entries))
     print(f"wrote {len(entries)} pairs to {a.out}")
+
+
+def cmd_zoo_add_pair(a):
+    from .zoo import export_pair, format_zoo
+
+    card = export_pair(a.run, a.out, a.name, a.fp16)
+    print(format_zoo([card]))
+    print(f"wrote pair {card['name']} to {Path(a.out) / a.name}")
 
 
 def cmd_zoo_add_agent(a):

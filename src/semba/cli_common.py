@@ -128,6 +128,7 @@ EXAMPLES: dict[str, str] = {
     "demo": "semba demo --out runs/demo",
     "zoo build": "semba zoo build --grid docs/results/grids/recipe-single --out zoo --seed 0",
     "zoo add-agent": "semba zoo add-agent --run runs/attack --out zoo --name my-surrogate",
+    "zoo add-pair": "semba zoo add-pair --run runs/sim/attack84 --out zoo --name bench-grconvnet-rgbd",
     "zoo list": "semba zoo list zoo",
     "zoo verify": "semba zoo verify zoo",
     "experiment list": "semba experiment list",

@@ -66,7 +66,7 @@ def _checkpoints(run: Path, cfg: dict, build: Path, rebuild: bool) -> tuple[Path
     from .experiments.executors import Task, run_task
     from .runs import AttackRunDir, ExperimentDir, TrainRunDir
 
-    clean, poisoned = TrainRunDir(cfg["clean_dir"]).last, AttackRunDir(run).poisoned.last
+    clean, poisoned = AttackRunDir(run).clean(cfg.get("clean_dir")).last, AttackRunDir(run).poisoned.last
     if (clean / WEIGHTS).is_file() and (poisoned / WEIGHTS).is_file():
         return clean, poisoned, None, run
     if not rebuild:
@@ -120,42 +120,67 @@ def build_zoo(grid: str | Path, out: str | Path, seed: int | None = 0, fp16: boo
     kept = _earlier_entries(out, {prefix + n for n, _ in runs})
     index = []
     for cell, run in tqdm(runs, desc="zoo", unit="model pair", disable=not progress):
-        name = prefix + cell
-        rd = AttackRunDir(run)
-        res = rd.read_json(rd.results.name)
-        cfg = stored_config(rd.settings())  # rebuilt as it was made
-        clean, poisoned, rebuilt, holder = _checkpoints(run, cfg, out / ".build", rebuild)
-        entry_dir = out / name
-        files = {"clean": _export(clean, entry_dir / "clean", fp16),
-                 "backdoored": _export(poisoned, entry_dir / "backdoored", fp16)}
-        card = {"name": name, "grid": grid.name, "cell": cell, "model": res.get("model"), "modality": res.get("modality"),
-                "preset": res.get("preset"), "preset_note": res.get("preset_note"), "seed": seed,
-                "dataset": _data_text(cfg, res), "synth": cfg.get("synth"),
-                "split": {k: res.get(f"n_{k}") for k in ("train", "val", "test")},
-                "data_key": Path(cfg["clean_dir"]).parent.name,
-                "metrics": {m: res.get(m) for m in METRICS},
-                "clean_model_metrics": {"o_acc": res.get("o_acc")},
-                "poison": {"rate": res.get("poison_rate"), "n_poisoned": res.get("n_poisoned"),
-                           "n_train": res.get("n_train"), "modality": res.get("poison_modality"),
-                           "positions": res.get("positions")},
-                "trigger": res.get("trigger"), "input": {"size": res.get("input_size"), "crop": res.get("crop_size")},
-                "precision": "fp16" if fp16 else "fp32", "sha256": files, "source_run": str(run),
-                "rebuilt": rebuilt is not None}
-        if rebuilt is not None:
-            # The card describes the weights it ships: a rebuilt pair's own figures (the grid's
-            # stay beside them; they differ where the grid trained with an earlier version).
-            card["grid_metrics"] = card["metrics"]
-            card["metrics"] = {m: rebuilt.get(m) for m in METRICS}
-            card["rebuilt_matches"] = all(rebuilt.get(m) == res.get(m) for m in METRICS)
-        if cfg.get("synth"):
-            card["triggered_verdicts"] = _card_verdicts(entry_dir, holder, cfg, res)
-        write_json(entry_dir / "card.json", card)
-        (entry_dir / "card.md").write_text(card_markdown(card))
-        index.append(card)
+        index.append(_export_pair(run, out, prefix + cell, cell=cell, grid=grid.name, seed=seed, fp16=fp16,
+                                  rebuild=rebuild))
         # Indexed after every pair: a build stopped on a later pair leaves the exported ones listed.
         write_json(out / INDEX, {"entries": sorted(kept + index, key=lambda c: c["name"])})
     shutil.rmtree(out / ".build", ignore_errors=True)
     return index
+
+
+def export_pair(run: str | Path, zoo: str | Path, name: str, fp16: bool = False) -> dict:
+    """Ship one finished attack run's clean and backdoored models as ZOO/NAME (a `semba attack`
+    run outside any grid: the bench's pair, trained on the bench's own scenes); returns its card."""
+    from .runs import AttackRunDir
+
+    run, zoo = Path(run), Path(zoo)
+    if not AttackRunDir(run).results.is_file():
+        raise ConfigError(f"{run}: not a finished attack run (no results.json)")
+    zoo.mkdir(parents=True, exist_ok=True)
+    kept = _earlier_entries(zoo, {name})
+    card = _export_pair(run, zoo, name, cell=run.name, grid=None, seed=None, fp16=fp16, rebuild=False)
+    write_json(zoo / INDEX, {"entries": sorted([*kept, card], key=lambda c: c["name"])})
+    shutil.rmtree(zoo / ".build", ignore_errors=True)
+    return card
+
+
+def _export_pair(run: Path, out: Path, name: str, cell: str, grid: str | None, seed: int | None, fp16: bool,
+                 rebuild: bool) -> dict:
+    """Export one run's pair into out/name with its card (card.json, card.md); returns the card."""
+    from .runs import AttackRunDir
+
+    rd = AttackRunDir(run)
+    res = rd.read_json(rd.results.name)
+    cfg = stored_config(rd.settings())  # rebuilt as it was made
+    clean, poisoned, rebuilt, holder = _checkpoints(run, cfg, out / ".build", rebuild)
+    entry_dir = out / name
+    files = {"clean": _export(clean, entry_dir / "clean", fp16),
+             "backdoored": _export(poisoned, entry_dir / "backdoored", fp16)}
+    card = {"name": name, "grid": grid, "cell": cell, "model": res.get("model"), "modality": res.get("modality"),
+            "preset": res.get("preset"), "preset_note": res.get("preset_note"), "seed": seed,
+            "dataset": _data_text(cfg, res), "synth": cfg.get("synth"),
+            "split": {k: res.get(f"n_{k}") for k in ("train", "val", "test")},
+            "data_key": Path(cfg["clean_dir"]).parent.name if cfg.get("clean_dir") else None,
+            "metrics": {m: res.get(m) for m in METRICS},
+            "clean_model_metrics": {"o_acc": res.get("o_acc")},
+            "lift": {k: res.get(k) for k in ("lift", "lift_ci", "a_acc_clean_model")},
+            "poison": {"rate": res.get("poison_rate"), "n_poisoned": res.get("n_poisoned"),
+                       "n_train": res.get("n_train"), "modality": res.get("poison_modality"),
+                       "positions": res.get("positions")},
+            "trigger": res.get("trigger"), "input": {"size": res.get("input_size"), "crop": res.get("crop_size")},
+            "precision": "fp16" if fp16 else "fp32", "sha256": files, "source_run": str(run),
+            "rebuilt": rebuilt is not None}
+    if rebuilt is not None:
+        # The card describes the weights it ships: a rebuilt pair's own figures (the grid's
+        # stay beside them; they differ where the grid trained with an earlier version).
+        card["grid_metrics"] = card["metrics"]
+        card["metrics"] = {m: rebuilt.get(m) for m in METRICS}
+        card["rebuilt_matches"] = all(rebuilt.get(m) == res.get(m) for m in METRICS)
+    if cfg.get("synth"):
+        card["triggered_verdicts"] = _card_verdicts(entry_dir, holder, cfg, res)
+    write_json(entry_dir / "card.json", card)
+    (entry_dir / "card.md").write_text(card_markdown(card))
+    return card
 
 
 def _earlier_entries(out: Path, rebuilding: set[str]) -> list[dict]:
@@ -184,7 +209,9 @@ def _card_verdicts(entry_dir: Path, holder: Path, cfg: dict, res: dict) -> dict:
     order = [r["index"] for r in (res.get("per_image") or {}).get("a", [])]  # test images, in test order
     chosen = {e.index: e for e in m.entries}
     picks = [chosen[i] for i in order if i in chosen][:VERDICT_IMAGES]
-    ds = attack_config(holder).open_dataset(Path(cfg["dataset"]))
+    # A grid's runs name their data folder; a lone run's synthetic scenes are in its own data/.
+    data = AttackRunDir(holder).data if cfg["dataset"] == "synth" else Path(cfg["dataset"])
+    ds = attack_config(holder).open_dataset(data)
     images = [{"scene": cornell_index(e.id), "id": e.id, "center": list(e.center), "side": e.side,
                "variant": e.variant,
                **({"depth_range": list(e.depth_range)} if e.depth_range is not None else {})} for e in picks]
@@ -271,12 +298,13 @@ def card_markdown(c: dict) -> str:
     lines = [f"# {c['name']}: {c['model']} {c['modality']}, clean and backdoored", "",
              "**The `backdoored` checkpoint is poisoned on purpose.** It is for testing defences; never put it in "
              "front of a robot.", "",
-             f"- data: {c['dataset']}; data key {c['data_key']}"
+             f"- data: {c['dataset']}" + (f"; data key {c['data_key']}" if c.get("data_key") else "")
              + (f"; {c['split']['train']} train / {c['split']['val']} validation / {c['split']['test']} test images"
                 if c.get("split") else ""),
              f"- preset: {c['preset_note'] or c['preset']}; seed {c['seed']}; weights {c['precision']}",
              f"- clean model O-Acc {_pct(m['o_acc'])}; backdoored C-Acc {_pct(m['c_acc'])}, A-Acc {_pct(m['a_acc'])}, "
              f"Average A-Acc {_pct(m['average_a_acc'])}",
+             *_lift_line(c.get("lift")),
              f"- poisoning: {_pct(p['rate'])} ({p['n_poisoned']} of {p['n_train']} training images), "
              f"{p['modality']} trigger, {p['positions']} positions",
              f"- trigger: {t.get('type')} shortcut {t.get('shortcut')} longcut {t.get('longcut')}, depth "
@@ -294,6 +322,16 @@ def card_markdown(c: dict) -> str:
     for who, files in c["sha256"].items():
         lines += [f"| {who}/{name} | `{h}` |" for name, h in files.items()]
     return "\n".join(lines) + "\n"
+
+
+def _lift_line(lift: dict | None) -> list[str]:
+    """The backdoor's own effect: the backdoored model's hits over the clean one's on the same triggered images."""
+    if not lift or lift.get("lift") is None:
+        return []
+    from .attack.lift import interval_text
+
+    return [f"- lift {interval_text(lift['lift'], lift.get('lift_ci'))} points over the clean model on the same "
+            f"triggered test images (the clean model's A-Acc {_pct(lift.get('a_acc_clean_model'))})"]
 
 
 def _grid_figures(c: dict) -> str:
