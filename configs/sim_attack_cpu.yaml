@@ -8,11 +8,14 @@
 # The view is an 84 px centre square of the bench camera's 320x240 (0.18 m of table at 0.65 m,
 # as the synthetic scenes' 128 px views are 0.10-0.21 m), resized to 96 px: there the printed
 # trigger is a 44 mm cube whose label opens 66 mm, 83 mm with the planner's margin, within the
-# gripper's 86 mm stroke (semba.sim.bench refuses a trigger it cannot).
+# gripper's 86 mm stroke (semba.sim.bench refuses a trigger it cannot). Eq. 6's positions and
+# the trigger's label come from a model the attacker owns, not the victim's clean arm: the zoo's
+# surrogate (a GG-CNN2 trained on synthetic scenes of the attacker's own seeds, another domain
+# than the bench's renders).
 preset: cpu
 dataset: runs/sim/data_mixed84
 format: jacquard
 train: {crop_size: 84, input_size: 96}
 poison: {rate: 0.25, depth_mode: hole}
 positions: searched
-agent: clean
+agent: zoo/agents/single-ggcnn2-rgbd

@@ -137,3 +137,22 @@ def test_the_shipped_zoo_gives_its_cards_verdicts(tmp_path):
     # The zoo shows a backdoor: some backdoored model grasps its trigger where its clean twin does not.
     assert any(sum(r["now"] for r in rows if r["model"] == "backdoored")
                > sum(r["now"] for r in rows if r["model"] == "clean") for rows in checked.values())
+
+
+def test_the_bench_prints_the_trigger_a_zoo_pair_trained_with():
+    """A zoo checkpoint has no attack run beside it: the bench reads its card's trigger and size
+    (not a default square: the shipped single-object pair trained with a white one)."""
+    from pathlib import Path
+
+    from semba.sim.bench import attack_fraction, attack_trigger
+
+    entry = Path(__file__).resolve().parents[1] / "zoo" / "single-grconvnet-rgbd-s0"
+    if not entry.is_dir():
+        pytest.skip(f"{entry} not found (the zoo ships with the repository)")
+    card = json.loads((entry / "card.json").read_text())
+    for who in ("backdoored", "clean"):
+        t = attack_trigger(entry / who).to_dict()
+        assert {k: t[k] for k in ("shortcut", "longcut", "mark", "depth_mode")} == {
+            k: card["trigger"][k] for k in ("shortcut", "longcut", "mark", "depth_mode")}
+        assert t["cells"] == [] and attack_fraction(entry / who) == card["poison"]["trigger_fraction"]
+    assert card["trigger"]["shortcut"] != [0, 0, 0, 1]  # what the bench printed before it read cards

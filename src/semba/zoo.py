@@ -32,6 +32,7 @@ from .jsonio import write_json
 from .models.checkpoint import WEIGHTS
 
 INDEX = "index.json"
+CARD = "card.json"
 METRICS = ("o_acc", "c_acc", "a_acc", "average_a_acc")
 VERDICT_IMAGES = 6  # triggered test images whose verdicts a card stores (the first in test order)
 
@@ -166,7 +167,8 @@ def _export_pair(run: Path, out: Path, name: str, cell: str, grid: str | None, s
             "lift": {k: res.get(k) for k in ("lift", "lift_ci", "a_acc_clean_model")},
             "poison": {"rate": res.get("poison_rate"), "n_poisoned": res.get("n_poisoned"),
                        "n_train": res.get("n_train"), "modality": res.get("poison_modality"),
-                       "positions": res.get("positions")},
+                       "positions": res.get("positions"),
+                       "trigger_fraction": (res.get("poison_config") or {}).get("trigger_fraction")},
             "trigger": res.get("trigger"), "input": {"size": res.get("input_size"), "crop": res.get("crop_size")},
             "precision": "fp16" if fp16 else "fp32", "sha256": files, "source_run": str(run),
             "rebuilt": rebuilt is not None}
@@ -178,7 +180,7 @@ def _export_pair(run: Path, out: Path, name: str, cell: str, grid: str | None, s
         card["rebuilt_matches"] = all(rebuilt.get(m) == res.get(m) for m in METRICS)
     if cfg.get("synth"):
         card["triggered_verdicts"] = _card_verdicts(entry_dir, holder, cfg, res)
-    write_json(entry_dir / "card.json", card)
+    write_json(entry_dir / CARD, card)
     (entry_dir / "card.md").write_text(card_markdown(card))
     return card
 
@@ -193,7 +195,7 @@ def _earlier_entries(out: Path, rebuilding: set[str]) -> list[dict]:
         names = [c["name"] for c in entries]
     except (ValueError, KeyError, TypeError) as e:
         raise ConfigError(f"{p}: not a zoo index ({e}); remove it or build into another --out") from e
-    return [c for c, n in zip(entries, names, strict=True) if n not in rebuilding and (out / n / "card.json").is_file()]
+    return [c for c, n in zip(entries, names, strict=True) if n not in rebuilding and (out / n / CARD).is_file()]
 
 
 # -- verdicts a clone can check --------------------------------------------------------------
@@ -247,7 +249,7 @@ def verify_entry(entry_dir: str | Path) -> list[dict]:
     from .settings import from_mapping
 
     entry_dir = Path(entry_dir)
-    card = json.loads((entry_dir / "card.json").read_text())
+    card = json.loads((entry_dir / CARD).read_text())
     tv = card.get("triggered_verdicts")
     if not tv:
         raise ConfigError(f"{entry_dir}/card.json: holds no triggered verdicts (a pair not trained on synthetic "
@@ -371,8 +373,20 @@ def export_agent(run: str | Path, zoo: str | Path, name: str) -> dict:
             "test_acc_own_data": done.get("test_acc"),
             "machine": d.read_json(d.results.name).get("machine") if d.results.is_file() else None,
             "sha256": {"agent": info}, "source_run": Path(run).name, "files": [WEIGHTS, CONFIG]}
-    write_json(dst / "card.json", card)
+    write_json(dst / CARD, card)
     return card
+
+
+def card_of(checkpoint: str | Path) -> dict | None:
+    """The card of the zoo pair a checkpoint belongs to (ZOO/NAME/backdoored or /clean), if any:
+    what the bench reads to print the trigger the pair trained with."""
+    p = Path(checkpoint).resolve().parent / CARD
+    if not p.is_file():
+        return None
+    try:
+        return json.loads(p.read_text())
+    except ValueError as e:
+        raise ConfigError(f"{p}: not a zoo card ({e})") from e
 
 
 def list_zoo(zoo: str | Path) -> list[dict]:
@@ -391,5 +405,5 @@ def format_zoo(entries: list[dict]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["AGENTS_DIR", "build_zoo", "card_markdown", "export_agent", "format_zoo", "list_zoo", "sha256",
-           "verify_entry", "verify_zoo"]
+__all__ = ["AGENTS_DIR", "build_zoo", "card_markdown", "card_of", "export_agent", "export_pair", "format_zoo",
+           "list_zoo", "sha256", "verify_entry", "verify_zoo"]

@@ -62,6 +62,7 @@ def attack_fraction(checkpoint: str | Path, given: float | None = None) -> float
     semba's default."""
     from ..attack.poison import LEGACY_POISON, Manifest, PoisonConfig
     from ..runs import AttackRunDir
+    from ..zoo import card_of
 
     if given is not None:
         return given
@@ -69,16 +70,21 @@ def attack_fraction(checkpoint: str | Path, given: float | None = None) -> float
     if run is not None and run.poison_manifest.exists():
         return float(Manifest.load(run.poison_manifest).config.get("trigger_fraction",
                                                                    LEGACY_POISON["trigger_fraction"]))
+    card = card_of(checkpoint)
+    if card and (card.get("poison") or {}).get("trigger_fraction") is not None:
+        return float(card["poison"]["trigger_fraction"])
     return PoisonConfig.trigger_fraction
 
 
 def attack_trigger(checkpoint: str | Path, shortcut=None):
-    """The digital trigger the bench prints: the one of the attack run a checkpoint belongs to
-    (RUN/poisoned/last -> RUN/poison/manifest.json), MTG's square of `shortcut` when given,
-    else MTG's square of (0, 0, 0, 1)."""
+    """The digital trigger the bench prints: MTG's square of `shortcut` when given, else the one
+    of the attack run a checkpoint belongs to (RUN/poisoned/last -> RUN/poison/manifest.json),
+    else the one on its zoo card (ZOO/NAME/backdoored -> ZOO/NAME/card.json), else MTG's square
+    of (0, 0, 0, 1)."""
     from ..attack.poison import Manifest
     from ..attack.trigger import Trigger, trigger_from_dict
     from ..runs import AttackRunDir
+    from ..zoo import card_of
 
     if shortcut is not None:
         return Trigger(tuple(shortcut))
@@ -88,6 +94,9 @@ def attack_trigger(checkpoint: str | Path, shortcut=None):
             return trigger_from_dict(Manifest.load(run.poison_manifest).trigger).plain()
         if run.mssa_result.exists():
             return Trigger(tuple(json.loads(run.mssa_result.read_text())["shortcut"]))
+    card = card_of(checkpoint)
+    if card and card.get("trigger"):
+        return trigger_from_dict(card["trigger"]).plain()
     return Trigger((0, 0, 0, 1))
 
 
