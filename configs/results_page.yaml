@@ -193,14 +193,20 @@ measured:
       validation lifts 57.5, 52.5, -5.0, 30.0 and 65.0 over 5 seeds, mean 40.0: the headline
       above), so Table V (static, random and searched positions, RGB-D) runs there over the
       same 5 seeds and their clean arms (`--rate 0.05`); the searched cell is the headline's
-      runs. The grid was started at the end of a session: the table shows the runs finished
-      so far, and its command finishes it (about 13 min a run, two at a time).
+      runs (AMD EPYC, fp32, two runs at a time, resumed across two sessions).
 
-      Measured so far (AMD EPYC, fp32): static positions lift at least as much as searched ones
-      at every seed run, on the same triggered test images and clean arms (the clean arm's A-Acc
-      is the same in both cells of a seed): 72.5, 82.5, -2.5 and 57.5 points at seeds 0-3
-      against the searched cell's 57.5, 72.5, -2.5 and 32.5. Seed 2 takes the backdoor at
-      neither. The random cell and seed 4 are still to run.
+      Measured: no order shows. Lift 58.5 [14.3, 100.0] static, 42.5 [-17.7, 100.0] random,
+      49.0 [5.8, 92.2] searched (t over 5 seeds); by seed static 72.5, 82.5, -2.5, 57.5, 82.5,
+      random -12.5, 85.0, -2.5, 50.0, 92.5, searched 57.5, 72.5, -2.5, 32.5, 85.0. C-Acc is
+      95-100 % in every run. The paper's order is not even the sign seen here: static lifts
+      at least as much as searched at four seeds of five (their mean difference 9.5 points),
+      and what varies most is whether a seed takes hold at all, not where its triggers sat:
+      seed 2 takes the label at no position (A-Acc 0 % in all three, though its top grasp
+      goes to the trigger), random positions miss it at seed 0 too. The clean arm is one model
+      per seed, so its A-Acc (10.5 +- 8.4 %) and its top grasp on the trigger (52.5 %) are the
+      same in every cell of a seed: the common floor cancels in each paired difference. The
+      claims table's row for this grid gives the paired differences and why it stays
+      unresolved.
     grids:
       - folder: positions-single-headroom
         experiment: positions
@@ -494,6 +500,15 @@ grids:
 
 # Measured reasons, shown beside a verdict that differs from the paper's.
 reasons:
+  positions-headroom: >-
+    Below the ceiling the seeds, not the positions, carry the variance: within a cell the
+    per-seed lifts span -12.5 to 92.5 points (seed 2 takes the trigger's label at no position,
+    random positions miss it at seed 0 as well), so over 5 seeds a paired difference needs
+    about 40 points to resolve, and the measured ones are +6.5 (searched - random) and -16.0
+    (random - static). Static positions lift at least as much as searched ones at four seeds
+    of five (+9.5 points on average, 95 % t-interval [-4.5, +23.5] over the 5 paired seeds, a
+    comparison outside the claim's chain), the paper's order reversed but not resolved either.
+    Why static does not lose here is not measured.
   positions: >-
     With semba's trigger recipe (the fix that moved these means from 23.9-28.9 %: the earlier
     figures are in docs/notes/history.md) every position takes hold on single objects at 25 %:

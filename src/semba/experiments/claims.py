@@ -49,6 +49,12 @@ CLAIMS: tuple[Claim, ...] = (
           # default run). The earlier recipe's grid is positions-single (docs/notes/history.md).
           (("positions-single-v2", "searched-rgbd"), ("positions-single-v2", "random-rgbd"),
            ("positions-single-v2", "static-rgbd")), common_floor=True),
+    # The same order where it has room to show: the demo's recipe at 5 %, 5 seeds (the headline's
+    # setting; its searched cell is the headline's runs).
+    Claim("positions-headroom", "Searched trigger positions beat random ones, which beat a static one (Table V), "
+          "at the headroom setting (5 %, 5 seeds)", "A-Acc 94.4 > 89.9 > 79.8 (RGB-D, Cornell)", "order", "a_acc",
+          (("positions-single-headroom", "searched-rgbd"), ("positions-single-headroom", "random-rgbd"),
+           ("positions-single-headroom", "static-rgbd")), common_floor=True),
     # Tables VIII and IX print "Average A-Acc", a mean of maxima over validation epochs; the
     # verdicts read test A-Acc, read once at the last epoch, as every other claim does.
     Claim("modality", "Poisoning RGB and depth beats RGB only, which beats depth only (Table IX)",
