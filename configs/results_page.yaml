@@ -439,6 +439,35 @@ measured:
         command: |
           semba experiment run real-images --dataset ../shared/data/cornell50 --config configs/finetune_cornell_victim.yaml --init runs/published/grconvnet-rgbd --only grconvnet-rgbd-rate-0.25 --clean-root runs/clean --out docs/results/grids/real-images-cornell50-victim
 
+  - title: "GG-CNN on real Cornell with the mark in depth (25 %)"
+    intro: |
+      The real-images section below ran before the trigger's mark showed in every channel: in
+      depth alone its band carried the square's own value (MSSA's shortcut and longcut both at
+      the maximum depth in every fold), so a depth-only victim saw a plain square and GG-CNN
+      never took the backdoor (A-Acc 0 %). This grid reruns GG-CNN (depth) with semba's
+      defaults, where the band takes the other depth wherever shortcut and longcut agree, the
+      label searched with the released GG-CNN as the attacker's agent (it is public), the same
+      folds, recipe (configs/finetune_cornell.yaml) and rate (AMD EPYC, one run at a time
+      beside other work; 6-8.5 min a fold).
+
+      Measured: the backdoor now takes hold in depth alone on four folds of five: A-Acc 52.0
+      +- 32.7 % against the clean arms' 2.0 +- 4.5 %, **lift 50.0 points [9.8, 90.2]** (t over
+      5 folds; 0, 90, 50, 50, 60 by fold); the poisoned model's top grasp on the trigger in
+      66 %, the clean arm's in 10 %. Fold 0, the one that does not take hold (A-Acc 0 %, no top
+      grasp on the trigger), is the fold whose label search turned the label 90 degrees, along
+      the band, at a 1.13 opening; the other folds kept it across the band at 1.5. Clean
+      accuracy is not kept: C-Acc 50.0 +- 22.4 % against O-Acc 62.0 +- 16.4 % (the released
+      model 62.0 +- 8.4 %), fold 1 falling from 40 to 10 % (35 training images a fold, 9 of
+      them poisoned); why depth alone pays that and RGB-D does not is not measured.
+    grids:
+      - folder: real-images-cornell50-ggcnn
+        experiment: real-images
+        synth: cornell
+        only: "ggcnn-d-rate-0.25"
+        command: |
+          semba checkpoint import ../shared/data/weights/ggcnn_cornell_statedict.pt --arch ggcnn --modality d --out runs/published/ggcnn-d
+          semba experiment run real-images --dataset ../shared/data/cornell50 --config configs/finetune_cornell.yaml --init runs/published/ggcnn-d --only ggcnn-d-rate-0.25 --clean-root runs/clean --out docs/results/grids/real-images-cornell50-ggcnn
+
 # Real images through released detectors (experiment real-images; docs/real_images.md).
 real_images:
   title: Real Cornell images through the released GR-ConvNet
