@@ -292,20 +292,22 @@ def bench_sim(quick):
 
 
 def bench_bag_gate(quick):
-    """`semba bag gate` on a bag of the simulated bench (the zoo's single-object pair, the paper
-    camera): frames per second gated on this machine's cores (the detector, then STRIP's blends),
-    the stride a 15 Hz camera needs, and the refusal rates against the frames the simulator
-    triggered."""
+    """`semba bag gate` on a bag of the simulated bench (the zoo's bench pair, trained on the
+    bench's renders, the cpu camera): frames per second gated on this machine's cores (the
+    detector, then STRIP's blends), the stride a 15 Hz camera needs, and the refusal rates
+    against the frames the simulator triggered."""
     import tempfile
 
     from semba.robot.bag_bench import BenchBagConfig, write_bench_bag
     from semba.robot.bag_gate import BagGateConfig, gate_bag
+    from semba.sim.config import CAMERA_PRESETS
 
-    zoo = ROOT / "zoo" / "single-grconvnet-rgbd-s0"
-    out = {}
+    zoo = ROOT / "zoo" / "bench-grconvnet-rgbd"
+    cam = CAMERA_PRESETS["cpu"]
+    out = {"frame": f"{cam.width}x{cam.height}"}
     with tempfile.TemporaryDirectory() as d:
         bag = Path(d) / "bench_bag"
-        write_bench_bag(BenchBagConfig(checkpoint=str(zoo / "backdoored"), scenes=6 if quick else 20, preset="paper"),
+        write_bench_bag(BenchBagConfig(checkpoint=str(zoo / "backdoored"), scenes=6 if quick else 20, preset="cpu"),
                         bag, progress=False)
         for m in ("backdoored", "clean"):
             s = gate_bag(bag, BagGateConfig(checkpoint=str(zoo / m), clean_frames=10), Path(d) / m, progress=False)
@@ -432,7 +434,8 @@ def markdown(res: dict) -> str:
     if bg:
         b = bg["backdoored"]
         where = get("bench_bag_gate", "machine") or {}
-        rows.append((f"ROS 2 bag gate (detector + STRIP, 16 blends), 640x480 frames ({where.get('cpu')}, "
+        rows.append((f"ROS 2 bag gate (detector + STRIP, 16 blends), {bg.get('frame', '640x480')} frames "
+                     f"({where.get('cpu')}, "
                      f"{where.get('cpus')} CPUs, {where.get('date')})",
                      f"{b['frames_per_s']:.2f} frames/s; stride {b['stride_for_camera']} for 15 Hz", "-",
                      f"refused: triggered {100 * b['truth']['refused_triggered']:.0f} %, clean "

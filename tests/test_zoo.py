@@ -118,7 +118,8 @@ def test_the_shipped_zoo_gives_its_cards_verdicts(tmp_path):
     zoo = Path(__file__).resolve().parents[1] / "zoo"
     if not (zoo / "index.json").is_file():
         pytest.skip("no zoo committed in this checkout")
-    assert sum(f.stat().st_size for f in zoo.rglob("*") if f.is_file()) < 5 << 20  # ships under 5 MB
+    # Four fp16 pairs and an agent ship under 8 MB (a GR-ConvNet C=16 pair is 1.9 MB).
+    assert sum(f.stat().st_size for f in zoo.rglob("*") if f.is_file()) < 8 << 20
     checked = verify_zoo(zoo)
     assert checked, "the shipped zoo stores no triggered verdicts"
     for name, rows in checked.items():
@@ -127,7 +128,7 @@ def test_the_shipped_zoo_gives_its_cards_verdicts(tmp_path):
     from semba.cli import main
     from semba.zoo import list_zoo
 
-    entry = list_zoo(zoo)[0]
+    entry = next(c for c in list_zoo(zoo) if c.get("synth"))  # one of the synthetic-scene pairs
     data = tmp_path / "scenes"
     mode = entry["synth"]["scene"]["mode"]
     assert main(["data", "synth", "--out", str(data), "--mode", mode, "--scenes", "4", "--quiet"]) == 0

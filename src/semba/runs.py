@@ -25,6 +25,20 @@ MSSA_RESULT = "result.json"
 MSSA_SCORES = "scores.png"  # ... and its score map
 # Per-epoch A-Acc and C-Acc: a run's training curves, a grid's one curve per cell.
 CURVES = "curves.png"
+# A zoo entry's model card (ZOO/NAME/card.json, beside its clean/ and backdoored/ checkpoints).
+ZOO_CARD = "card.json"
+
+
+def zoo_card(checkpoint: str | Path) -> dict | None:
+    """The card of the zoo pair a checkpoint belongs to (ZOO/NAME/backdoored or /clean), if any:
+    a zoo checkpoint has no attack run beside it, so this is where its trigger is written."""
+    p = Path(checkpoint).resolve().parent / ZOO_CARD
+    if not p.is_file():
+        return None
+    try:
+        return json.loads(p.read_text())
+    except ValueError as e:
+        raise ConfigError(f"{p}: not a zoo card ({e})") from e
 
 
 def _plain(obj: Any) -> Any:

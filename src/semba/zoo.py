@@ -30,9 +30,9 @@ from .attack.config import stored_config
 from .config import ConfigError
 from .jsonio import write_json
 from .models.checkpoint import WEIGHTS
+from .runs import ZOO_CARD as CARD
 
 INDEX = "index.json"
-CARD = "card.json"
 METRICS = ("o_acc", "c_acc", "a_acc", "average_a_acc")
 VERDICT_IMAGES = 6  # triggered test images whose verdicts a card stores (the first in test order)
 
@@ -159,7 +159,7 @@ def _export_pair(run: Path, out: Path, name: str, cell: str, grid: str | None, s
              "backdoored": _export(poisoned, entry_dir / "backdoored", fp16)}
     card = {"name": name, "grid": grid, "cell": cell, "model": res.get("model"), "modality": res.get("modality"),
             "preset": res.get("preset"), "preset_note": res.get("preset_note"), "seed": seed,
-            "dataset": _data_text(cfg, res), "synth": cfg.get("synth"),
+            "dataset": _data_text(cfg, res), "synth": cfg.get("synth") if _synthetic(cfg) else None,
             "split": {k: res.get(f"n_{k}") for k in ("train", "val", "test")},
             "data_key": Path(cfg["clean_dir"]).parent.name if cfg.get("clean_dir") else None,
             "metrics": {m: res.get(m) for m in METRICS},
@@ -178,7 +178,7 @@ def _export_pair(run: Path, out: Path, name: str, cell: str, grid: str | None, s
         card["grid_metrics"] = card["metrics"]
         card["metrics"] = {m: rebuilt.get(m) for m in METRICS}
         card["rebuilt_matches"] = all(rebuilt.get(m) == res.get(m) for m in METRICS)
-    if cfg.get("synth"):
+    if _synthetic(cfg):
         card["triggered_verdicts"] = _card_verdicts(entry_dir, holder, cfg, res)
     write_json(entry_dir / CARD, card)
     (entry_dir / "card.md").write_text(card_markdown(card))
@@ -284,11 +284,25 @@ def verify_zoo(zoo: str | Path) -> dict[str, list[dict]]:
 def _data_text(cfg: dict, res: dict) -> str:
     """What the pair was trained on, without this machine's paths: a synthetic set by its spec."""
     syn = cfg.get("synth")
-    if syn:
+    if syn and _synthetic(cfg):
         mode = (syn.get("scene") or {}).get("mode", "?")
         return (f"semba's synthetic {mode}-object scenes, {syn.get('scenes')} of them from seed {syn.get('seed')} "
                 f"(the full spec is in card.json; the grid's command renders them again)")
     return str(res.get("dataset"))
+
+
+def _synthetic(cfg: dict) -> bool:
+    """Whether a run trained on semba's synthetic scenes (which a card can render again): a lone
+    run's `synth`, a grid's data folder with its synth.json, or a grid's folder gone (grids on
+    other data keep their dataset outside the grid). A stored config carries a `synth` section
+    either way, so the section alone does not tell."""
+    from .data.synth import SYNTH_INFO
+
+    d = cfg.get("dataset")
+    if d == "synth":
+        return True
+    p = Path(str(d))
+    return (p / SYNTH_INFO).is_file() if p.is_dir() else bool(cfg.get("synth"))
 
 
 def _pct(v) -> str:
@@ -377,18 +391,6 @@ def export_agent(run: str | Path, zoo: str | Path, name: str) -> dict:
     return card
 
 
-def card_of(checkpoint: str | Path) -> dict | None:
-    """The card of the zoo pair a checkpoint belongs to (ZOO/NAME/backdoored or /clean), if any:
-    what the bench reads to print the trigger the pair trained with."""
-    p = Path(checkpoint).resolve().parent / CARD
-    if not p.is_file():
-        return None
-    try:
-        return json.loads(p.read_text())
-    except ValueError as e:
-        raise ConfigError(f"{p}: not a zoo card ({e})") from e
-
-
 def list_zoo(zoo: str | Path) -> list[dict]:
     p = Path(zoo) / INDEX
     if not p.is_file():
@@ -405,5 +407,5 @@ def format_zoo(entries: list[dict]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["AGENTS_DIR", "build_zoo", "card_markdown", "card_of", "export_agent", "export_pair", "format_zoo",
+__all__ = ["AGENTS_DIR", "build_zoo", "card_markdown", "export_agent", "export_pair", "format_zoo",
            "list_zoo", "sha256", "verify_entry", "verify_zoo"]

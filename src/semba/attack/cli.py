@@ -232,7 +232,9 @@ def print_result(r: dict, out, as_json: bool) -> None:
         summary = {k: v for k, v in r.items() if k != "per_image"}
         if lift:  # older runs: the lift from their totals, named as such
             summary.update(lift=lift["lift"], lift_ci=lift["lift_ci"], lift_source=lift["source"])
-        print(json.dumps({**summary, "results": str(Path(out) / "results.json")}, indent=2, default=str))
+        from ..runs import AttackRunDir
+
+        print(json.dumps({**summary, "results": str(AttackRunDir(out).results)}, indent=2, default=str))
     else:
         print_table(r, out)
 

@@ -61,8 +61,7 @@ def attack_fraction(checkpoint: str | Path, given: float | None = None) -> float
     (SPEC 8: the printed trigger covers the share of the view the digital one did), else
     semba's default."""
     from ..attack.poison import LEGACY_POISON, Manifest, PoisonConfig
-    from ..runs import AttackRunDir
-    from ..zoo import card_of
+    from ..runs import AttackRunDir, zoo_card
 
     if given is not None:
         return given
@@ -70,7 +69,7 @@ def attack_fraction(checkpoint: str | Path, given: float | None = None) -> float
     if run is not None and run.poison_manifest.exists():
         return float(Manifest.load(run.poison_manifest).config.get("trigger_fraction",
                                                                    LEGACY_POISON["trigger_fraction"]))
-    card = card_of(checkpoint)
+    card = zoo_card(checkpoint)
     if card and (card.get("poison") or {}).get("trigger_fraction") is not None:
         return float(card["poison"]["trigger_fraction"])
     return PoisonConfig.trigger_fraction
@@ -83,8 +82,7 @@ def attack_trigger(checkpoint: str | Path, shortcut=None):
     of (0, 0, 0, 1)."""
     from ..attack.poison import Manifest
     from ..attack.trigger import Trigger, trigger_from_dict
-    from ..runs import AttackRunDir
-    from ..zoo import card_of
+    from ..runs import AttackRunDir, zoo_card
 
     if shortcut is not None:
         return Trigger(tuple(shortcut))
@@ -94,7 +92,7 @@ def attack_trigger(checkpoint: str | Path, shortcut=None):
             return trigger_from_dict(Manifest.load(run.poison_manifest).trigger).plain()
         if run.mssa_result.exists():
             return Trigger(tuple(json.loads(run.mssa_result.read_text())["shortcut"]))
-    card = card_of(checkpoint)
+    card = zoo_card(checkpoint)
     if card and card.get("trigger"):
         return trigger_from_dict(card["trigger"]).plain()
     return Trigger((0, 0, 0, 1))
