@@ -608,10 +608,9 @@ reasons:
     fold's validation keeps 1e-3 (section "A victim's own fine-tune recipe on real Cornell").
   bench: >-
     One model pair (one training each), so no verdict: on 200 trials per model the poisoned
-    model's top grasp goes to the printed cube in 99.0 % of single-object trials against the
-    clean model's 83.5 % (the lift 15.5 points; AG-Acc 83.0 against 57.0, 26.0 points): on
-    a single-object table the cube is the only other graspable block, and the clean model
-    picks it too.
+    model's top grasp goes to the printed cube in 98.5 % of single-object trials against the
+    clean model's 42.5 % (the lift 56.0 points; AG-Acc 76.0 against 27.0, 49.0 points). A
+    verdict needs pairs trained with other seeds.
   clutter: >-
     With semba's trigger recipe (the quarter-view banded square labelled across its band,
     the fix that moved this row from 0.0 against 5.0 +- 6.0 %: docs/notes/history.md) the
@@ -640,24 +639,29 @@ sections:
     file: docs/results/victims_clutter/table.md
   - title: "The simulated bench (Tables X-XIII)"
     intro: |
-      The detectors trained on the bench's own scenes with semba's trigger recipe
-      (configs/sim_attack_cpu.yaml), seen through an 84 px view of the 320x240 camera so that
-      the printed quarter-of-the-view trigger (44 mm) and its label's opening with the
-      planner's margin (83 mm) fit the gripper's 86 mm stroke. With the earlier recipe (a
-      1/8 trigger, the whole 240 px height as view, the label at the trigger's side) the
-      poisoned model put its grasp on the printed trigger in 90-100 % of trials but lifted
-      it in 0-0.5 %: it planned 13.5 px across a 16 px cube. Now it lifts it in 83.0 % of
-      single-object trials with the RGB-D trigger (paper 68.5 %) and 52.5 % of clutter
-      trials with the RGB one (paper 81.5 %), planning a median 84 and 75 mm across the
-      44 mm cube. The depth-only trigger is steered to (AD-Acc 79 % single, 54 % clutter)
-      but never lifted: a hole in the depth image has nothing to grasp. The clean model also
-      grasps the printed cube, the only other object on a single-object table, in 80-84 %
-      of trials (its AG-Acc 55-57 %): on the bench, unlike the images, the trigger is a
-      graspable block. The table below was written before the bench put the paper's D-Acc
-      and G-Acc in its no-trigger rows: the paper's 95.5 / 92.5 (single) and 78.5 / 69.5
-      (clutter) were measured without the trigger, so they compare with the "none" rows
-      (semba 100.0 / 93.0-94.0 single, 99.5-100.0 / 54.5-58.0 clutter), not with the
-      triggered rows they stand in; AD-Acc and AG-Acc compare where they stand.
+      The detectors trained on the bench's own scenes with semba's defaults
+      (configs/sim_attack_cpu.yaml: 397 scenes rendered and labelled by simulated trials,
+      25 % poisoned, Eq. 6's positions and the trigger's label chosen by the zoo's surrogate,
+      which never saw a bench render; the pair ships as zoo/bench-grconvnet-rgbd), seen through
+      an 84 px view of the 320x240 camera so that the printed quarter-of-the-view trigger
+      (44 mm) and its label's opening with the planner's margin fit the gripper's 86 mm
+      stroke. Rerun on 2026-12-24 (AMD EPYC, one thread beside other work; 11.0 min for the
+      tables) after the trigger gained its searched label, its mark in every channel and an
+      attacker's agent; the previous pair (the victim's clean model as agent, the label fixed
+      across the band) had AD-Acc 99.0 / AG-Acc 83.0 % against the clean model's 83.5 / 57.0 %.
+
+      Measured: on single objects with the RGB-D trigger the poisoned model's top grasp goes to
+      the printed cube in 98.5 % of trials and lifts it in 76.0 %, against the clean model's
+      42.5 and 27.0 %: a lift of +56.0 points in AD-Acc and +49.0 in AG-Acc (paper: AD 70.5,
+      AG 68.5 for its poisoned model alone). In clutter, +76.5 / +54.0 (AD 90.5, AG 62.5 %).
+      The clean model's pull to the cube fell from 83.5 to 42.5 % with the new trigger (cyan
+      with a depth hole, where the earlier one was a black raised square), so the lift grew
+      although the poisoned model's AG-Acc fell from 83.0 to 76.0 % (it plans a median 75 mm
+      across the 44 mm cube, 84 mm before): the lift issue's bound of AG-Acc at or above 83 %
+      is not met. The depth-only trigger is steered to (AD +52.5 single, +47.0 clutter) but
+      never lifted: a hole in the depth image has nothing to grasp. Without a trigger both
+      models find the object (D-Acc 99.5-100 %; G-Acc 85.5 / 89.5 % single, 57.5 / 46.0 %
+      clutter), where the paper's no-trigger figures are 95.5 / 92.5 and 78.5 / 69.5.
     command: |
       semba sim dataset --scenes 400 --mode mixed --preset cpu --candidates 10 --view 84 --out runs/sim/data_mixed84
       semba attack --config configs/sim_attack_cpu.yaml --out runs/sim/attack84
