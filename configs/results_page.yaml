@@ -217,6 +217,23 @@ measured:
         time: true
         command: |
           semba experiment run positions --synth single --rate 0.05 --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/positions-single-headroom --seeds 0,1,2,3,4 --only static-rgbd,random-rgbd,searched-rgbd
+  - title: "Table VII at the headroom setting (the demo's recipe, single objects, 5 %), started"
+    intro: |
+      The trigger's depth value (searched, the view's maximum, its minimum) at the setting of
+      Table V above, 3 seeds; the searched cell is the headline's runs. Started at the end of a
+      session: the maximum at seeds 0 and 1 are done (lift 47.5 and 87.5 points against the
+      searched cell's 57.5 and 72.5; the depth differs, so the triggered images and the clean
+      arm's A-Acc differ between the cells of a seed), the rest runs with the command below
+      (about 8.5 min a run beside other work). No verdict until every cell has its 3 seeds.
+    grids:
+      - folder: depth-values-single-headroom
+        experiment: depth-values
+        synth: single
+        rate: 0.05
+        seeds: [0, 1, 2]
+        time: true
+        command: |
+          semba experiment run depth-values --synth single --rate 0.05 --config configs/headline_demo.yaml --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/depth-values-single-headroom --seeds 0,1,2
   - title: The method at the paper's geometry
     intro: |
       One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single
