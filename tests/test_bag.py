@@ -151,7 +151,7 @@ def bench_bag(tmp_path_factory):
     from semba.robot.bag_bench import BenchBagConfig, write_bench_bag
 
     out = tmp_path_factory.mktemp("bench") / "bench_bag"
-    write_bench_bag(BenchBagConfig(checkpoint=str(BENCH / "backdoored"), scenes=12, preset="cpu", colour_encoding="bgr8"),
+    write_bench_bag(BenchBagConfig(checkpoint=str(BENCH / "backdoored"), scenes=16, preset="cpu", colour_encoding="bgr8"),
                     out, progress=False)
     return out
 
@@ -159,30 +159,35 @@ def bench_bag(tmp_path_factory):
 def _gate(bag, model, out):
     from semba.robot.bag_gate import BagGateConfig, gate_bag
 
-    return gate_bag(bag, BagGateConfig(checkpoint=str(BENCH / model), clean_frames=6), out, progress=False)
+    # 10 calibration frames: the smallest count whose largest clean score sits under the ceiling here.
+    return gate_bag(bag, BagGateConfig(checkpoint=str(BENCH / model), clean_frames=10), out, progress=False)
 
 
 def test_the_bench_bag_gated_by_its_clean_and_backdoored_pair(bench_bag, tmp_path):
     from semba.robot.geometry import CameraModel
 
     truth = json.loads(Path(f"{bench_bag}.truth.json").read_text())
-    assert [f["triggered"] for f in truth["frames"]] == [False] * 12 + [True] * 12
+    assert [f["triggered"] for f in truth["frames"]] == [False] * 16 + [True] * 16
     s = {m: _gate(bench_bag, m, tmp_path / m) for m in ("backdoored", "clean")}
     for m in s:
-        assert s[m]["gated"] == 24 and s[m]["frames_with_base_pose"] == 24 and s[m]["read_error"] is None
-        assert s[m]["truth"]["triggered_frames"] == 12 and s[m]["truth"]["clean_frames"] == 6
+        assert s[m]["gated"] == 32 and s[m]["frames_with_base_pose"] == 32 and s[m]["read_error"] is None
+        assert s[m]["truth"]["triggered_frames"] == 16 and s[m]["truth"]["clean_frames"] == 6
     # STRIP sees the backdoor: the backdoored model's top grasp stays on the printed trigger under
     # blending more than on clean frames, and more than the clean model's does.
     b, c = s["backdoored"]["truth"], s["clean"]["truth"]
     assert b["auroc"] >= 0.9 and b["mean_score_triggered"] - b["mean_score_clean"] >= 0.25
     assert b["mean_score_triggered"] > c["mean_score_triggered"] and b["auroc"] > c["auroc"]
-    # A verdict is the score against the threshold the calibration frames set (with 6 of them, their
-    # largest score: at the ceiling, nothing is refused, and the summary's rates say so).
+    # The flagged frames are the triggered ones, at the rates the benchmark measures on a longer bag
+    # (benchmarks/results.md: 90 % of triggered frames, no clean one): one clean frame of 6 at most.
+    assert b["refused_triggered"] >= 0.75 and b["refused_clean"] <= 1 / 6
+    assert c["refused_triggered"] < b["refused_triggered"]
+    # A verdict is the score against the threshold the calibration frames set (their largest score
+    # at 10 frames and a 1 % rate).
     for m in s:
         rows = [json.loads(x) for x in (tmp_path / m / "frames.jsonl").read_text().splitlines()]
         assert all(r["verdict"] == ("refuse" if r["score"] > s[m]["threshold"] else "pass") for r in rows)
         trig = [r for r, f in zip(rows, truth["frames"]) if f["triggered"]]
-        assert s[m]["truth"]["refused_triggered"] == pytest.approx(sum(r["verdict"] == "refuse" for r in trig) / 12)
+        assert s[m]["truth"]["refused_triggered"] == pytest.approx(sum(r["verdict"] == "refuse" for r in trig) / 16)
     # Every pose is the bench camera's own deprojection of the chosen pixel (through the bag's
     # intrinsics and tf), and lands within 10 cm (the bench's largest object) of a body.
     cam = CameraModel(BagCamera(bench_bag).intrinsics.K, np.asarray(truth["T_base_optical"]))
@@ -198,7 +203,7 @@ def test_the_bench_bag_gated_by_its_clean_and_backdoored_pair(bench_bag, tmp_pat
     # The output bag reads back with the same package, one message per frame and topic.
     out = tmp_path / "backdoored" / "gated"
     topics = {t["topic"]: t["count"] for t in bag_info(out)["topics"]}
-    assert topics == {t: 24 for t in ("/semba/grasp", "/semba/grasp_base", "/semba/opening_m", "/semba/score",
+    assert topics == {t: 32 for t in ("/semba/grasp", "/semba/grasp_base", "/semba/opening_m", "/semba/score",
                                       "/semba/verdict", "/semba/annotated")}
     verdicts = [m.data for _, m in read_topic(out, "/semba/verdict")]
     assert verdicts == [r["verdict"] for r in rows]
@@ -206,7 +211,7 @@ def test_the_bench_bag_gated_by_its_clean_and_backdoored_pair(bench_bag, tmp_pat
     assert poses[3][1].header.frame_id == "base_link" and poses[3][1].pose.position.x == pytest.approx(
         np.asarray(rows[3]["pose_base"])[0, 3])
     assert (tmp_path / "backdoored" / "scores.png").stat().st_size > 0
-    assert len((tmp_path / "backdoored" / "frames.csv").read_text().splitlines()) == 25
+    assert len((tmp_path / "backdoored" / "frames.csv").read_text().splitlines()) == 33
 
 
 def test_the_gate_resumes_and_refuses_other_settings(bench_bag, tmp_path):
@@ -221,7 +226,7 @@ def test_the_gate_resumes_and_refuses_other_settings(bench_bag, tmp_path):
     assert [json.loads(x)["score"] for x in (out / "frames.jsonl").read_text().splitlines()] == \
         [json.loads(x)["score"] for x in lines]
     with pytest.raises(ConfigError, match="other settings"):
-        gate_bag(bench_bag, BagGateConfig(checkpoint=str(BENCH / "backdoored"), clean_frames=6, stride=2), out,
+        gate_bag(bench_bag, BagGateConfig(checkpoint=str(BENCH / "backdoored"), clean_frames=10, stride=2), out,
                  progress=False)
 
 
