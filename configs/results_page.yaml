@@ -221,9 +221,9 @@ measured:
     intro: |
       The trigger's depth value (searched, the view's maximum, its minimum) at the setting of
       Table V above, 3 seeds; the searched cell is the headline's runs. Started at the end of a
-      session: the maximum at seeds 0 and 1 are done (lift 47.5 and 87.5 points against the
-      searched cell's 57.5 and 72.5; the depth differs, so the triggered images and the clean
-      arm's A-Acc differ between the cells of a seed), the rest runs with the command below
+      session: the maximum's 3 seeds are done (lift 47.5, 87.5 and 7.5 points against the
+      searched cell's 57.5, 72.5 and -2.5; the depth differs, so the triggered images and the
+      clean arm's A-Acc differ between the cells of a seed), the minimum runs with the command below
       (about 8.5 min a run beside other work). No verdict until every cell has its 3 seeds.
     grids:
       - folder: depth-values-single-headroom
