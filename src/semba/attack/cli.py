@@ -226,14 +226,13 @@ def print_result(r: dict, out, as_json: bool) -> None:
     """A finished run's figures: the table, or with --json results.json but its per-image records
     (the lift and its interval included; the records stay in the file)."""
     if as_json:
+        from ..runs import AttackRunDir
         from .lift import run_lift
 
         lift = run_lift(r) or {}
         summary = {k: v for k, v in r.items() if k != "per_image"}
-        if lift:  # older runs: the lift from their totals, named as such
+        if lift:  # stored per-image pairs, or for older runs the totals' difference, named by lift_source
             summary.update(lift=lift["lift"], lift_ci=lift["lift_ci"], lift_source=lift["source"])
-        from ..runs import AttackRunDir
-
         print(json.dumps({**summary, "results": str(AttackRunDir(out).results)}, indent=2, default=str))
     else:
         print_table(r, out)
