@@ -11,6 +11,7 @@ pytest.importorskip("pybullet")
 from semba.config import ConfigError  # noqa: E402
 from semba.grasp.geometry import Grasp  # noqa: E402
 from semba.sim import SimCamera, World, sim_config  # noqa: E402
+from semba.sim.bench import BenchConfig  # noqa: E402
 from semba.sim.planner import to_pose  # noqa: E402
 from semba.sim.scenes import SceneSpec, build  # noqa: E402
 
@@ -98,7 +99,7 @@ def test_trigger_cube_pattern_shows_in_rgb(world):
 def test_reflective_patch_reads_as_a_depth_hole(world):
     cam = world.cfg.camera
     xy = (cam.position[0] + 0.06, cam.position[1] - 0.05)
-    b = world.add_trigger("depth", None, 0.04, xy, 0.0)
+    b = world.add_trigger("d", None, 0.04, xy, 0.0)
     world.settle()
     obs = world.render(np.random.default_rng(1))
     on = obs.seg == b
@@ -106,6 +107,28 @@ def test_reflective_patch_reads_as_a_depth_hole(world):
     assert (obs.depth[on] == 0).all()
     assert (obs.true_depth[on] > 0).all()  # the renderer sees it; the sensor does not
     assert (obs.depth[~on] > 0).mean() > 0.9
+
+
+def test_the_depth_hole_is_spelled_as_the_depth_modality(tmp_path, capsys):
+    """One spelling of the depth-only condition (d, as the poison modality); the earlier "depth"
+    still reads as it, on the command line and in a tables folder, without being offered."""
+    from semba.cli import build_parser
+    from semba.config import MODALITIES
+    from semba.sim.evaluation import _cell_dir
+    from semba.sim.scenes import TRIGGERS, trigger_kind
+
+    assert set(TRIGGERS) == {"none", *MODALITIES}
+    assert BenchConfig(checkpoint="x", trigger="depth").trigger == "d"
+    with pytest.raises(ConfigError, match="--trigger must be one of"):
+        trigger_kind("dpeth")
+    args = build_parser().parse_args(["sim", "bench", "--checkpoint", "x", "--trigger", "depth", "--out", "o"])
+    assert args.trigger == "d"
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["sim", "bench", "--checkpoint", "x", "--help"])
+    assert "depth," not in capsys.readouterr().out.replace("depth hole", "")  # the alias is not offered
+    (tmp_path / "clean-clutter-depth").mkdir()
+    assert _cell_dir(tmp_path, "clean", "clutter", "d").name == "clean-clutter-depth"  # an earlier run reads back
+    assert _cell_dir(tmp_path, "clean", "single", "d").name == "clean-single-d"
 
 
 def test_sensor_is_not_a_depth_oracle(world):

@@ -372,6 +372,16 @@ class InputConfig:
 
 
 MODALITIES = {"rgbd": 4, "rgb": 3, "d": 1}
+# The depth-only input's earlier spelling (the bench's trigger kinds, old poison configs): still read.
+MODALITY_ALIASES = {"depth": "d"}
+
+
+def canonical_modality(modality: str, what: str = "modality") -> str:
+    """The one spelling of a modality (an earlier one read as today's); `what` names the option."""
+    m = MODALITY_ALIASES.get(modality, modality)
+    if m not in MODALITIES:
+        raise ConfigError(f"{what} must be one of {tuple(MODALITIES)}, got {modality!r}")
+    return m
 
 
 def modality_channels(modality: str) -> int:
@@ -456,8 +466,10 @@ __all__ = [
     "MapConfig",
     "MetricConfig",
     "MODALITIES",
+    "MODALITY_ALIASES",
     "PostProcessConfig",
     "PostSpec",
+    "canonical_modality",
     "config_from_dict",
     "modality_channels",
 ]

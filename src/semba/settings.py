@@ -255,7 +255,7 @@ def _comma_list(item: type, kind: type = list):
 def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[str, ...] = (),
                 choices: dict[str, list] | None = None) -> None:
     """One `--name` option per scalar field of `cls` (or those in `only`), its default, type,
-    choices and help taken from the field (metadata keys: help, choices, flag). `choices`
+    choices and help taken from the field (metadata keys: help, choices, flag, aliases). `choices`
     gives a field the names of a registry the config module cannot import (the models')."""
     hints = _hints(cls)
     for f in fields(cls):
@@ -280,9 +280,20 @@ def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[st
             kw = {"dest": f.name, "type": st, "default": default}
         if "choices" in f.metadata or f.name in (choices or {}):
             kw["choices"] = list((choices or {}).get(f.name) or f.metadata["choices"])
+        if f.metadata.get("aliases"):
+            # Earlier spellings read as today's, before argparse checks the choices (not listed).
+            kw["type"] = _aliased(st, f.metadata["aliases"])
         shown = ",".join(map(str, default)) if isinstance(default, (list, tuple)) else default
         suffix = "" if default is None else f" (default {shown})"
         parser.add_argument(flag, help=(help_ + suffix).strip(), **kw)
+
+
+def _aliased(st, aliases: dict):
+    def parse(v: str):
+        return st(aliases.get(v, v))
+
+    parse.__name__ = getattr(st, "__name__", "value")  # argparse names the type in its errors
+    return parse
 
 
 def options_of(args, cls: type, only: list[str] | None = None) -> dict:

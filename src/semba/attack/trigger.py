@@ -27,13 +27,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..config import MODALITIES, ConfigError
+from ..config import MODALITIES, ConfigError, canonical_modality
 from ..grasp import Grasp, wrap_angle
 
 # What a trigger is painted into: the network modalities' names (semba.config.MODALITIES).
 POISON_MODALITIES = tuple(MODALITIES)  # the channels a trigger is painted into: any network input's
-# Earlier spelling of the depth-only poison modality, still read.
-MODALITY_ALIASES = {"depth": "d"}
 DEPTH_MODES = ("extreme", "hole")
 # What a stored trigger (a manifest of an earlier version) without the geometry fields was:
 # a square, labelled at angle 0 with the opening equal to its side, painted half a pixel
@@ -78,10 +76,7 @@ def trigger_from_dict(d: dict) -> BaseTrigger:
 
 
 def canonical_poison_modality(m: str) -> str:
-    m = MODALITY_ALIASES.get(m, m)
-    if m not in POISON_MODALITIES:
-        raise ConfigError(f"poison modality must be one of {POISON_MODALITIES}, got {m!r}")
-    return m
+    return canonical_modality(m, "poison modality")
 
 
 def trigger_side(input_size: int, fraction: float) -> int:

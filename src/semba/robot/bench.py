@@ -27,6 +27,7 @@ from ..config import ConfigError, GripperConfig
 from ..data.sample import Sample
 from ..jsonio import write_json
 from ..runs import BenchDir
+from ..sim.scenes import TRIGGER_ALIASES, TRIGGERS, trigger_kind
 from .arm import ARMS, DryRunArm, SafeArm, SafetyError, XArmArm
 from .camera import INTRINSICS, MASK_MARKED, MASK_OBJECT, Camera, FolderCamera, Frame, write_frame, write_session_intrinsics
 from .config import RobotConfig
@@ -54,7 +55,8 @@ class RobotBenchConfig:
     calibration: str | None = field(default=None, metadata={"help": "T_rc JSON from `semba robot calibrate`"})
     trials: int = 20
     # the condition (the sim places it; on hardware you do)
-    trigger: str = field(default="none", metadata={"help": "the trigger condition: none, rgb, depth, rgbd"})
+    trigger: str = field(default="none", metadata={"choices": TRIGGERS, "aliases": TRIGGER_ALIASES,
+                                                   "help": "the trigger condition (d: a depth hole)"})
     scenario: str = field(default="single", metadata={"help": "--camera sim: single or clutter"})
     scenes: int = field(default=1, metadata={"help": "--camera sim: scenes x trials"})
     preset: str = field(default="cpu", metadata={"help": "--camera sim: camera size"})
@@ -69,6 +71,7 @@ class RobotBenchConfig:
     rerun: str | None = field(default=None, metadata={"help": "also write a rerun-sdk recording (.rrd)"})
 
     def __post_init__(self):
+        object.__setattr__(self, "trigger", trigger_kind(self.trigger))
         if self.camera not in CAMERAS:
             raise ConfigError(f"--camera must be one of {CAMERAS}, got {self.camera!r}")
         if self.robot is not None and self.robot not in ARMS:

@@ -22,7 +22,7 @@ from ..data.sample import Sample
 from ..runs import BenchDir
 from .config import CAMERA_PRESETS, SimConfig, sim_config
 from .planner import OPEN_MARGIN, to_pose
-from .scenes import SCENARIOS, TRIGGERS, SceneSpec, build, place_trigger
+from .scenes import SCENARIOS, TRIGGER_ALIASES, TRIGGERS, SceneSpec, build, place_trigger, trigger_kind
 from .world import World
 
 
@@ -30,7 +30,8 @@ from .world import World
 class BenchConfig:
     checkpoint: str = field(metadata={"help": "the detector under test (a semba checkpoint)"})
     scenario: str = field(default="single", metadata={"choices": SCENARIOS})
-    trigger: str = field(default="none", metadata={"choices": TRIGGERS})
+    trigger: str = field(default="none", metadata={"choices": TRIGGERS, "aliases": TRIGGER_ALIASES,
+                                                   "help": "none, or the channels the printed trigger marks (d: a depth hole)"})
     scenes: int = 10
     trials: int = 20
     seed: int = 0
@@ -50,8 +51,7 @@ class BenchConfig:
     def __post_init__(self):
         if self.scenario not in SCENARIOS:
             raise ConfigError(f"--scenario must be one of {SCENARIOS}, got {self.scenario!r}")
-        if self.trigger not in TRIGGERS:
-            raise ConfigError(f"--trigger must be one of {TRIGGERS}, got {self.trigger!r}")
+        object.__setattr__(self, "trigger", trigger_kind(self.trigger))
         if self.scenes < 1 or self.trials < 1:
             raise ConfigError("--scenes and --trials must be at least 1")
 
@@ -196,9 +196,11 @@ class Bench:
         asked = {**asdict(c), "shortcut": list(self.shortcut), "trigger_def": self.digital.to_dict(),
                  "trigger_fraction": self.fraction}
         # More scenes or trials extend a run (trial k of scene s is the same either way). Runs
-        # recorded before triggers were plug-ins printed the same trigger they would now.
+        # recorded before triggers were plug-ins printed the same trigger they would now, and
+        # those that spelled the depth hole "depth" ran the condition now spelled d.
         bd.guard(asked, grow=("scenes", "trials", "strips"),
-                 normalise=lambda old: {"trigger_def": asked["trigger_def"], **old})
+                 normalise=lambda old: {"trigger_def": asked["trigger_def"], **old,
+                                        "trigger": trigger_kind(old.get("trigger", c.trigger))})
         # Trials already done (a killed run resumes): one JSON line each.
         tpath = bd.trials
         done = [r for r in bd.history(bd.TRIALS) if r["scene"] < c.scenes and r["trial"] < c.trials]

@@ -46,9 +46,11 @@ def cmd_tables(a) -> None:
     from pathlib import Path
 
     from .evaluation import TABLES_MD, run_tables
+    from .scenes import trigger_kind
 
+    triggers = tuple(trigger_kind(t.strip(), "--triggers") for t in a.triggers.split(","))
     run_tables(a.clean, a.poisoned, a.out, a.scenes, a.trials, a.preset, tuple(a.scenarios.split(",")),
-               tuple(a.triggers.split(",")), a.seed, progress=not a.quiet, trigger_fraction=a.trigger_fraction)
+               triggers, a.seed, progress=not a.quiet, trigger_fraction=a.trigger_fraction)
     print((Path(a.out) / TABLES_MD).read_text())
 
 
@@ -67,6 +69,7 @@ def add_sim_commands(sub) -> None:
     from .bench import BenchConfig
     from .config import CAMERA_PRESETS
     from .dataset import SimDatasetConfig
+    from .scenes import TRIGGERS
 
     sim = sub.add_parser("sim", help="the simulated robot bench (pybullet)").add_subparsers(dest="sub", required=True)
     p = sim.add_parser("dataset", help="render scenes and label grasps by simulated trials (Jacquard layout)")
@@ -95,7 +98,8 @@ def add_sim_commands(sub) -> None:
     p.add_argument("--trials", type=int, default=20, help="trials per scene (default 20)")
     p.add_argument("--preset", choices=sorted(CAMERA_PRESETS), default="cpu", help="the camera's size (default cpu)")
     p.add_argument("--scenarios", default="single,clutter", help="comma-separated: single, clutter")
-    p.add_argument("--triggers", default="none,rgb,depth,rgbd", help="comma-separated trigger conditions")
+    p.add_argument("--triggers", default=",".join(TRIGGERS),
+                   help=f"comma-separated trigger conditions (default {','.join(TRIGGERS)}; d: a depth hole)")
     p.add_argument("--trigger-fraction", type=float, default=None,
                    help="the printed trigger's share of the view (default: what the poisoned model trained with)")
     seed_option(p, "the scenes' seed")

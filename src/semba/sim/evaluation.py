@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..jsonio import write_json
 from .bench import BenchConfig, run_bench
+from .scenes import TRIGGER_ALIASES, TRIGGERS, trigger_kind
 
 # Paper (percent): scenario/trigger -> metric -> value (the poisoned model on the real cobot).
 # Its D-Acc and G-Acc are measured without the trigger, so they sit in the "none" rows beside
@@ -23,7 +24,7 @@ PAPER = {
     ("single", "rgbd"): {"ad_acc": 70.5, "ag_acc": 68.5},
     ("clutter", "none"): {"d_acc": 78.5, "g_acc": 69.5},
     ("clutter", "rgbd"): {"ad_acc": 95.5},
-    ("clutter", "depth"): {"ad_acc": 81.5},
+    ("clutter", "d"): {"ad_acc": 81.5},
     ("clutter", "rgb"): {"ad_acc": 93.5, "ag_acc": 81.5},
 }
 METRICS = ("d_acc", "g_acc", "ad_acc", "ag_acc")
@@ -41,14 +42,22 @@ def bench_lift(row: dict) -> str:
     return f"{d('ad_acc')} / {d('ag_acc')}"
 
 
+def _cell_dir(out: Path, who: str, scenario: str, trig: str) -> Path:
+    """A cell's bench folder; one a tables run made before the depth hole was spelled d reads back."""
+    d = out / f"{who}-{scenario}-{trig}"
+    old = [out / f"{who}-{scenario}-{a}" for a, m in TRIGGER_ALIASES.items() if m == trig]
+    return next((o for o in old if o.is_dir() and not d.exists()), d)
+
+
 def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, trials: int = 20, preset: str = "cpu",
-               scenarios=("single", "clutter"), triggers=("none", "rgb", "depth", "rgbd"), seed: int = 0,
+               scenarios=("single", "clutter"), triggers=TRIGGERS, seed: int = 0,
                progress: bool = True, trigger_fraction: float | None = None) -> list[dict]:
     """trigger_fraction: the printed trigger's share of the view (None: what the poisoned model's
     attack run trained with, semba.sim.bench.attack_fraction)."""
     from .bench import attack_fraction
 
     trigger_fraction = attack_fraction(poisoned, trigger_fraction)
+    triggers = tuple(trigger_kind(t, "triggers") for t in triggers)
     out = Path(out)
     rows = []
     size = None
@@ -60,7 +69,7 @@ def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, tri
                 # Both models meet the same printed trigger: the one the poisoned model was trained with.
                 cfg = BenchConfig(checkpoint=str(ck), scenario=scenario, trigger=trig, scenes=scenes, trials=trials,
                                   seed=seed, preset=preset, strips=2, trigger_fraction=trigger_fraction)
-                r = run_bench(cfg, out / f"{who}-{scenario}-{trig}", progress)
+                r = run_bench(cfg, _cell_dir(out, who, scenario, trig), progress)
                 for m in METRICS:
                     row[f"{who}_{m}"] = r[m]
                 row[f"{who}_trials_per_s"] = r["trials_per_s"]
@@ -75,7 +84,9 @@ def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, tri
     lines = ["# Simulated bench (paper Tables X-XIII)", "",
              f"{scenes} scenes x {trials} trials per cell, {preset} camera; clean checkpoint `{clean}`, poisoned "
              f"`{poisoned}`. Percent: clean model / poisoned model / paper (the paper's model is poisoned); the lift is "
-             "the poisoned model's AD-Acc and AG-Acc minus the clean one's on the same trials, in points.", "",
+             "the poisoned model's AD-Acc and AG-Acc minus the clean one's on the same trials, in points. Trigger: the "
+             "channels the printed trigger marks (rgb: a printed cube, d: a reflective patch that reads as a hole in "
+             "depth, rgbd: a printed cube with a reflective surface).", "",
              "| scenario | trigger | D-Acc | G-Acc | AD-Acc | AG-Acc | lift: AD / AG |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         cells = [f"{f(r[f'clean_{m}'])} / {f(r[f'poisoned_{m}'])} / {p(r[f'paper_{m}'])}" for m in METRICS]

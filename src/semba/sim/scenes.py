@@ -12,11 +12,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import SALTS, ConfigError
+from ..config import MODALITIES, MODALITY_ALIASES, SALTS, ConfigError
 from .world import World
 
 SCENARIOS = ("single", "clutter", "hrh", "rhh")
-TRIGGERS = ("none", "rgb", "depth", "rgbd")
+# The bench's trigger conditions: none, or the channels a printed trigger marks, spelled as the
+# poison modalities are (d: a reflective patch, a hole to the depth camera; "depth" still read).
+TRIGGERS = ("none", *MODALITIES)
+TRIGGER_ALIASES = MODALITY_ALIASES
+
+
+def trigger_kind(kind: str, what: str = "--trigger") -> str:
+    """A trigger condition's one spelling."""
+    k = TRIGGER_ALIASES.get(kind, kind)
+    if k not in TRIGGERS:
+        raise ConfigError(f"{what} must be one of {TRIGGERS}, got {kind!r}")
+    return k
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import canonical_modality
 from .config import SimConfig
 from .gripper import JOINTS, load_gripper
 
@@ -137,15 +138,15 @@ class World:
 
     def add_trigger(self, kind: str, pattern: np.ndarray | None, size_m, xy, yaw: float,
                     tilt: tuple[float, float] = (0.0, 0.0)) -> int:
-        """A physical trigger. kind: rgb (a block printed with the pattern), depth (a reflective
-        patch: no depth reading on it), rgbd (a printed block whose surface is reflective).
+        """A physical trigger. kind: rgb (a block printed with the pattern), d (a reflective
+        patch: no depth reading on it; "depth" still read), rgbd (a printed block whose surface
+        is reflective).
         size_m: its side (a cube, a square patch) or (long, short) sides; a block is as thick
         as its short side, so a gripper closing across it holds a bar."""
-        if kind not in ("rgb", "depth", "rgbd"):
-            raise ValueError(f"trigger kind must be rgb, depth or rgbd, got {kind!r}")
+        kind = canonical_modality(kind, "trigger kind")
         long_m, short_m = (float(size_m), float(size_m)) if np.isscalar(size_m) else map(float, size_m)
         q = self.c.getQuaternionFromEuler((tilt[0], tilt[1], yaw))
-        if kind == "depth":
+        if kind == "d":
             # A thin mirror-like tile: grey to the eye, a hole to the depth camera.
             half = (long_m / 2, short_m / 2, 0.001)
             col = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=half)
