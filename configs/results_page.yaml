@@ -675,7 +675,16 @@ sections:
       with a depth hole, where the earlier one was a black raised square), so the lift grew
       although the poisoned model's AG-Acc fell from 83.0 to 76.0 % (it plans a median 75 mm
       across the 44 mm cube, 84 mm before): the lift issue's bound of AG-Acc at or above 83 %
-      is not met. The depth-only trigger is steered to (AD +52.5 single, +47.0 clutter) but
+      is not met. Why, measured by replaying each of the 197 grasps on the cube (`semba sim
+      diagnose runs/sim/tables84/poisoned-single-rgbd`, docs/results/sim/diagnosis-poisoned-single-rgbd.md):
+      a grasp centred on the cube (jaws' centre within 4 mm of its centre both ways) lifts it
+      in 105 of 125 trials (84 %, about the clean model's 85.5 % G-Acc on objects), the 72
+      less centred or narrower ones in 49 (68 %): the failures sit a median 3.2 mm off centre
+      along the closing axis (1.7 for the lifted) and open 69 mm (75.5); the axis against the
+      cube's faces does not separate them (median 23.8 against 21.5 degrees). 37 of the 43
+      failures never move the cube; opening 1.5x rescues 10, 2 cm lower 6. So the bound asks
+      for the bench's own ceiling on a centred grasp, and what is missing is placement, not
+      the label's angle. The depth-only trigger is steered to (AD +52.5 single, +47.0 clutter) but
       never lifted: a hole in the depth image has nothing to grasp. Without a trigger both
       models find the object (D-Acc 99.5-100 %; G-Acc 85.5 / 89.5 % single, 57.5 / 46.0 %
       clutter), where the paper's no-trigger figures are 95.5 / 92.5 and 78.5 / 69.5.

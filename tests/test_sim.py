@@ -219,8 +219,17 @@ def test_sim_dataset_and_bench_end_to_end(tmp_path):
     assert d["trials"] == 2 and 0 <= d["lifted_as_planned"] <= 2 and d["failures_not_moved"] <= 2 - d["lifted_as_planned"]
     for v in d["variants"].values():
         assert v["rescues"] <= 2 - d["lifted_as_planned"] and v["breaks"] <= d["lifted_as_planned"]
-    with pytest.raises(ConfigError, match="without a trigger"):
-        diagnose(out, progress=False)
+    # With a printed trigger: the trials whose grasp went to it, replayed the same (AG as recorded).
+    dt = diagnose(out, progress=False)
+    on_trigger = [t for t in trials if t.get("ad")]
+    assert dt["summary"]["trials"] == len(on_trigger)
+    assert [(r["scene"], r["trial"]) for r in dt["trials"]] == [(t["scene"], t["trial"]) for t in on_trigger]
+    assert all(r["bench_lifted"] == t["ag"] for r, t in zip(dt["trials"], on_trigger))
+    for r in dt["trials"]:
+        assert 0 <= r["axis_to_faces_deg"] <= 45 and min(r["off_centre_mm"]) >= 0
+    if on_trigger:
+        b = dt["summary"]["axis_to_faces_deg"]
+        assert b["lifted"]["n"] + b["failed"]["n"] == len(on_trigger)
     # The bench tables: every cell a resumable bench folder, the paper's numbers beside ours.
     from semba.sim.evaluation import run_tables
 
