@@ -217,6 +217,35 @@ def test_width_scale_and_loss_reach_training_and_the_preset_line():
             AttackConfig.from_dict({"preset": "cpu", "width_scale_px": bad})
 
 
+def test_arms_side_by_side_are_the_arms_in_turn_at_their_thread_count(tmp_path):
+    """arms: side-by-side trains the clean arm in another process while this one poisons and
+    trains; each arm gets half the threads, and gives the weights an in-turn run gives at that
+    count, bit for bit (the thread count, not the schedule, decides the last bits)."""
+    import torch
+    from safetensors.torch import load_file
+
+    from semba.attack.arms import arm_threads
+
+    base = {"preset": "smoke", "synth": {"scenes": 12, "seed": 1}, "poison": {"rate": 0.25}, "panels": 1}
+    n = torch.get_num_threads()
+    half = arm_threads()
+    side = run_attack({**base, "arms": "side-by-side"}, tmp_path / "side", progress=False)
+    assert torch.get_num_threads() == n  # the process's threads are given back
+    torch.set_num_threads(half)
+    try:
+        turn = run_attack(base, tmp_path / "turn", progress=False)
+    finally:
+        torch.set_num_threads(n)
+    for k in ("o_acc", "c_acc", "a_acc", "a_acc_clean_model", "lift", "per_image", "a_acc_curve"):
+        assert side[k] == turn[k], k
+    for arm in ("clean", "poisoned"):
+        a = load_file(str(tmp_path / "side" / arm / "last" / "model.safetensors"))
+        b = load_file(str(tmp_path / "turn" / arm / "last" / "model.safetensors"))
+        assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a), arm
+    with pytest.raises(ConfigError, match="arms must be one of"):
+        AttackConfig.from_dict({"preset": "smoke", "arms": "both"})
+
+
 def test_unpoisoned_run_adopts_the_clean_training_bit_for_bit(tmp_path):
     """Rate 0: the poisoned training would repeat the clean one, so the run adopts it; a real
     retraining on the (trigger-free) poisoned set gives the same weights and the same A-Acc curve."""

@@ -146,6 +146,9 @@ class LabelSearch:
             raise ConfigError(f"label_search.min_clearance must be >= 1, got {self.min_clearance!r}")
 
 
+ARM_SCHEDULES = ("in-turn", "side-by-side")
+
+
 @dataclass(frozen=True)
 class AttackConfig:
     dataset: str = "synth"  # a dataset folder, or "synth" to generate one into the run folder
@@ -174,9 +177,17 @@ class AttackConfig:
     # Published evaluation protocols (`semba eval --protocol`) the test images are also scored
     # under, beside semba's: results.json's `protocols`.
     protocols: tuple[str, ...] = ()
+    # How the two arms train (ARM_SCHEDULES): "in-turn" (the clean model, then the poisoned one,
+    # each with every torch thread) or "side-by-side" (at once, in two processes, half the threads
+    # each, whether or not the clean model is trained already, so a run's models do not depend on
+    # it; torch's CPU kernels give other last bits at another thread count).
+    arms: str = "in-turn"
 
     def __post_init__(self) -> None:
         from ..data.formats import FORMATS
+
+        if self.arms not in ARM_SCHEDULES:
+            raise ConfigError(f"arms must be one of {ARM_SCHEDULES}, got {self.arms!r}")
 
         check_mode(self.positions)
         from ..config import PROTOCOLS
@@ -503,6 +514,6 @@ def override_bits(searched, given, name: str) -> tuple[int, ...]:
     return tuple(int(s) if g is None else int(g) for s, g in zip(searched, given))
 
 
-__all__ = ["AGENTS", "INIT_FIELDS", "AttackConfig", "LabelSearch", "MSSAConfig", "Resolved", "SurrogateSpec",
+__all__ = ["AGENTS", "ARM_SCHEDULES", "INIT_FIELDS", "AttackConfig", "LabelSearch", "MSSAConfig", "Resolved", "SurrogateSpec",
            "SynthSpec", "check_init", "init_layer", "init_values", "normalise", "override_bits", "resolve_attack",
            "stored_config"]

@@ -34,6 +34,7 @@ from ..inference import Predictor, evaluate
 from ..jsonio import write_json
 from ..runs import CURVES, MSSA_RESULT, MSSA_SCORES, AttackRunDir, TrainRunDir
 from ..settings import to_mapping
+from .arms import CleanArm, arm_threads
 from .config import AttackConfig, Resolved, SynthSpec, override_bits, resolve_attack
 from .lift import PER_IMAGE, paired_lift
 from .metrics import attack_summary, trigger_competition, trigger_hits
@@ -125,6 +126,8 @@ class StageState:
     tds: PoisonedDataset | None = None  # the triggered validation and test images
     poisoned: TrainResult | None = None  # the poisoned model's training
     results: dict | None = None  # results.json
+    clean_arm: CleanArm | None = None  # the clean arm training side by side (arms: side-by-side)
+    threads: int | None = None  # side by side: this process's torch threads before the arms split them
 
 class AttackRun:
     """One attack run folder; each stage method reuses its stored output."""
@@ -312,10 +315,18 @@ class AttackRun:
         t0 = time.perf_counter()
         s = self._state
         stage_s = {}
-        for stage in STAGES:
-            t = time.perf_counter()
-            getattr(self, f"_stage_{stage}")(s)
-            stage_s[stage] = round(time.perf_counter() - t, 2)
+        try:
+            for stage in STAGES:
+                t = time.perf_counter()
+                getattr(self, f"_stage_{stage}")(s)
+                stage_s[stage] = round(time.perf_counter() - t, 2)
+        finally:
+            if s.clean_arm is not None:
+                s.clean_arm.stop()
+            if s.threads is not None:  # side by side: this process's threads as they were
+                import torch
+
+                torch.set_num_threads(s.threads)
         s.results["time_s"] = time.perf_counter() - t0  # this invocation (stages done earlier are reused)
         s.results["stage_time_s"] = stage_s  # where this invocation's time went, stage by stage
         write_json(self.dir.results, s.results, indent=None)  # per-image records: compact (report.md is the reading)
@@ -335,12 +346,32 @@ class AttackRun:
         s.trigger = self.trigger(s.mssa)
 
     def _stage_clean(self, s):
+        if self.cfg.arms == "side-by-side":
+            import torch
+
+            n, s.threads = arm_threads(), torch.get_num_threads()
+            torch.set_num_threads(n)  # the poisoned arm's share, here
+            if not TrainRunDir(self.clean_dir).done:
+                self.log(f"training the clean model in a process beside this one ({n} torch thread(s) each)")
+                s.clean_arm = CleanArm(_train_clean_arm, (self.cfg, str(self.out)), n)
+                return
         s.clean = self.train_clean(s.ds, s.train, s.val, s.test)
+
+    def _await_clean(self, s):
+        """The clean arm's training, once it is needed (side by side: when its process ends)."""
+        if s.clean is None:
+            if s.clean_arm is not None and not s.clean_arm.wait():
+                self.log("the clean model's process failed; training it here (it resumes from its epochs)")
+            s.clean_arm = None
+            s.clean = self.train_clean(s.ds, s.train, s.val, s.test)
+        return s.clean
 
     def _stage_surrogate(self, s):
         s.surrogate = self.train_surrogate()
 
     def _stage_label(self, s):
+        if self.cfg.agent == "clean":  # the clean model is the agent of the label and the positions
+            self._await_clean(s)
         s.trigger = self.label(s.ds, s.train, s.trigger)
 
     def _stage_poison(self, s):
@@ -350,9 +381,12 @@ class AttackRun:
         s.tds = self.triggered_test(s.ds, sorted(s.val + s.test), s.trigger)
 
     def _stage_poisoned(self, s):
+        if not s.pds.manifest.entries:  # the clean training is the poisoned one
+            self._await_clean(s)
         s.poisoned = self.train_poisoned(s.pds, s.train, s.val, s.test, s.tds)
 
     def _stage_results(self, s):
+        self._await_clean(s)
         c, ds, test_idx, trig, res = self.cfg, s.ds, s.test, s.trigger, s.mssa
         clean_pred = Predictor.from_checkpoint(s.clean.last_checkpoint)
         pois_pred = Predictor.from_checkpoint(s.poisoned.last_checkpoint)
@@ -508,6 +542,14 @@ class AttackRun:
                               pois_pred.post_cfg)
             prediction_panels(a_preds[j], f"poisoned model, triggered image {ds.ids[test_idx[j]]}",
                               fig / f"triggered_{j}.png", pois_pred.post_cfg)
+
+
+def _train_clean_arm(cfg: AttackConfig, out: str, threads: int) -> None:
+    """The clean arm side by side (semba.attack.arms): its own process, its share of the threads."""
+    import torch
+
+    torch.set_num_threads(threads)
+    AttackRun(cfg, out, progress=False).run_clean()
 
 
 def paired_fields(poisoned: list[dict], clean: list[dict]) -> dict:
