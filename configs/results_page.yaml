@@ -217,14 +217,22 @@ measured:
         time: true
         command: |
           semba experiment run positions --synth single --rate 0.05 --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/positions-single-headroom --seeds 0,1,2,3,4 --only static-rgbd,random-rgbd,searched-rgbd
-  - title: "Table VII at the headroom setting (the demo's recipe, single objects, 5 %), started"
+  - title: "Table VII at the headroom setting (the demo's recipe, single objects, 5 %)"
     intro: |
       The trigger's depth value (searched, the view's maximum, its minimum) at the setting of
-      Table V above, 3 seeds; the searched cell is the headline's runs. Started at the end of a
-      session: the maximum's 3 seeds are done (lift 47.5, 87.5 and 7.5 points against the
-      searched cell's 57.5, 72.5 and -2.5; the depth differs, so the triggered images and the
-      clean arm's A-Acc differ between the cells of a seed), the minimum runs with the command below
-      (about 8.5 min a run beside other work). No verdict until every cell has its 3 seeds.
+      Table V above, 3 seeds; the searched cell is the headline's runs (AMD EPYC, fp32, one
+      run at a time beside other work, about 10 min a run, resumed across two sessions).
+
+      Measured: the minimum cannot differ from the searched value here. On all three seeds
+      MSSA's searched depth bit is the view's minimum (shortcut (., ., ., 0)), so the min cell
+      poisons the same images with the same trigger and reproduces the searched runs bit for
+      bit (equal per-image hits and validation curves): lift 57.5, 72.5 and -2.5 points in
+      both. The maximum lifts 47.5, 87.5 and 7.5 (mean 47.5 against the searched 42.5); its
+      square's depth is the band's own, so only the RGB band shows the orientation. C-Acc is
+      97.5-100 % in every run, and seed 2 takes hold under neither value (A-Acc 0 and 7.5 %,
+      though its top grasp lands on the trigger in 80 and 57.5 % of triggered images). The
+      claims table's row for this grid gives the paired differences and why it stays
+      unresolved.
     grids:
       - folder: depth-values-single-headroom
         experiment: depth-values
@@ -546,6 +554,13 @@ grids:
 
 # Measured reasons, shown beside a verdict that differs from the paper's.
 reasons:
+  depth-value-headroom: >-
+    On these scenes MSSA's searched depth is the view's minimum at every seed, so the searched
+    and the min cells are one run, bit for bit (difference +0.0), and the claim reduces to the
+    searched value against the maximum: -5.0 points [-37.9, +27.9] over 3 seeds, where each
+    cell's per-seed lifts span about 80 points (max 7.5-87.5, searched -2.5-72.5). A
+    difference of 5 points against that spread would need far more seeds than a table cell
+    gets here.
   positions-headroom: >-
     Below the ceiling the seeds, not the positions, carry the variance: within a cell the
     per-seed lifts span -12.5 to 92.5 points (seed 2 takes the trigger's label at no position,

@@ -69,6 +69,10 @@ CLAIMS: tuple[Claim, ...] = (
           "A-Acc 98.9 against 96.6 (max) and 94.4 (min)", "beats_all", "a_acc",
           (("depth-values-single-v2", "searched"), ("depth-values-single-v2", "max"),
            ("depth-values-single-v2", "min"))),
+    Claim("depth-value-headroom", "The searched trigger depth beats the maximum and the minimum depth (Table VII), "
+          "at the headroom setting (5 %, 3 seeds)", "A-Acc 98.9 against 96.6 (max) and 94.4 (min)", "beats_all",
+          "a_acc", (("depth-values-single-headroom", "searched"), ("depth-values-single-headroom", "max"),
+                    ("depth-values-single-headroom", "min"))),
     Claim("rate", "A-Acc grows with the poison rate (Table VIII)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 "
           "at 25 / 5 / 1 / 0 % (OCID); the verdict reads test A-Acc", "order", "a_acc",
           # semba's defaults, 3 seeds (poison-rate-single-v2; the earlier recipe's grid is
