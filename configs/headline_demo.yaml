@@ -5,7 +5,8 @@
 # agent and the label search's, at the cpu preset's 96 px view of its 128 px crop:
 # `semba experiment run poison-rate --synth single --only rate-0.05 --seeds 0,1,2,3,4
 #  --config configs/headline_demo.yaml --out docs/results/grids/headline-demo-single`.
-# The fine view's headline (experiment lift-headline, 192 px) waits on the lift-size grid.
+# The fine view's headline (experiment lift-headline, 192 px) runs the same 1/4 side: no smaller
+# side of the lift-size grid lifted on validation at 5 % (docs/results.md, "Small triggers").
 synth: {scenes: 400}
 train: {epochs: 20}
 agent: zoo/agents/single-ggcnn2-rgbd

@@ -111,13 +111,21 @@ measured:
       the earlier defaults: the victim's clean model as agent), for scale. Runs on the AMD EPYC
       with AVX2 and no bf16 units (fp32), two at a time on one core each.
 
-      Measured so far: at 1/12 of the side (16 px, 0.7 % of the view) nothing takes hold at
-      5 % on either seed (A-Acc 0 %, lift 0 points, validation lift 0), and the clean arm never
-      grasps the patch; the poisoned models' top grasp lands on it in 0 and 15 % of the
-      triggered images. The 1/8 and 1/6 cells have not finished: their runs (about 50 min a
-      model on one core, three models a seed) were lost twice with the machine's run folders,
-      so HEADLINE_SIDE (1/8) in the lift-headline experiment is still a placeholder that no
-      validation figure has chosen. The next section measures the sizes at the demo's recipe.
+      Measured: no side below a quarter lifts at 5 % at this budget. At 1/12 of the side (16 px,
+      0.7 % of the view) nothing takes hold on either seed (A-Acc 0 %, lift 0 points, validation
+      lift 0) and the clean arm never grasps the patch. At seed 0, 1/8 (24 px, 1.6 %) and 1/6
+      (32 px, 2.8 %) give A-Acc 0 % and a lift of 0 points as well (validation lift 0 and 7.5),
+      with C-Acc 87.5 % against O-Acc 95.0 %. What grows with the side is where the grasp goes,
+      not its label: the poisoned model's top grasp lands on the trigger in 30 % of triggered
+      test images at 1/8 and 82.5 % at 1/6, the clean arm's in 22.5 and 40 %, so at 1/6 the
+      backdoor has learned the patch's place and not the searched label (a jaw turn of -45
+      degrees against the band here): of the grasps on it, 9 % are within 30 degrees of the
+      label's angle, and their median opening is 158 % of the label's, as at seed 2 of the
+      96 px headline below. Since no side
+      reached a validation lift of 80 at seed 0, none can on both seeds, so their seed 1 was
+      not run (about 80 min of the 2-core machine for the two) and the default stays the quarter
+      side: HEADLINE_SIDE in the lift-headline experiment is 1/4, the smallest side measured to
+      reach 80 (the demo's recipe at 25 %, next section), not a side this sweep chose.
     grids:
       - folder: lift-size-single
         experiment: lift-size
@@ -126,7 +134,7 @@ measured:
         time: true
         command: |
           semba experiment run lift-size --config configs/lift_size.yaml --synth single --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/lift-size-single --seeds 0
-          semba experiment run lift-size --config configs/lift_size.yaml --synth single --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/lift-size-single --seeds 1
+          semba experiment run lift-size --config configs/lift_size.yaml --synth single --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/lift-size-single --seeds 1 --only side-1of12
         reference:
           - {folder: poison-rate-single-v2, experiment: poison-rate, cell: rate-0.05, label: "1/4 at 96 px (earlier defaults)", fraction: 0.25}
   - title: Trigger size at the demo's recipe (96 px, single objects, 25 %)
@@ -165,7 +173,8 @@ measured:
       Eq. 6's and the label search's agent, the quarter-view banded trigger with its searched
       label), 5 % poisoned (16 of 320 training images), GR-ConvNet RGB-D at the cpu preset's
       96 px view, 5 seeds, each its own scenes, its own clean arm and 40 held-out test scenes.
-      The fine view's headline (experiment lift-headline, 192 px) waits on the size sweep above.
+      The fine view's headline (experiment lift-headline, 192 px) has not been run; it keeps this
+      quarter side, as no smaller side lifted in the sweep above.
 
       Measured (AMD EPYC, fp32, two runs at a time): the lift is 49.0 points [5.8, 92.2] (t over
       5 seeds; 57.5, 72.5, -2.5, 32.5 and 85.0 by seed), A-Acc 59.5 +- 35.7 % against the clean

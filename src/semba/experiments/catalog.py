@@ -194,9 +194,14 @@ def _lift_sizes(ctx: Context) -> list[RunSpec]:
             for name in FINE_SIDES]
 
 
-# The side the headline runs at the fine view: the smallest whose validation lift reached 80
-# points at 5 % on both seeds of the lift-size grid (docs/results.md, "Small triggers").
-HEADLINE_SIDE = "1/8"
+# The side the headline runs at the fine view: the smallest whose validation lift reaches 80
+# points at 5 % on both seeds of the lift-size grid. None of the sweep's sides does (validation
+# lift at seed 0: 1/12 0, 1/8 0, 1/6 7.5 points; docs/results.md, "Small triggers"), so the
+# headline keeps the shipped quarter side, the smallest measured to reach it (the demo's recipe
+# at 25 %: 70 and 70 on validation, 82.5 and 85 on test). The ablation's size row is then the
+# sweep's largest side.
+HEADLINE_SIDE = "1/4"
+ABLATION_SIDE = "1/6"
 
 
 def _fine(rate: float, side: str = HEADLINE_SIDE, **poison) -> dict:
@@ -214,7 +219,7 @@ def _lift_ablation(ctx: Context) -> list[RunSpec]:
     rows = [("defaults", "the defaults", _fine(0.05)),
             ("agent-clean", "agent: the victim's clean model (the optimistic bound)", {**_fine(0.05), "agent": "clean"}),
             ("label-fixed", "label fixed across the band (opening 1.5x)", _fine(0.05, label="fixed")),
-            ("side-1of4", "side 1/4 (the 96 px preset's)", _fine(0.05, "1/4")),
+            (f"side-{ABLATION_SIDE.replace('/', 'of')}", f"side {ABLATION_SIDE}", _fine(0.05, ABLATION_SIDE)),
             ("band-plain", "the band the plain longcut (its depth as searched)", _fine(0.05, mark_contrast=False))]
     return [RunSpec(name, o, {"change": text}, clean="in192") for name, text, o in rows]
 
