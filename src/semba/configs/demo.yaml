@@ -15,3 +15,6 @@ synth: {scenes: 400, scene: {mode: single}}
 train: {epochs: 20}
 poison: {rate: 0.25}
 agent: zoo/agents/single-ggcnn2-rgbd
+# The two arms train side by side, a core each (their agent is not the clean arm, so neither
+# waits): 1.11x faster than in turn on the 2-core AMD EPYC (benchmarks/arms_concurrency.json).
+arms: side-by-side
