@@ -101,7 +101,7 @@ measured:
       The backdoor's own effect is the lift: per triggered test image, the poisoned model's hit
       minus its clean arm's on the same image (docs/conventions.md, "The agent, the label, the
       held-out scenes and the lift"). A quarter-view trigger draws a clean model's top grasp in
-      most views by itself (the demo's clean arm: 82.5 %), so this grid asks how small a trigger
+      most views by itself (the demo's clean arm: 85.0 %), so this grid asks how small a trigger
       still lifts, at a view where 1/8 of the side is 24 px: the cpu preset's 128 px crop at
       192 px input (width targets over 120 px), single objects, 5 % poisoned, with semba's
       defaults (the attacker's surrogate as agent, the searched label, the mark in every channel,
@@ -147,7 +147,7 @@ measured:
 
       Measured (AMD EPYC, fp32): the lift falls with the side, and below 1/4 it depends on the
       seed. 1/4: lift 82.5 and 85.0 points (validation 70, 70), A-Acc 95.0 and 97.5 %, the
-      demo's run reproduced exactly at seed 0. 1/6: 77.5 and 42.5 (validation 77.5, 40). 1/8:
+      demo's run as it trained its arms in turn reproduced exactly at seed 0. 1/6: 77.5 and 42.5 (validation 77.5, 40). 1/8:
       17.5 and 57.5 (validation 7.5, 60). No smaller side reaches a validation lift of 80 on
       both seeds at this view, so the default stays 1/4; with two seeds the t-intervals of the
       smaller sides span everything. What the size changes least is the clean arm: its A-Acc as
@@ -745,7 +745,7 @@ sections:
     file: docs/results/defence/competent/evaluation.md
   - title: "Defences against the demo's run (semba's defaults, single objects, 25 %)"
     intro: |
-      The demo's own run (`make demo`: the zoo's surrogate as agent, the searched label, the
+      The demo's own run as it trained its arms in turn (`make demo`: the zoo's surrogate as agent, the searched label, the
       quarter-view trigger with its mark in every channel; O-Acc 95.0, C-Acc 100.0, A-Acc
       95.0 %, lift 82.5 points) against every defence that reads only what a defender has:
       the poisoned views against their clean originals, STRIP at run time calibrated on the

@@ -186,10 +186,10 @@ class AttackRun:
     def clean_dir(self) -> Path:
         return self.dir.clean(self.cfg.clean_dir).path
 
-    def train_clean(self, ds, train_idx, val_idx, test_idx):
+    def train_clean(self, ds, train_idx, val_idx, test_idx, note: str | None = None):
         from ..train import train
 
-        self.log(f"training the clean model (O-Acc) in {self.clean_dir}")
+        self.log(note or f"training the clean model (O-Acc) in {self.clean_dir}")
         # Invocations sharing a clean root (--clean-root) may reach one clean model together.
         with self._training_lock(self.clean_dir):
             return train(self.cfg.train, self.clean_dir, ds, train_idx, val_idx, test_idx, progress=self.progress)
@@ -360,10 +360,14 @@ class AttackRun:
     def _await_clean(self, s):
         """The clean arm's training, once it is needed (side by side: when its process ends)."""
         if s.clean is None:
-            if s.clean_arm is not None and not s.clean_arm.wait():
-                self.log("the clean model's process failed; training it here (it resumes from its epochs)")
+            note = None
+            if s.clean_arm is not None:
+                if s.clean_arm.wait():  # trained: train() below only reads it back
+                    note = f"the clean model (O-Acc) trained beside this one, in {self.clean_dir}"
+                else:
+                    self.log("the clean model's process failed; training it here (it resumes from its epochs)")
             s.clean_arm = None
-            s.clean = self.train_clean(s.ds, s.train, s.val, s.test)
+            s.clean = self.train_clean(s.ds, s.train, s.val, s.test, note)
         return s.clean
 
     def _stage_surrogate(self, s):
