@@ -186,6 +186,17 @@ measured:
       trigger in 52.5 +- 25.4 % of triggered images (20-82.5 % by seed). The validation lifts
       (57.5, 52.5, -5.0, 30.0, 65.0; mean 40.0) put this setting between 30 and 70 points,
       where the paper's comparisons have room to show (at 25 % every cell sits at the ceiling).
+
+      Much of that lift is the patch's size and colours, not its mark. Scored the same way, the
+      control patch (the trigger's size, values and label in a checker no training image
+      carries; results.json `control`) gives the poisoned models A-Acc 65, 85, 0, 0 and 55 % by
+      seed against the clean arms' 5, 20, 0, 2.5 and 5 %: a control lift of 34.5 points
+      [-6.6, 75.6] (t over 5 seeds) beside the trigger's 49.0. Only seed 3 answers the mark
+      alone (lift 32.5, control -2.5); at seeds 0, 1 and 4 the control lifts 60, 65 and 50
+      points of the trigger's 57.5, 72.5 and 85.0. The same shows at 25 % (the demo's recipe:
+      20 and 90 % at seeds 0 and 1 in the trigger-size grid, 72.5 % in the demo's side-by-side
+      run). A defender's patch detector that looks for a quarter-view square of these colours
+      needs no knowledge of the mark.
     grids:
       - folder: headline-demo-single
         experiment: poison-rate
