@@ -376,11 +376,12 @@ MODALITIES = {"rgbd": 4, "rgb": 3, "d": 1}
 MODALITY_ALIASES = {"depth": "d"}
 
 
-def canonical_modality(modality: str, what: str = "modality") -> str:
-    """The one spelling of a modality (an earlier one read as today's); `what` names the option."""
+def canonical_modality(modality: str, what: str = "modality", allowed=tuple(MODALITIES)) -> str:
+    """The one spelling of a modality (an earlier one read as today's); `what` names the option,
+    `allowed` the names it takes (the bench's trigger conditions add "none")."""
     m = MODALITY_ALIASES.get(modality, modality)
-    if m not in MODALITIES:
-        raise ConfigError(f"{what} must be one of {tuple(MODALITIES)}, got {modality!r}")
+    if m not in allowed:
+        raise ConfigError(f"{what} must be one of {tuple(allowed)}, got {modality!r}")
     return m
 
 

@@ -107,8 +107,8 @@ def diagnose(bench_dir: str | Path, variants=VARIANTS, limit: int | None = None,
         summary["axis_to_faces_deg"] = {k: _bins([r["axis_to_faces_deg"] for r in rs if "axis_to_faces_deg" in r])
                                         for k, rs in (("lifted", ok), ("failed", failed))}
         placed = [r for r in rows if "off_centre_mm" in r]
-        summary["off_centre_mm"] = {k: {"median_along": _median([r["off_centre_mm"][0] for r in rs if r in placed]),
-                                        "median_across": _median([r["off_centre_mm"][1] for r in rs if r in placed]),
+        summary["off_centre_mm"] = {k: {"median_along": _median([r["off_centre_mm"][0] for r in rs if "off_centre_mm" in r]),
+                                        "median_across": _median([r["off_centre_mm"][1] for r in rs if "off_centre_mm" in r]),
                                         "median_opening": _median([r["opening_mm"] for r in rs])}
                                     for k, rs in (("lifted", ok), ("failed", failed))}
         near = [r for r in placed if max(r["off_centre_mm"]) < CENTRED_MM]

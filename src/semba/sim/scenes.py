@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import MODALITIES, MODALITY_ALIASES, SALTS, ConfigError
+from ..config import MODALITIES, MODALITY_ALIASES, SALTS, ConfigError, canonical_modality
 from .world import World
 
 SCENARIOS = ("single", "clutter", "hrh", "rhh")
@@ -24,10 +24,7 @@ TRIGGER_ALIASES = MODALITY_ALIASES
 
 def trigger_kind(kind: str, what: str = "--trigger") -> str:
     """A trigger condition's one spelling."""
-    k = TRIGGER_ALIASES.get(kind, kind)
-    if k not in TRIGGERS:
-        raise ConfigError(f"{what} must be one of {TRIGGERS}, got {kind!r}")
-    return k
+    return canonical_modality(kind, what, TRIGGERS)
 
 
 @dataclass(frozen=True)
