@@ -34,6 +34,19 @@ def test_every_command_has_a_description_and_an_example():
     assert set(EXAMPLES) - leaves == set(), f"examples of commands that do not exist: {set(EXAMPLES) - leaves}"
 
 
+def test_every_commands_help_renders():
+    # argparse formats help with %: one bare "25 %" in a field's help made `--help` a traceback.
+    broken = []
+    for words, p, _ in _commands():
+        try:
+            text = p.format_help()
+        except (TypeError, ValueError, KeyError) as e:
+            broken.append(f"{' '.join(words)}: {e}")
+            continue
+        assert "%%" not in text, f"{' '.join(words)} shows a doubled %"
+    assert not broken, f"--help fails for: {broken}"
+
+
 def test_every_option_has_help_and_hidden_ones_are_declared_aliases():
     missing, hidden = [], []
     for words, p, _ in _commands():

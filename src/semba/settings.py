@@ -264,7 +264,8 @@ def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[st
         tp = hints[f.name]
         default = _default_of(f)
         flag = f.metadata.get("flag", "--" + f.name.replace("_", "-"))
-        help_ = f.metadata.get("help", "")
+        # A field's help is plain text; argparse reads it as a %-format (a bare "25 %" broke --help).
+        help_ = f.metadata.get("help", "").replace("%", "%%")
         if tp is bool or default is True or default is False:
             # --name / --no-name: a default of True can be turned off from the command line.
             parser.add_argument(flag, dest=f.name, action=argparse.BooleanOptionalAction, default=default,
@@ -284,7 +285,7 @@ def add_options(parser, cls: type, only: list[str] | None = None, skip: tuple[st
             # Earlier spellings read as today's, before argparse checks the choices (not listed).
             kw["type"] = _aliased(st, f.metadata["aliases"])
         shown = ",".join(map(str, default)) if isinstance(default, (list, tuple)) else default
-        suffix = "" if default is None else f" (default {shown})"
+        suffix = "" if default is None else f" (default {shown})".replace("%", "%%")
         parser.add_argument(flag, help=(help_ + suffix).strip(), **kw)
 
 
