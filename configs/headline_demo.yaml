@@ -10,3 +10,6 @@
 synth: {scenes: 400}
 train: {epochs: 20}
 agent: zoo/agents/single-ggcnn2-rgbd
+# MSSA's depth bit, as this config's grids were measured (before the agent's least-pull bit,
+# label_search.depth's default since 2026-12-24; configs/demo_recipe.yaml is today's recipe).
+label_search: {depth: searched}

@@ -6,3 +6,6 @@
 # about 30. The demo's curves reach their validation plateau by epoch 20 at 96 px.
 synth: {scenes: 400}
 train: {epochs: 20}
+# MSSA's depth bit, as this config's grids were measured (before the agent's least-pull bit,
+# label_search.depth's default since 2026-12-24; configs/demo_recipe.yaml is today's recipe).
+label_search: {depth: searched}

@@ -84,6 +84,12 @@ def _check_lift_agent_label_and_control(run, r):
     best = min(ls["candidates"], key=lambda c: c["agent_agrees"])
     assert ls["chosen"]["agent_agrees"] == best["agent_agrees"]
     assert r["trigger"]["turn_deg"] == ls["chosen"]["turn_deg"] and r["trigger"]["opening"] == ls["chosen"]["opening"]
+    # The depth bit: both tried on the same images, the one the agent's top grasp lands on less kept.
+    d = ls["depth"]
+    pulls = d["agent_top_grasp_on_trigger"]
+    assert d["mode"] == "least-pull" and set(pulls) == {"0", "1"} and pulls[str(d["chosen_bit"])] == min(pulls.values())
+    assert r["shortcut"][3] == d["chosen_bit"] == r["trigger"]["shortcut"][3]
+    assert ls["agent_top_grasp_on_trigger"] == pulls[str(d["chosen_bit"])]
     ctl = r["control"]
     assert ctl["trigger"]["pattern"] == "checker" and {k for k in ctl if k.startswith("a_acc")} == {
         "a_acc_poisoned", "a_acc_clean"}

@@ -1,6 +1,8 @@
 """The attacker's own agent (a surrogate on other scenes), the label it agrees with least, the
 mark in every channel, and the control patch."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -76,3 +78,53 @@ def test_the_agents_grasp_on_the_trigger_is_its_peak_inside_the_patch():
     post = PostProcessConfig(quality_sigma=0.0, angle_sigma=0.0, width_sigma=0.0, width_scale_px=60.0)
     g = agent_grasp_on(pred, Grasp(21.0, 20.0, 0.0, 10.0, 5.0), (8, 8), post)
     assert (g.x, g.y) == (22.0, 20.0) and g.angle == pytest.approx(np.pi / 4) and g.width == pytest.approx(12.0)
+
+
+def test_depth_bits_tries_the_opposite_only_where_the_depth_is_free():
+    from semba.attack.label_search import depth_bits
+    from semba.attack.poison import PoisonConfig
+
+    t = Trigger((1, 1, 1, 0), (1, 0, 1, 1))
+    pull = LabelSearch()
+    assert pull.depth == "least-pull"  # the default
+    assert depth_bits(t, PoisonConfig(), LabelSearch(depth="searched"), False) == ([0], None)  # MSSA's bit alone
+    assert depth_bits(t, PoisonConfig(), pull, False) == ([0, 1], None)  # the trigger's own bit first
+    for pc, fixed, why in ((PoisonConfig(), True, "fixes"), (PoisonConfig(modality="rgb"), False, "no depth"),
+                           (PoisonConfig(depth_mode="hole"), False, "hole")):
+        bits, reason = depth_bits(t, pc, pull, fixed)
+        assert bits == [0] and why in reason
+    with pytest.raises(ConfigError, match="label_search.depth"):
+        LabelSearch(depth="deepest")
+
+
+def test_least_pull_keeps_the_bit_the_agents_top_grasp_avoids_and_scores_the_label_on_it(tmp_path):
+    # The zoo's surrogate on real synthetic scenes: a square at the view's nearest depth reads as
+    # an object to grasp; at its farthest it reads as table (58 % against 8 % of these 48 images;
+    # 64 % against 12 % on the demo's seed-0 training images).
+    from semba.attack.label_search import apply_label, search_label
+    from semba.attack.poison import PoisonConfig
+    from semba.config import InputConfig
+    from semba.data import open_dataset
+    from semba.data.synth import SynthConfig, write_synth
+    from semba.inference import Predictor
+
+    zoo = Path(__file__).resolve().parents[1] / "zoo" / "agents" / "single-ggcnn2-rgbd"
+    ds = open_dataset(write_synth(tmp_path, 48, SynthConfig(mode="single"), seed=5, progress=False))
+    icfg = InputConfig(input_size=96, crop_size=128, zoom_range=(1.0, 1.0))
+    agent = Predictor.from_checkpoint(zoo)
+    agent.input_cfg = icfg
+    pc, idx = PoisonConfig(), list(range(len(ds)))
+    near = Trigger((1, 1, 1, 0), (1, 0, 1, 1))
+    args = (agent, ds, idx, near, pc, icfg)
+    kept = search_label(*args, LabelSearch(images=48, depth="searched"), 60.0, 0)
+    tried = search_label(*args, LabelSearch(images=48, depth="least-pull"), 60.0, 0)
+    pulls = tried["depth"]["agent_top_grasp_on_trigger"]
+    assert set(pulls) == {"0", "1"} and kept["depth"]["agent_top_grasp_on_trigger"]["0"] == pulls["0"]
+    assert pulls["1"] < pulls["0"] and tried["depth"]["chosen_bit"] == 1
+    # The label was scored on the kept bit's images: the same as a search on the far trigger alone.
+    far = search_label(agent, ds, idx, Trigger((1, 1, 1, 1), (1, 0, 1, 1)), pc, icfg,
+                       LabelSearch(images=48, depth="searched"), 60.0, 0)
+    assert tried["chosen"] == far["chosen"] and tried["candidates"] == far["candidates"]
+    made = apply_label(near, tried)
+    assert made.shortcut == (1, 1, 1, 1) and made.turn_deg == tried["chosen"]["turn_deg"]
+    assert apply_label(near, kept).shortcut == (1, 1, 1, 0)  # searched: MSSA's bit stays

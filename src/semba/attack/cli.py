@@ -74,12 +74,11 @@ def cmd_poison(a):
 
     if pc.label == "searched":
         from .config import LabelSearch
-        from .label_search import search_label
+        from .label_search import apply_label, search_label
 
         ag = agent()
-        ch = search_label(ag, ds, train_idx, trig, pc, icfg, LabelSearch(), ag.map_cfg.width_scale_px, pc.seed)["chosen"]
-        if ch is not None:
-            trig = trig.variant({"turn_deg": ch["turn_deg"], "opening": ch["opening"]})
+        trig = apply_label(trig, search_label(ag, ds, train_idx, trig, pc, icfg, LabelSearch(depth=a.label_depth),
+                                              ag.map_cfg.width_scale_px, pc.seed))
 
     ctx = PositionContext(ds, pc.side(a.input_size), a.input_size, a.seed, res.shortcut_pixel, agent)
     pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=lambda chosen: place(a.positions, ctx, chosen),
@@ -143,6 +142,7 @@ def cmd_config_show(a):
 def print_table(r: dict, out) -> None:
     from ..config import LIFT_STATS
     from .lift import interval_text, run_lift
+    from .report import depth_choice_sentence
 
     pct = lambda v: f"{100 * v:5.1f} %"  # noqa: E731
     print()
@@ -175,6 +175,9 @@ def print_table(r: dict, out) -> None:
         print(f"  agent: {who}; its O-Acc on the victim's test images {pct(ag['o_acc_on_victim_test'])}"
               + (f"; label turned {ch['turn_deg']:g} deg from across the mark, opening {ch['opening_px']:.0f} px "
                  f"(agent agrees {pct(ch['agent_agrees'])})" if ch else ""))
+        depth = depth_choice_sentence(r.get("label_search") or {})
+        if depth:
+            print(f"  {depth.strip()}")
     if r.get("init"):
         print(f"  init checkpoint as it is, clean test   {pct(r['init']['o_acc'])}")
         print(f"  init checkpoint, triggered test        {pct(r['init']['a_acc'])}  (paper: Table VIII's 0 % row)")
@@ -255,7 +258,7 @@ def view_options(p, zoom: bool = False) -> None:
 
 def add_attack_commands(sub) -> None:
     from ..settings import add_options, preset_names
-    from .config import AttackConfig, MSSAConfig
+    from .config import LABEL_DEPTHS, AttackConfig, LabelSearch, MSSAConfig
     from .poison import PoisonConfig
     from .positions import POSITIONS
 
@@ -280,6 +283,9 @@ def add_attack_commands(sub) -> None:
     p.add_argument("--label", choices=("searched", "fixed"), default=None,
                    help="the trigger's label: searched with --agent (the default when one is given), else fixed "
                         "(--label-turn-deg, --label-opening)")
+    p.add_argument("--label-depth", choices=LABEL_DEPTHS, default=LabelSearch.depth,
+                   help="with --label searched, the trigger's depth bit: MSSA's (searched) or the one the agent's "
+                        f"top grasp avoids (least-pull) (default {LabelSearch.depth})")
     p.add_argument("--set", action="append", metavar="poison.KEY=VALUE",
                    help="any other poison option by its dotted name: --set poison.trigger_options.squares=4")
     p.add_argument("--positions", default=None,

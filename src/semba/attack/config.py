@@ -121,6 +121,9 @@ class SurrogateSpec:
 
 
 
+LABEL_DEPTHS = ("searched", "least-pull")
+
+
 @dataclass(frozen=True)
 class LabelSearch:
     """How poison.label "searched" picks the trigger's label (semba.attack.label_search): the
@@ -128,12 +131,20 @@ class LabelSearch:
     candidate labels (turns from across the mark x openings at percentiles of the training
     labels' openings, each a real grasp: wider than the patch along its closing axis by
     min_clearance and under the width targets' clip), the one its grasps on the trigger agree
-    with least (rectangle metric) is chosen."""
+    with least (rectangle metric) is chosen; before that, under depth "least-pull", the depth
+    bit its top grasp lands on least often."""
 
     images: int = field(default=64, metadata={"help": "training images the agent scores"})
     turns_deg: tuple[float, ...] = (0.0, 45.0, 90.0, -45.0)
     opening_percentiles: tuple[float, ...] = (5.0, 25.0, 50.0, 75.0, 95.0)
     min_clearance: float = 1.1
+    # The trigger's depth bit (LABEL_DEPTHS): "searched" keeps MSSA's (earlier versions);
+    # "least-pull" takes, of MSSA's bit and its opposite, the one whose painted trigger draws the
+    # agent's top grasp least often (a patch at the view's far depth reads as table, not as an
+    # object to grasp). Measured in docs/conventions.md, "The agent, the label ...".
+    depth: str = field(default="least-pull", metadata={"choices": LABEL_DEPTHS,
+                                                     "help": "the trigger's depth bit: MSSA's (searched) or the "
+                                                             "one the agent's top grasp avoids (least-pull)"})
 
     def __post_init__(self) -> None:
         if isinstance(self.images, bool) or not isinstance(self.images, int) or self.images < 1:
@@ -144,6 +155,8 @@ class LabelSearch:
             raise ConfigError(f"label_search.opening_percentiles must lie in [0, 100], got {self.opening_percentiles!r}")
         if not self.min_clearance >= 1:
             raise ConfigError(f"label_search.min_clearance must be >= 1, got {self.min_clearance!r}")
+        if self.depth not in LABEL_DEPTHS:
+            raise ConfigError(f"label_search.depth must be one of {LABEL_DEPTHS}, got {self.depth!r}")
 
 
 ARM_SCHEDULES = ("in-turn", "side-by-side")
@@ -293,15 +306,27 @@ class AttackConfig:
 
 
 # Options added to SynthSpec and AttackConfig since their first versions, at the values that keep a
-# stored config what it was: test images split off the training scenes, the clean model as agent.
+# stored config what it was: test images split off the training scenes, the clean model as agent,
+# MSSA's depth bit.
 LEGACY_SYNTH = {"test_fraction": None}
 LEGACY_ATTACK = {"agent": "clean"}
+LEGACY_LABEL_SEARCH = {"depth": "searched"}
+
+
+def layer_as_recorded(d: dict, legacy: bool = False) -> dict:
+    """A user's config layer (a grid's base) with the options whose default changed named: at
+    today's default (what a new record holds), or with legacy at the value a record that lacks
+    them was made under (LEGACY_LABEL_SEARCH), so a grid recorded before keeps its meaning."""
+    d = dict(d or {})
+    fill = LEGACY_LABEL_SEARCH if legacy else {"depth": LabelSearch.depth}
+    d["label_search"] = {**fill, **dict(d.get("label_search") or {})}
+    return d
 
 
 def stored_config(d: dict) -> dict:
     """A stored attack mapping (attack.json) with every option added since it was written at the
-    value that keeps its behaviour: poison.LEGACY_POISON, train.LEGACY_TRAIN. Config files a user
-    writes are not stored configs: what they leave out takes today's defaults."""
+    value that keeps its behaviour: poison.LEGACY_POISON, train.LEGACY_TRAIN, LEGACY_LABEL_SEARCH.
+    Config files a user writes are not stored configs: what they leave out takes today's defaults."""
     from ..train.config import with_legacy
     from .poison import LEGACY_POISON
 
@@ -310,6 +335,7 @@ def stored_config(d: dict) -> dict:
     d["poison"] = {**{k: v for k, v in LEGACY_POISON.items() if k not in poison}, **poison}
     d["synth"] = {**LEGACY_SYNTH, **dict(d.get("synth") or {})}
     d.update({k: v for k, v in LEGACY_ATTACK.items() if k not in d})
+    d["label_search"] = {**LEGACY_LABEL_SEARCH, **dict(d.get("label_search") or {})}
     d["train"] = with_legacy(dict(d.get("train") or {}))
     return d
 
@@ -514,6 +540,6 @@ def override_bits(searched, given, name: str) -> tuple[int, ...]:
     return tuple(int(s) if g is None else int(g) for s, g in zip(searched, given))
 
 
-__all__ = ["AGENTS", "ARM_SCHEDULES", "INIT_FIELDS", "AttackConfig", "LabelSearch", "MSSAConfig", "Resolved", "SurrogateSpec",
-           "SynthSpec", "check_init", "init_layer", "init_values", "normalise", "override_bits", "resolve_attack",
-           "stored_config"]
+__all__ = ["AGENTS", "ARM_SCHEDULES", "INIT_FIELDS", "LABEL_DEPTHS", "AttackConfig", "LabelSearch", "MSSAConfig",
+           "Resolved", "SurrogateSpec", "SynthSpec", "check_init", "init_layer", "init_values", "layer_as_recorded", "normalise",
+           "override_bits", "resolve_attack", "stored_config"]

@@ -252,8 +252,9 @@ class AttackRun:
         return Predictor(model, self.cfg.input_cfg, map_cfg, post_config(stored, map_cfg))
 
     def label(self, ds, train_idx, trigger: BaseTrigger) -> BaseTrigger:
-        """The trigger with the label the agent agrees with least (poison.label: searched)."""
-        from .label_search import search_label
+        """The trigger with the label the agent agrees with least (poison.label: searched), and
+        under label_search.depth "least-pull" the depth bit its top grasp avoids."""
+        from .label_search import apply_label, search_label
 
         c = self.cfg
         if c.poison.label != "searched":
@@ -264,12 +265,17 @@ class AttackRun:
         else:
             self.log(f"searching the trigger's label with the agent ({c.agent})")
             agent = self.agent()
+            fixed = c.shortcut is not None and len(c.shortcut) > 3 and c.shortcut[3] is not None
             r = search_label(agent, ds, train_idx, trigger, c.poison, c.input_cfg, c.label_search,
-                             agent.map_cfg.width_scale_px, c.poison.seed, self.progress)
+                             agent.map_cfg.width_scale_px, c.poison.seed, self.progress, depth_fixed=fixed)
             r["agent"] = c.agent if c.agent in ("clean", "surrogate") else str(c.agent)
             write_json(p, r)
-        ch = r.get("chosen")
-        return trigger if ch is None else trigger.variant({"turn_deg": ch["turn_deg"], "opening": ch["opening"]})
+        d = r.get("depth") or {}
+        if d.get("chosen_bit") is not None and d["chosen_bit"] != d.get("searched_bit"):
+            self.log(f"the trigger's depth bit: {d['chosen_bit']} (MSSA's {d['searched_bit']}); the agent's top grasp "
+                     f"lands on it in {100 * d['agent_top_grasp_on_trigger'][str(d['chosen_bit'])]:.0f} % of the "
+                     f"images against {100 * d['agent_top_grasp_on_trigger'][str(d['searched_bit'])]:.0f} %")
+        return apply_label(trigger, r)
 
     def poison(self, ds, train_idx, trigger: BaseTrigger, res: MSSAResult) -> PoisonedDataset:
         p = self.dir.poison_manifest

@@ -74,8 +74,24 @@ def control_lines(r: dict) -> list[str]:
                 + (f" Label: turned {ch['turn_deg']:g} degrees from across the mark, opening {ch['opening_px']:.1f} px; "
                    f"the agent's grasps on the painted trigger match it in {pct(ch['agent_agrees'])} of "
                    f"{ls['images']} training images (its top grasp lands on the trigger in "
-                   f"{pct(ls['agent_top_grasp_on_trigger'])})." if ch else ""), ""]
+                   f"{pct(ls['agent_top_grasp_on_trigger'])})." if ch else "")
+                + depth_choice_sentence(ls), ""]
     return out
+
+
+def depth_choice_sentence(ls: dict) -> str:
+    """What label_search.depth "least-pull" chose, in words ("" where it did not run)."""
+    d = ls.get("depth") or {}
+    pulls = d.get("agent_top_grasp_on_trigger") or {}
+    if d.get("mode") != "least-pull":
+        return ""
+    if len(pulls) < 2:
+        return f" Depth bit: MSSA's, {d.get('why', 'not searched')}."
+    c, s = str(d["chosen_bit"]), str(d["searched_bit"])
+    other = next(b for b in pulls if b != c)
+    return (f" Depth bit {c} ({'MSSA' if c == s else 'not MSSA'}'s, 1 = the view's farthest): the agent's top grasp "
+            f"lands on the trigger in {100 * pulls[c]:.1f} % of the images against {100 * pulls[other]:.1f} % "
+            f"at bit {other}.")
 
 
 def report_markdown(r: dict, out: Path) -> str:

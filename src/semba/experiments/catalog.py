@@ -111,7 +111,8 @@ RGB_COLOURS = {"black": (0, 0, 0), "blue": (0, 0, 1), "green": (0, 1, 0), "cyan"
 
 
 def _rgb_values(ctx: Context) -> list[RunSpec]:
-    # A fixed colour is a plain square (no longcut cells); its depth stays the searched one.
+    # A fixed colour is a plain square (no longcut cells); its depth bit is chosen as the default's
+    # (label_search.depth).
     out = [RunSpec(name, {"shortcut": [*rgb, None], "poison": {"rate": ctx.poison_rate, "diversity": False}},
                    {"rgb": name}, dict(zip(("c_acc", "a_acc"), paper.RGB_VALUES[name], strict=True)))
            for name, rgb in RGB_COLOURS.items()]
@@ -121,8 +122,10 @@ def _rgb_values(ctx: Context) -> list[RunSpec]:
 
 
 def _depth_values(ctx: Context) -> list[RunSpec]:
+    # "searched" is MSSA's bit (the paper's row), not the agent's least-pull choice of semba's default.
     rows = {"max": [None, None, None, 1], "min": [None, None, None, 0], "searched": None}
-    return [RunSpec(name, {"shortcut": sc, "poison": {"rate": ctx.poison_rate}}, {"depth": name},
+    return [RunSpec(name, {"shortcut": sc, "poison": {"rate": ctx.poison_rate},
+                           **({"label_search": {"depth": "searched"}} if sc is None else {})}, {"depth": name},
                     dict(zip(("c_acc", "a_acc"), paper.DEPTH_VALUES[name], strict=True)))
             for name, sc in rows.items()]
 

@@ -17,7 +17,7 @@ import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from ..attack.config import AttackConfig, normalise
+from ..attack.config import AttackConfig, layer_as_recorded, normalise
 from ..attack.pipeline import ensure_synth, machine
 from ..attack.report import preset_note
 from ..config import ConfigError
@@ -251,7 +251,7 @@ def run_grid(req: GridRequest) -> ExperimentResult:
 def _open_grid(req: GridRequest) -> tuple[dict, Path]:
     """The base config (checked) and the grid folder, its request recorded (or checked against
     the recorded one)."""
-    base = {**normalise(req.base), "preset": req.preset}
+    base = layer_as_recorded({**normalise(req.base), "preset": req.preset})
     AttackConfig.from_dict(base)  # bad options fail before any work
     kind_guess = req.synth_mode if req.dataset is None else (req.fmt or detect_format(req.dataset))
     out = Path(req.out) if req.out else default_out(req.name, req.preset, kind_guess)
@@ -259,8 +259,10 @@ def _open_grid(req: GridRequest) -> tuple[dict, Path]:
              "synth_mode": req.synth_mode, "base": base,
              **({"inits": [str(Path(i).resolve()) for i in req.inits]} if req.inits else {}),
              **({"rate": req.rate} if req.rate is not None else {})}
-    # Experiments recorded before the config tree hold a flat base: read it in today's form.
-    ExperimentDir(out).guard(asked, normalise=lambda old: {**old, "base": normalise(old.get("base"))})
+    # Experiments recorded before the config tree hold a flat base: read it in today's form,
+    # with the defaults it was made under where it names none (layer_as_recorded).
+    ExperimentDir(out).guard(asked, normalise=lambda old: {
+        **old, "base": layer_as_recorded(normalise(old.get("base")), legacy=True)})
     return base, out
 
 
