@@ -1,5 +1,7 @@
 import functools
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -373,3 +375,21 @@ def test_trigger_competition_reads_the_quality_maps():
     assert w["trigger_wins"] == 1.0 and w["trigger_peak_median"] > w["elsewhere_peak_median"]
     assert r["on_trigger_angle_ok"] == 1.0 and r["on_trigger_angle_error_median_deg"] < 1.0
     assert trigger_competition([lost], post)["trigger_wins"] == 0.0
+
+
+def test_poison_cli_takes_the_depth_bit_the_agent_avoids(synth_single, tmp_path, capsys):
+    # The zoo's surrogate as the attacker's agent; least-pull (the default) against MSSA's bit.
+    from semba.cli import main
+
+    zoo = Path(__file__).resolve().parents[1] / "zoo" / "agents" / "single-ggcnn2-rgbd"
+    shortcut = {}
+    for mode in ("least-pull", "searched"):
+        out = tmp_path / mode
+        assert main(["poison", "--dataset", str(synth_single), "--rate", "0.25", "--out", str(out),
+                     "--agent", str(zoo), "--label-depth", mode]) == 0
+        shortcut[mode] = json.loads((out / "manifest.json").read_text())["trigger"]["shortcut"]
+    said = capsys.readouterr().out
+    m = re.search(r"Depth bit (\d) .*? in ([\d.]+) % of the images against ([\d.]+) % at bit (\d)", said)
+    assert m, said
+    assert int(m[1]) == shortcut["least-pull"][3] and float(m[2]) <= float(m[3])
+    assert shortcut["least-pull"][:3] == shortcut["searched"][:3] and said.count("Depth bit") == 1

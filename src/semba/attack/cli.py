@@ -75,10 +75,14 @@ def cmd_poison(a):
     if pc.label == "searched":
         from .config import LabelSearch
         from .label_search import apply_label, search_label
+        from .report import depth_choice_sentence
 
         ag = agent()
-        trig = apply_label(trig, search_label(ag, ds, train_idx, trig, pc, icfg, LabelSearch(depth=a.label_depth),
-                                              ag.map_cfg.width_scale_px, pc.seed))
+        found = search_label(ag, ds, train_idx, trig, pc, icfg, LabelSearch(depth=a.label_depth),
+                             ag.map_cfg.width_scale_px, pc.seed)
+        trig = apply_label(trig, found)
+        if depth_choice_sentence(found):
+            print(depth_choice_sentence(found).strip())
 
     ctx = PositionContext(ds, pc.side(a.input_size), a.input_size, a.seed, res.shortcut_pixel, agent)
     pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=lambda chosen: place(a.positions, ctx, chosen),
@@ -256,20 +260,11 @@ def view_options(p, zoom: bool = False) -> None:
                    help=f"source pixels cropped before resizing (default {cpu.get('crop_size')}, the cpu preset's)")
 
 
-def add_attack_commands(sub) -> None:
-    from ..settings import add_options, preset_names
-    from .config import LABEL_DEPTHS, AttackConfig, LabelSearch, MSSAConfig
+def _add_poison_command(sub) -> None:
+    from ..settings import add_options
+    from .config import LABEL_DEPTHS, AttackConfig, LabelSearch
     from .poison import PoisonConfig
     from .positions import POSITIONS
-
-    p = sub.add_parser("mssa", help="search the shortcut and longcut values (MSSA)")
-    dataset_option(p)
-    view_options(p)
-    add_options(p, MSSAConfig)  # the attack config's `mssa` section, with its defaults
-    out_option(p, "folder for result.json and the score heat map", required=False)
-    json_option(p)
-    quiet_option(p)
-    p.set_defaults(fn=cmd_mssa)
 
     p = sub.add_parser("poison", help="build the poisoned dataset D' (MTG) and its manifest")
     # The input's format is --input-format for one release: --format was the output's layout here,
@@ -297,6 +292,22 @@ def add_attack_commands(sub) -> None:
                    help="poison the seeded 90 %% training split, or every image")
     p.add_argument("--mssa-sample", type=int, default=None, help="MSSA over this many images (default: all)")
     p.set_defaults(fn=cmd_poison)
+
+
+def add_attack_commands(sub) -> None:
+    from ..settings import add_options, preset_names
+    from .config import MSSAConfig
+
+    p = sub.add_parser("mssa", help="search the shortcut and longcut values (MSSA)")
+    dataset_option(p)
+    view_options(p)
+    add_options(p, MSSAConfig)  # the attack config's `mssa` section, with its defaults
+    out_option(p, "folder for result.json and the score heat map", required=False)
+    json_option(p)
+    quiet_option(p)
+    p.set_defaults(fn=cmd_mssa)
+
+    _add_poison_command(sub)
 
     def layered(p):
         p.add_argument("--config", default=None, help="attack config YAML (default: the preset alone)")
