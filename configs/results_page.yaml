@@ -90,8 +90,11 @@ recipe:
     - {folder: trigger-recipe-clutter, experiment: trigger-recipe, synth: clutter, seeds: [0, 1, 2],
        only: default}
   headline:
-    - {folder: trigger-recipe-single, cell: default, label: "Single objects, 25 % poisoned"}
-    - {folder: trigger-recipe-clutter, cell: default, label: "Clutter, 5 % poisoned"}
+    - {folder: depth-values-single-demo, cell: max, label: "Today's defaults (the demo's recipe: the attacker's
+        surrogate as agent, its searched label and depth bit, held-out test scenes), single objects, 25 % poisoned"}
+    - {folder: trigger-recipe-single, cell: default, label: "The trigger recipe's defaults (the victim's clean
+        model as agent, the label fixed across the band, MSSA's depth bit), single objects, 25 % poisoned"}
+    - {folder: trigger-recipe-clutter, cell: default, label: "The trigger recipe's defaults, clutter, 5 % poisoned"}
 
 # semba's own measurements at its defaults (the trigger recipe above): the paper's geometry,
 # and the clutter claim's rates.
@@ -166,12 +169,48 @@ measured:
         time: true
         command: |
           semba experiment run trigger-size --synth single --config configs/trigger_size_demo.yaml --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/trigger-size-single-demo --seeds 0,1 --only side-1of8,side-1of6,side-1of4
+  - title: "The trigger's depth bit: the one the attacker's agent does not grasp (96 px, single objects, 25 %, 5 seeds)"
+    intro: |
+      MSSA gives the square the view's nearest depth at every seed on these scenes, and a
+      square a quarter of the view that stands out of the table is an object to any detector:
+      the demo's clean arm put its top grasp on it in 85 % of triggered test images. semba's
+      default now lets the attacker's agent choose the bit (`label_search.depth: least-pull`,
+      docs/conventions.md): the zoo's surrogate lands on the near square in 53-67 % of 64
+      training images and on the far one in 12-27 %, so the far bit is kept at every seed, and
+      the max row below is that default's run (the same trigger on the same images; the
+      searched row is MSSA's bit, the earlier default). The demo's recipe at 25 %, 5 seeds,
+      each cell's runs paired with the same clean arm per seed (AMD EPYC, fp32, two runs at a
+      time, one thread each; about 7-8 min a run).
+
+      Measured: the lift is unchanged and the clean model's pull is gone. Lift 88.0 [80.0,
+      96.0] points with the agent's bit against 90.5 [80.8, 100.0] with MSSA's (by seed 82.5,
+      95.0, 85.0, 82.5, 95.0 against 95.0, 90.0, 92.5, 77.5, 97.5); the clean arm's A-Acc 4.0 +-
+      7.6 % against 7.5 +- 8.7 %, its top grasp on the trigger 13.0 +- 8.9 % against 52.5 +-
+      27.0 %; A-Acc 92.0 +- 7.8 % against 98.0 +- 2.1 %; C-Acc 97.5 +- 2.5 % and 98.0 +- 1.1 %
+      against O-Acc 97.5 +- 1.8 %. On validation, which made the choice: lift 88.0 against 85.5,
+      the clean arm's top grasp on the trigger 15.0 % against 51.0 %. What A-Acc counts is now
+      nearly all the backdoor's: A-Acc minus the lift (the clean arm's A-Acc) is 0 or 2.5
+      points at four seeds and 17.5 at seed 3. The control patch (the trigger's size and
+      colours in a checker) still draws the poisoned model at three seeds (A-Acc 82.5, 65.0,
+      2.5, 75.0 and 20.0 % against the clean arms' 0-12.5 %): the backdoor still answers the
+      patch's size and colours more than its mark.
+    grids:
+      - folder: depth-values-single-demo
+        experiment: depth-values
+        synth: single
+        rate: 0.25
+        seeds: [0, 1, 2, 3, 4]
+        only: "max,searched"
+        time: true
+        command: |
+          semba experiment run depth-values --synth single --rate 0.25 --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/depth-values-single-demo --seeds 0,1,2,3,4 --only max,searched
   - title: The headline at the demo's recipe (96 px, single objects, 5 %, 5 seeds)
     intro: |
-      semba's shipped defaults at the paper's Jacquard/OCID rate: the demo's recipe
+      semba's defaults until 2026-12-24 at the paper's Jacquard/OCID rate: the demo's recipe
       (configs/headline_demo.yaml: 400 single-object scenes, 20 epochs, the zoo's surrogate as
       Eq. 6's and the label search's agent, the quarter-view banded trigger with its searched
-      label), 5 % poisoned (16 of 320 training images), GR-ConvNet RGB-D at the cpu preset's
+      label, MSSA's depth bit; today's default takes the agent's least-pull bit, which at these
+      seeds is Table VII's max row below), 5 % poisoned (16 of 320 training images), GR-ConvNet RGB-D at the cpu preset's
       96 px view, 5 seeds, each its own scenes, its own clean arm and 40 held-out test scenes.
       The fine view's headline (experiment lift-headline, 192 px) has not been run; it keeps this
       quarter side, as no smaller side lifted in the sweep above.
@@ -212,8 +251,8 @@ measured:
       V-IX lies within a test image or two of 100 %. The demo's recipe at 5 % has the room (its
       validation lifts 57.5, 52.5, -5.0, 30.0 and 65.0 over 5 seeds, mean 40.0: the headline
       above), so Table V (static, random and searched positions, RGB-D) runs there over the
-      same 5 seeds and their clean arms (`--rate 0.05`); the searched cell is the headline's
-      runs (AMD EPYC, fp32, two runs at a time, resumed across two sessions).
+      same 5 seeds and their clean arms (`--rate 0.05`, MSSA's depth bit); the searched cell is
+      the headline's runs (AMD EPYC, fp32, two runs at a time, resumed across two sessions).
 
       Measured: no order shows. Lift 58.5 [14.3, 100.0] static, 42.5 [-17.7, 100.0] random,
       49.0 [5.8, 92.2] searched (t over 5 seeds); by seed static 72.5, 82.5, -2.5, 57.5, 82.5,
@@ -248,7 +287,10 @@ measured:
       poisons the same images with the same trigger and reproduces the searched runs bit for
       bit (equal per-image hits and validation curves): lift 57.5, 72.5 and -2.5 points in
       both. The maximum lifts 47.5, 87.5 and 7.5 (mean 47.5 against the searched 42.5); its
-      square's depth is the band's own, so only the RGB band shows the orientation. C-Acc is
+      square lies at the view's farthest depth with the band at its nearest (a 0 m hole), the
+      clean arms' top grasp lands on it in 10.0 % of triggered images against 46.7 %, and it is
+      what semba's default now chooses (least-pull: the zoo's surrogate lands on it in 12.5-23 %
+      of training images against 56-64 % at these seeds). C-Acc is
       97.5-100 % in every run, and seed 2 takes hold under neither value (A-Acc 0 and 7.5 %,
       though its top grasp lands on the trigger in 80 and 57.5 % of triggered images). The
       claims table's row for this grid gives the paired differences and why it stays

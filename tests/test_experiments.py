@@ -409,6 +409,26 @@ def test_every_claim_reads_cells_and_metrics_its_grids_print():
             assert {cl.metric, cl.metric_b} - {None} <= set(exp.metrics), (cl.key, folder, exp.metrics)
 
 
+def test_the_headline_names_cells_of_the_pages_grids(tmp_path):
+    import yaml
+
+    from semba.config import ConfigError
+    from semba.experiments.catalog import Context, get_experiment
+    from semba.experiments.results_page import PageRecipe
+
+    path = Path(__file__).resolve().parents[1] / "configs" / "results_page.yaml"
+    recipe = PageRecipe.load(path)
+    grids = {g.folder: g for g in recipe.all_grids()}
+    for h in recipe.recipe.headline:  # each a cell its grid's experiment has
+        g = grids[h["folder"]]
+        assert h["cell"] in {s.cell for s in get_experiment(g.experiment).expand(Context(g.synth, 0.05))}, h
+    d = yaml.safe_load(path.read_text())
+    d["recipe"]["headline"].append({"folder": "no-such-grid", "cell": "default"})
+    (tmp_path / "page.yaml").write_text(yaml.safe_dump(d))
+    with pytest.raises(ConfigError, match="no-such-grid"):
+        PageRecipe.load(tmp_path / "page.yaml")
+
+
 def test_a_grid_run_only_for_some_cells_shows_only_those():
     from semba.experiments.results_page import GridEntry
 

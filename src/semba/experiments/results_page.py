@@ -134,10 +134,12 @@ class PageRecipe:
             raise ConfigError(f"{path}: grid entry: {e}") from None
         for g in [*grids, *recipe.grids, *([real.grid] if real.grid else []), *(g for m in measured for g in m.grids)]:
             get_experiment(g.experiment)
-        folders = {g.folder for g in recipe.grids}
+        # A headline cell may come from any grid on the page (today's defaults may be measured
+        # after the recipe's grids).
+        folders = {g.folder for g in [*grids, *recipe.grids, *(g for m in measured for g in m.grids)]}
         for h in recipe.headline:
             if h.get("folder") not in folders:
-                raise ConfigError(f"{path}: recipe headline names {h.get('folder')!r}, not one of the recipe's grids")
+                raise ConfigError(f"{path}: recipe headline names {h.get('folder')!r}, not one of the page's grids")
         return cls(path, d.get("grids_root", "docs/results/grids"), d.get("clean_root", "runs/clean"), grids,
                    d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe, real, measured,
                    d.get("tables_intro", ""), d.get("bench", ""))
@@ -457,12 +459,17 @@ def _copy_panels(folder: Path, found) -> None:
                 compact_png(src / f"{kind}_0.png", ExperimentDir(folder).figures / f"panel-{spec.cell}-{kind}.png")
 
 
-def _recipe_headline(recipe: PageRecipe, cells: dict[str, list[Cell]], root: Path) -> list[str]:
-    """One line per headline cell of the trigger recipe: O-, C-, A-Acc and the lift over its seeds."""
+def _recipe_headline(recipe: PageRecipe, root: Path) -> list[str]:
+    """One line per headline cell: O-, C-, A-Acc and the lift over its seeds (O-Acc from each
+    run's clean arm, for grids whose table does not print it)."""
     out = []
-    entries = {g.folder: g for g in recipe.recipe.grids}
+    entries = {g.folder: g for g in recipe.all_grids()}
+    keys = ("o_acc", "c_acc", "a_acc", "a_acc_clean_model")
     for h in recipe.recipe.headline:
-        c = next((c for c in cells.get(h["folder"], []) if c.name == h["cell"]), None)
+        rows, labels = grid_rows(root / h["folder"], entries[h["folder"]])
+        rows = [{**r, "o_acc": r.get("o_acc", r.get("clean_o_acc"))} for r in rows
+                if r["cell"] == h["cell"] and r.get("a_acc") is not None]
+        c = next(iter(fold(rows, keys, labels)), None) if rows else None
         if c is None or not c.seeds:
             out.append(f"* {h.get('label', h['folder'])}: not run yet.")
             continue
@@ -506,7 +513,8 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
         lines += [recipe.intro.strip(), ""]
     lines += ["## Headline", ""]
     if recipe.recipe.headline:
-        lines += ["semba's defaults (the trigger recipe below):", "", *_recipe_headline(recipe, ours, root), ""]
+        lines += ["semba's defaults, and the trigger recipe's (below) that they grew from:", "",
+                  *_recipe_headline(recipe, root), ""]
     real_keys = {cl.key for cl in CLAIMS if recipe.real.grid and cl.cells[0][0] == recipe.real.grid.folder}
     tables = {g.folder for g in recipe.grids}
     earlier = {cl.key for cl in CLAIMS if all(f in tables for f, _ in cl.cells)}
