@@ -54,7 +54,9 @@ intro: |
   (the victim's own clean model as Eq. 6's agent, the label fixed across the band, every seed
   sharing one scene set); semba's defaults are now the attacker's own surrogate, a searched
   label and held-out test scenes per seed (docs/conventions.md, "The agent, the label, the
-  held-out scenes and the lift"), measured first in "Small triggers at a finer view".
+  held-out scenes and the lift"), measured first in "Small triggers at a finer view", and
+  since 2026-12-24 the depth bit the surrogate does not grasp ("The trigger's depth bit");
+  every grid whose section does not say otherwise used MSSA's bit.
 
 # semba's trigger recipe (docs/conventions.md, "The trigger"): the measurements behind each
 # default, and the method at those defaults.
@@ -304,6 +306,34 @@ measured:
         time: true
         command: |
           semba experiment run depth-values --synth single --rate 0.05 --config configs/headline_demo.yaml --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/depth-values-single-headroom --seeds 0,1,2
+  - title: "Table V at today's defaults (the demo's recipe with the agent's depth bit, single objects, 5 %, 3 seeds)"
+    intro: |
+      Table V's three position strategies (RGB-D) at the headroom setting above, with the
+      depth bit the attacker's agent keeps (configs/demo_recipe.yaml: today's defaults), over
+      seeds 0-2 of the 5 above: the same scenes, and clean arms trained at one thread each (AMD
+      EPYC, fp32, two runs at a time, 8-9 min a run, 41 min in all). Seeds 3 and 4 are not
+      run yet (the command with `--seeds 0,1,2,3,4` adds them, about 25 min).
+
+      Measured: with the far bit no clean arm grasps the trigger as labelled (A-Acc 0 % at
+      every seed, so A-Acc is the lift) and their top grasp lands on it in 10.0, 12.5 and 0 %
+      of triggered images (82.5, 20.0 and 37.5 % with MSSA's bit). Lift 57.5 [8.2, 100.0]
+      static, 52.5 [-16.7, 100.0] random, 49.2 [-50.5, 100.0] searched (t over 3 seeds; by
+      seed static 65.0, 72.5, 35.0, random 47.5, 82.5, 27.5, searched 52.5, 87.5, 7.5). No
+      order shows, and the paper's is not even the sign: static lifts more than searched at
+      two seeds of three. Seed 2, which took hold at no position with MSSA's bit (lift -2.5 in
+      all three cells), lifts 35.0 static, 27.5 random and 7.5 searched. C-Acc 95-100 % in
+      every run. The searched cell is Table VII's max row above, retrained at other thread
+      counts: 52.5, 87.5, 7.5 against 47.5, 87.5, 7.5.
+    grids:
+      - folder: positions-single-demo
+        experiment: positions
+        synth: single
+        rate: 0.05
+        seeds: [0, 1, 2]
+        only: "static-rgbd,random-rgbd,searched-rgbd"
+        time: true
+        command: |
+          semba experiment run positions --synth single --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/positions-single-demo --seeds 0,1,2 --only static-rgbd,random-rgbd,searched-rgbd
   - title: The method at the paper's geometry
     intro: |
       One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single
