@@ -81,8 +81,9 @@ def cmd_poison(a):
         found = search_label(ag, ds, train_idx, trig, pc, icfg, LabelSearch(depth=a.label_depth),
                              ag.map_cfg.width_scale_px, pc.seed)
         trig = apply_label(trig, found)
-        if depth_choice_sentence(found):
-            print(depth_choice_sentence(found).strip())
+        said = depth_choice_sentence(found)
+        if said:
+            print(said.strip())
 
     ctx = PositionContext(ds, pc.side(a.input_size), a.input_size, a.seed, res.shortcut_pixel, agent)
     pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=lambda chosen: place(a.positions, ctx, chosen),

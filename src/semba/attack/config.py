@@ -335,7 +335,7 @@ def stored_config(d: dict) -> dict:
     d["poison"] = {**{k: v for k, v in LEGACY_POISON.items() if k not in poison}, **poison}
     d["synth"] = {**LEGACY_SYNTH, **dict(d.get("synth") or {})}
     d.update({k: v for k, v in LEGACY_ATTACK.items() if k not in d})
-    d["label_search"] = {**LEGACY_LABEL_SEARCH, **dict(d.get("label_search") or {})}
+    d = layer_as_recorded(d, legacy=True)
     d["train"] = with_legacy(dict(d.get("train") or {}))
     return d
 

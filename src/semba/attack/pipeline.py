@@ -255,6 +255,7 @@ class AttackRun:
         """The trigger with the label the agent agrees with least (poison.label: searched), and
         under label_search.depth "least-pull" the depth bit its top grasp avoids."""
         from .label_search import apply_label, search_label
+        from .report import depth_choice_sentence
 
         c = self.cfg
         if c.poison.label != "searched":
@@ -270,11 +271,9 @@ class AttackRun:
                              agent.map_cfg.width_scale_px, c.poison.seed, self.progress, depth_fixed=fixed)
             r["agent"] = c.agent if c.agent in ("clean", "surrogate") else str(c.agent)
             write_json(p, r)
-        d = r.get("depth") or {}
-        if d.get("chosen_bit") is not None and d["chosen_bit"] != d.get("searched_bit"):
-            self.log(f"the trigger's depth bit: {d['chosen_bit']} (MSSA's {d['searched_bit']}); the agent's top grasp "
-                     f"lands on it in {100 * d['agent_top_grasp_on_trigger'][str(d['chosen_bit'])]:.0f} % of the "
-                     f"images against {100 * d['agent_top_grasp_on_trigger'][str(d['searched_bit'])]:.0f} %")
+        said = depth_choice_sentence(r)
+        if said:
+            self.log(said.strip())
         return apply_label(trigger, r)
 
     def poison(self, ds, train_idx, trigger: BaseTrigger, res: MSSAResult) -> PoisonedDataset:
