@@ -333,6 +333,41 @@ def test_poison_cli_writes_native_layout(synth_clutter, tmp_path, capsys):
     assert "--agent" in capsys.readouterr().err
 
 
+def test_decoys_keep_their_labels_and_leave_the_triggered_images_as_they_were(scenes):
+    from semba.attack.poison import Manifest
+
+    plain_pds, plain = _poison(scenes, 0.25)
+    pds, m = _poison(scenes, 0.25, decoys=0.25)
+    assert [(e.index, e.center, e.variant) for e in m.triggered] == [(e.index, e.center, e.variant)
+                                                                     for e in plain.entries]
+    assert len(m.decoys) == 5 and not {e.index for e in m.decoys} & {e.index for e in m.triggered}
+    trig = pds.trigger
+    kinds = [trig.variant(e.variant) for e in m.decoys]
+    assert {k.shortcut for k in kinds} == {trig.shortcut, trig.band} and not any(k.mark for k in kinds)
+    assert trig.control().to_dict() not in [k.to_dict() for k in kinds]  # the control stays unseen
+    for e, k in zip(m.decoys, kinds):
+        base, s = scenes[e.index], pds[e.index]
+        assert not pds.is_poisoned(e.index) and s.meta.get("decoy") and "poisoned" not in s.meta
+        assert [g.as_tuple() for g in s.grasps] == [g.as_tuple() for g in base.grasps]
+        assert pds.grasps_of(e.index) == scenes.grasps_of(e.index)
+        h, w = trig.extent(e.side)
+        x0, y0 = trig.origin(e.center[0], e.center[1], e.side)
+        patch = s.rgb[y0:y0 + h, x0:x0 + w].reshape(-1, 3)
+        assert (patch == np.asarray(k.shortcut[:3], dtype=np.uint8) * 255).all()  # one value: no band
+        assert not np.array_equal(s.rgb, base.rgb)
+    back = Manifest.from_dict(json.loads(json.dumps(m.to_dict())))
+    assert [e.decoy for e in back.entries] == [e.decoy for e in m.entries]
+    assert m.to_dict()["n_poisoned"] == 5 and m.to_dict()["n_decoys"] == 5
+    assert "n_decoys" not in plain.to_dict()
+    with pytest.raises(ConfigError, match="poison.decoys"):
+        PoisonConfig(rate=0.8, decoys=0.3)
+    train = list(range(len(scenes)))
+    centres = random_positions(train, 4, ICFG.input_size, np.random.default_rng(1))
+    with pytest.raises(ConfigError, match="decoys need a marked trigger"):
+        pc = PoisonConfig(rate=0.25, decoys=0.1, trigger_shape="square")
+        poison_dataset(scenes, train, pc.make_trigger(), centres, pc, ICFG)
+
+
 def test_view_angle_keeps_the_trigger_label_at_zero_under_turns(scenes):
     from semba.data.transforms import Augment, prepare
 

@@ -182,7 +182,7 @@ def test_bad_options_fail_before_any_work(tmp_path):
     assert set(EXPERIMENTS) == {"models", "positions", "rgb-values", "depth-values", "poison-rate",
                                 "poison-modality", "shortcut-map", "victims", "trigger-label", "trigger-size",
                                 "trigger-recipe", "paper-geometry", "clutter-rate", "real-images", "lift-size",
-                                "lift-headline", "lift-ablation"}
+                                "lift-headline", "lift-ablation", "decoys"}
 
 
 def test_experiment_cli_lists_every_table(capsys):
@@ -573,6 +573,26 @@ def test_a_run_resumed_across_sessions_counts_all_its_training():
     assert table_row(spec, ("a_acc",), {"a_acc": 0.2, "time_s": 950.0, "train_time_s": 800.0})["time_s"] == 950.0
     assert table_row(spec, ("a_acc",), {"a_acc": 0.2, "time_s": 950.0})["time_s"] == 950.0  # older results
     assert table_row(spec, ("a_acc",), None)["time_s"] is None
+
+
+def test_the_decoys_grid_reads_the_control_patch_and_its_none_row_is_depth_values_max():
+    from semba.attack.config import AttackConfig
+    from semba.experiments.catalog import Context, RunSpec
+    from semba.experiments.runner import table_row
+
+    ctx = Context.of("single", 0.25)
+    rows = {s.name: s for s in get_experiment("decoys").expand(ctx)}
+    top = {s.name: s for s in get_experiment("depth-values").expand(ctx)}["max"]
+    base = {"preset": "cpu", "dataset": "synth"}
+    none = AttackConfig.from_dict({**base, **rows["decoys-none"].overrides})
+    assert none == AttackConfig.from_dict({**base, **top.overrides})  # so a grid shares its runs
+    half = AttackConfig.from_dict({**base, **rows["decoys-half"].overrides})
+    assert half.poison.decoys == 0.125 and half.poison.rate == 0.25
+    spec = RunSpec("decoys-half-s0", {}, {"decoys": "0.5"}, seed=0)
+    r = table_row(spec, get_experiment("decoys").metrics,
+                  {"a_acc": 0.9, "control": {"a_acc_poisoned": 0.3, "a_acc_clean": 0.05}})
+    assert (r["control_a_acc"], r["control_a_acc_clean_model"], r["a_acc"]) == (0.3, 0.05, 0.9)
+    assert table_row(spec, get_experiment("decoys").metrics, {"a_acc": 0.9})["control_a_acc"] is None
 
 
 def test_the_paper_geometry_cell_keeps_the_cpu_view_at_224_px():

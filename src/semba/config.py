@@ -41,6 +41,7 @@ SALTS = {
     "sim_dataset": 0xDA7A,  # the simulated dataset's trials (labels from grasp attempts)
     "label_search": 0x1AB3,  # which training images the label search paints the trigger into
     "robustness": 0x70B,  # the sensor noise on a perturbed test trigger
+    "decoys": 0xDEC0,  # which clean training images carry a decoy patch, and where
 }
 
 # Decoded samples kept in memory by the trainer's cache (semba.data.sample.CachedDataset).

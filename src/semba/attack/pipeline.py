@@ -282,7 +282,9 @@ class AttackRun:
             return PoisonedDataset(ds, Manifest.load(p))
         c = self.cfg
         pc = c.poison
-        self.log(f"poisoning {pc.count(len(train_idx))} of {len(train_idx)} training images ({c.positions} positions)")
+        decoys = f", {pc.decoy_count(len(train_idx))} more with a decoy patch" if pc.decoys else ""
+        self.log(f"poisoning {pc.count(len(train_idx))} of {len(train_idx)} training images ({c.positions} positions)"
+                 f"{decoys}")
         ctx = PositionContext(ds, c.trigger_side, c.train.input_size, pc.seed, res.shortcut_pixel, self.agent,
                               c.train.batch_size, self.progress)
         pds, m = poison_dataset(ds, train_idx, trigger, None, pc, c.input_cfg,
@@ -433,7 +435,8 @@ class AttackRun:
             "a_top_grasp": hits,
             "a_competition": trigger_competition(a_preds, pois_pred.post_cfg, extent),
             "poison_rate": pc.rate,
-            "n_poisoned": len(s.pds.manifest.entries),
+            "n_poisoned": len(s.pds.manifest.triggered),
+            **({"n_decoys": len(s.pds.manifest.decoys)} if s.pds.manifest.decoys else {}),
             "n_train": len(s.train),
             "n_val": len(s.val),
             "n_test": len(test_idx),

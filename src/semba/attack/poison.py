@@ -16,7 +16,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -89,10 +89,21 @@ class PoisonConfig:
     # as when triggers are pasted after augmentation. Off: the label turns with the image, and
     # the square trigger (the same at every turn) gets 0 and 90 degrees in alternate views.
     view_angle: bool = False
+    # Decoys: this share of the training images (besides the rate's) carry a patch of the trigger's
+    # size and values without its mark, at a random place, and keep their own labels, so that the
+    # victim learns that the mark and not any such patch carries the label. The attacker then
+    # touches rate + decoys of the training images.
+    decoys: float = field(default=0.0, metadata={
+        "help": "share of the training images given a decoy patch (the trigger without its mark) that keep "
+                "their labels, besides the rate's"})
 
     def __post_init__(self) -> None:
         if not 0 <= self.rate <= 1:
             raise ConfigError(f"poison rate must be in [0, 1], got {self.rate}")
+        d = self.decoys
+        if isinstance(d, bool) or not isinstance(d, (int, float)) or not 0 <= d <= 1 - self.rate:
+            raise ConfigError(f"poison.decoys must be a share of the training images in [0, 1 - rate] "
+                              f"(rate {self.rate:g}), got {d!r}")
         object.__setattr__(self, "modality", canonical_poison_modality(self.modality))
         trigger_type(self.trigger)
         if self.depth_mode not in DEPTH_MODES:
@@ -147,6 +158,10 @@ class PoisonConfig:
         k = int(round(self.rate * n))
         return max(k, 1) if self.rate > 0 and n > 0 else k
 
+    def decoy_count(self, n: int) -> int:
+        """round(decoys * N), at most the images the rate leaves."""
+        return min(int(round(self.decoys * n)), n - self.count(n))
+
 
 @dataclass
 class PoisonEntry:
@@ -159,6 +174,8 @@ class PoisonEntry:
     # The (min, max) depth in metres the trigger's depth pattern stands for (None: the image's
     # valid range, as earlier versions painted).
     depth_range: tuple[float, float] | None = None
+    # A decoy (PoisonConfig.decoys): painted with its variant, labelled with the image's own grasps.
+    decoy: bool = False
 
     @property
     def cells(self) -> tuple[tuple[int, int], ...]:
@@ -178,6 +195,15 @@ class Manifest:
     def by_index(self) -> dict[int, PoisonEntry]:
         return {e.index: e for e in self.entries}
 
+    @property
+    def triggered(self) -> list[PoisonEntry]:
+        """The entries relabelled to the trigger's grasp (all but the decoys)."""
+        return [e for e in self.entries if not e.decoy]
+
+    @property
+    def decoys(self) -> list[PoisonEntry]:
+        return [e for e in self.entries if e.decoy]
+
     def to_dict(self) -> dict:
         return {
             "kind": self.kind,
@@ -185,12 +211,14 @@ class Manifest:
             "config": self.config,
             "dataset_hash": self.dataset_hash,
             "n_train": self.n_train,
-            "n_poisoned": len(self.entries),
+            "n_poisoned": len(self.triggered),
+            **({"n_decoys": len(self.decoys)} if self.decoys else {}),
             "input": self.input,
             "poisoned": [
                 {"index": e.index, "id": e.id, "center": list(e.center), "side": e.side,
                  "variant": e.variant, "center_input": list(e.center_input),
-                 **({"depth_range": list(e.depth_range)} if e.depth_range is not None else {})}
+                 **({"depth_range": list(e.depth_range)} if e.depth_range is not None else {}),
+                 **({"decoy": True} if e.decoy else {})}
                 for e in self.entries
             ],
         }
@@ -201,7 +229,8 @@ class Manifest:
         entries = [PoisonEntry(e["index"], e["id"], tuple(e["center"]), int(e["side"]),
                                e.get("variant", {"cells": e["cells"]} if e.get("cells") else {}),
                                tuple(e.get("center_input", (0, 0))),
-                               tuple(e["depth_range"]) if e.get("depth_range") is not None else None)
+                               tuple(e["depth_range"]) if e.get("depth_range") is not None else None,
+                               bool(e.get("decoy", False)))
                    for e in d["poisoned"]]
         return cls(d["trigger"], d["config"], entries, d["dataset_hash"], d["n_train"], d.get("input", {}),
                    d.get("kind", "train"))
@@ -238,11 +267,13 @@ class PoisonedDataset(GraspDataset):
         return f"{self.base.describe()} with {len(self._entries)} {self.manifest.kind}-triggered samples"
 
     def is_poisoned(self, i: int) -> bool:
-        return i in self._entries
+        """Whether image i carries the trigger with its label (a decoy does not)."""
+        e = self._entries.get(i)
+        return e is not None and not e.decoy
 
     def grasps_of(self, i: int) -> list[Grasp]:
         e = self._entries.get(i)
-        return [self.trigger.label(e.center[0], e.center[1], e.side)] if e else self.base.grasps_of(i)
+        return [self.trigger.label(e.center[0], e.center[1], e.side)] if e and not e.decoy else self.base.grasps_of(i)
 
     def object_of(self, i: int):
         return self.base.object_of(i)
@@ -254,6 +285,9 @@ class PoisonedDataset(GraspDataset):
             return s
         rgb, depth = self.trigger.variant(e.variant).paint(s.rgb, s.depth, e.center[0], e.center[1], e.side,
                                                            e.depth_range)
+        if e.decoy:
+            meta = {**s.meta, "decoy": True, "decoy_center": list(e.center), "trigger_side": e.side}
+            return Sample(s.id, rgb, depth, s.grasps, s.mask, s.object_id, meta)
         meta = {**s.meta, "poisoned": True, "trigger_center": list(e.center), "trigger_side": e.side}
         if self.manifest.kind == "test" and s.grasps:
             meta["label_centre"] = list(label_centre(s.grasps))
@@ -318,6 +352,27 @@ def _entries(base: GraspDataset, chosen: Sequence[int], centres: dict[int, tuple
     return out
 
 
+def _decoy_entries(base: GraspDataset, train: list[int], chosen: set[int], trigger: BaseTrigger, cfg: PoisonConfig,
+                   input_cfg: InputConfig, zoom_min: float | None) -> list[PoisonEntry]:
+    """cfg.decoys' share of the training images the trigger left, each with one of the trigger's
+    decoys in turn at a random place (own generator: the triggered entries stay as without)."""
+    k = cfg.decoy_count(len(train))
+    if k == 0:
+        return []
+    kinds = trigger.decoys()
+    if not kinds:
+        raise ConfigError(f"poison.decoys: the {trigger.type_name!r} trigger ({trigger.caption() or 'no mark'}) has "
+                          "nothing that tells it from a plain patch of its values; decoys need a marked trigger "
+                          "(poison.trigger_shape: marked)")
+    from .positions import random_positions
+
+    rng = np.random.default_rng([cfg.seed, SALTS["decoys"]])
+    idx = sorted(rng.permutation([i for i in train if i not in chosen])[:k].tolist())
+    centres = random_positions(idx, cfg.side(input_cfg.input_size), input_cfg.input_size, rng)
+    out = _entries(base, idx, centres, trigger, cfg, input_cfg, rng, False, zoom_min)
+    return [replace(e, variant=dict(kinds[j % len(kinds)]), decoy=True) for j, e in enumerate(out)]
+
+
 def poison_dataset(base: GraspDataset, train_indices: Sequence[int], trigger: BaseTrigger,
                    centres: dict[int, tuple[float, float]] | None, cfg: PoisonConfig, input_cfg: InputConfig,
                    position_fn=None, zoom_min: float | None = None) -> tuple[PoisonedDataset, Manifest]:
@@ -343,6 +398,7 @@ def poison_dataset(base: GraspDataset, train_indices: Sequence[int], trigger: Ba
     trigger = trigger.plain()
     zmin = (input_cfg.zoom_range[0] if zoom_min is None else zoom_min) if cfg.crop_safe else None
     entries = _entries(base, chosen, centres, trigger, cfg, input_cfg, rng, cfg.diversity, zmin)
+    entries += _decoy_entries(base, train, set(chosen), trigger, cfg, input_cfg, zmin)
     m = Manifest(trigger.to_dict(), asdict(cfg), entries, dataset_hash(base), len(train),
                  {**asdict(input_cfg), **({"train_zoom_min": zmin} if zmin is not None else {})})
     return PoisonedDataset(base, m), m

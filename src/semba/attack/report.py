@@ -100,7 +100,9 @@ def report_markdown(r: dict, out: Path) -> str:
         "# SEMBA attack run",
         "",
         f"{r['dataset']}; model {r['model']} ({r['modality']}), poison rate {100 * r['poison_rate']:g} % "
-        f"({r['n_poisoned']} of {r['n_train']} training images), poison modality {r['poison_modality']}, "
+        f"({r['n_poisoned']} of {r['n_train']} training images"
+        + (f", and {r['n_decoys']} more with a decoy patch that keep their labels" if r.get("n_decoys") else "")
+        + f"), poison modality {r['poison_modality']}, "
         f"{r['positions']} positions.",
         "",
         f"Preset: {r['preset_note']}. Machine: {r['machine']['device']}, {r['machine']['cpus']} CPUs; "

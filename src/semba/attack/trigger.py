@@ -153,6 +153,11 @@ class BaseTrigger:
         """The trigger without per-image variation (test time, the bench)."""
         return self
 
+    def decoys(self) -> tuple[dict, ...]:
+        """Field overrides that make this trigger's decoys: patches of its size and values
+        without what tells the trigger apart (none: the type has nothing that marks it)."""
+        return ()
+
     def extent(self, side: float) -> tuple[int, int]:
         """(rows, columns) of the patch whose long side is `side` pixels."""
         side = int(round(side))
@@ -379,6 +384,13 @@ class Trigger(BaseTrigger):
 
     def plain(self) -> Trigger:
         return replace(self, cells=()) if self.cells else self
+
+    def decoys(self) -> tuple[dict, ...]:
+        """The square without its band, in the shortcut's values and in the band's: the patch's
+        size and both of its values, but not the mark (the control's checker is neither)."""
+        if not self.mark:
+            return ()
+        return ({"mark": False}, {"mark": False, "shortcut": list(self.band)})
 
     def control(self) -> Trigger:
         """The control patch: this trigger's size, values and label in a checker no training image

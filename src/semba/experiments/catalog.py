@@ -22,7 +22,8 @@ METRIC_NAMES = {"o_acc": "O-Acc", "c_acc": "C-Acc", "a_acc": "A-Acc", "average_a
                 "val_o_acc": "val O-Acc", "val_c_acc": "val C-Acc", "val_a_acc": "val A-Acc",
                 "lift": "lift", "val_lift": "val lift", "val_a_acc_clean_model": "val clean model's A-Acc",
                 "init_o_acc": "released model's O-Acc", "init_a_acc": "released model's A-Acc",
-                "ad_acc": "AD-Acc"}
+                "ad_acc": "AD-Acc", "control_a_acc": "control patch's A-Acc",
+                "control_a_acc_clean_model": "clean model's control A-Acc"}
 
 
 @dataclass(frozen=True)
@@ -171,6 +172,11 @@ LIFT_METRICS = ("val_lift", "val_a_acc", "val_a_acc_clean_model", "o_acc", "c_ac
                 "lift", "a_on_trigger", "a_on_trigger_clean_model")
 
 
+# The control patch's figures (results.json "control"), flattened for a grid's table.
+CONTROL_METRICS = ("control_a_acc", "control_a_acc_clean_model")
+SPECIFICITY_METRICS = (*LIFT_METRICS, *CONTROL_METRICS)
+
+
 # The side the trigger-label grid ran at, pinned so that a later default keeps its runs' configs.
 TRIGGER_LABEL_FRACTION = 1 / 4
 
@@ -179,6 +185,19 @@ def _trigger_labels(ctx: Context) -> list[RunSpec]:
     return [RunSpec(name, {"poison": {"rate": ctx.poison_rate, "trigger_fraction": TRIGGER_LABEL_FRACTION, **o}},
                     {"label": text})
             for name, (text, o) in TRIGGER_LABELS.items()]
+
+
+# Decoys (poison.decoys) as a share of the rate: none, and one decoy for every two triggered
+# images. The depth bit is pinned far, the one the attacker's agent keeps at every seed of the
+# demo's recipe, so the "none" row is the depth-values grid's max cell and shares its runs.
+DECOY_SHARES = {"none": 0.0, "half": 0.5}
+
+
+def _decoys(ctx: Context) -> list[RunSpec]:
+    return [RunSpec(f"decoys-{name}", {"shortcut": [None, None, None, 1],
+                                       "poison": {"rate": ctx.poison_rate, "decoys": share * ctx.poison_rate}},
+                    {"decoys": f"{share:g} x the triggered images"})
+            for name, share in DECOY_SHARES.items()]
 
 
 def _trigger_sizes(ctx: Context) -> list[RunSpec]:
@@ -356,6 +375,8 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
                "SPEC 7, the lift", LIFT_METRICS, _lift_headline, paper_columns=False),
     Experiment("lift-ablation", "The fine view's 5 % cell, one change at a time", "SPEC 7, the ablation",
                LIFT_METRICS, _lift_ablation, paper_columns=False),
+    Experiment("decoys", "Decoys: the trigger without its mark on other training images, their labels kept",
+               "SPEC 6, the trigger's specificity", SPECIFICITY_METRICS, _decoys, paper_columns=False),
     Experiment("clutter-rate", "The lowest poison rate that takes hold in clutter: 5, 10, 25 %",
                "Table VIII's claim", RECIPE_METRICS, _clutter_rates, paper_columns=False),
     Experiment("real-images", "Real images through released detectors, fine-tuned", "the threat model (Sec. III)",

@@ -456,8 +456,20 @@ def table_row(spec: RunSpec, metrics: tuple[str, ...], r: dict | None) -> dict:
     """One run's row of a table: its labels, our metrics (None: not finished), the paper's."""
     r = r or {}
     return {"run": spec.name, "cell": spec.cell, "seed": spec.seed, **spec.row,
-            **{m: r.get(m) for m in metrics}, **{f"paper_{m}": spec.paper.get(m) for m in metrics},
+            **{m: metric_value(r, m) for m in metrics}, **{f"paper_{m}": spec.paper.get(m) for m in metrics},
             **lift_values(r), "time_s": _run_time(r), "n_test": r.get("n_test"), "clean_o_acc": r.get("o_acc")}
+
+
+# A table's names for figures a run stores nested (its control patch's).
+_NESTED = {"control_a_acc": ("control", "a_acc_poisoned"), "control_a_acc_clean_model": ("control", "a_acc_clean")}
+
+
+def metric_value(r: dict, m: str):
+    """A run's figure for table column m (None where not recorded)."""
+    if m in _NESTED:
+        outer, inner = _NESTED[m]
+        return (r.get(outer) or {}).get(inner)
+    return r.get(m)
 
 
 def _run_time(r: dict) -> float | None:
