@@ -266,3 +266,41 @@ def test_clean_finetune_and_stealth_parts_on_a_smoke_attack_run(tmp_path):
     for arm in ("poisoned", "clean"):
         assert r["strip"][arm]["threshold"] is not None and r["strip"]["n_test"] == len(
             json.loads((run / "split.json").read_text())["test"])
+
+
+def test_the_defence_summary_folds_seeds_with_a_t_interval(tmp_path):
+    from semba.attack.lift import t_interval
+    from semba.cli import main
+    from semba.defense.summary import summarize
+
+    def evaluation(name, lift0, lift5, refused, with_strip=True):
+        d = tmp_path / name
+        d.mkdir()
+        e = {"attack_run": f"grids/x/runs/{name}",
+             "finetune": {"rows": [{"epochs": 0, "c_acc": 1.0, "a_acc": 0.9, "lift": lift0},
+                                   {"epochs": 5, "c_acc": 0.95, "a_acc": 0.1, "lift": lift5}]}}
+        if with_strip:
+            e["strip"] = {"poisoned": {"refused_triggered": refused, "fpr": 0.0},
+                          "clean": {"refused_triggered": 0.0, "fpr": 0.0}}
+        (d / "evaluation.json").write_text(json.dumps(e))
+        return d
+
+    runs = [evaluation("max-s0", 0.8, 0.1, 0.5), evaluation("max-s1", 0.9, -0.1, 0.7),
+            evaluation("max-s2", 0.7, 0.0, 0.0, with_strip=False)]
+    s = summarize(runs)
+    by = {m["measure"]: m for m in s["measures"]}
+    lift = by["lift, the poisoned model"]
+    assert s["runs"] == ["max-s0", "max-s1", "max-s2"] and lift["values"] == [0.8, 0.9, 0.7]
+    lo, hi = t_interval([0.8, 0.9, 0.7])
+    assert lift["mean"] == pytest.approx(0.8) and lift["interval"] == pytest.approx([lo, min(hi, 1.0)])  # clipped
+    strip = by["STRIP: triggered test images refused (poisoned model)"]
+    assert strip["runs"] == ["max-s0", "max-s1"] and strip["mean"] == pytest.approx(0.6)
+    assert strip["interval"][0] >= 0.0  # a share's interval is clipped to [0, 1]
+    assert main(["audit", "summarize", *map(str, runs), "--out", str(tmp_path / "sum")]) == 0
+    page = (tmp_path / "sum" / "summary.md").read_text()
+    assert "| lift, the poisoned model | 3 | 80.0 |" in page and "max-s0 50.0, max-s1 70.0" in page
+    assert (tmp_path / "sum" / "lift.png").stat().st_size > 5000
+    with pytest.raises(ConfigError, match="no evaluation.json"):
+        summarize([tmp_path / "missing"])
+    with pytest.raises(ConfigError, match="same attack run"):
+        summarize([runs[0], runs[0]])

@@ -106,6 +106,12 @@ def cmd_audit_evaluate(a) -> None:
     print(EvaluationDir(a.out).page.read_text())
 
 
+def cmd_audit_summarize(a) -> None:
+    from .summary import markdown, write_summary
+
+    print(markdown(write_summary(a.evaluations, a.out)))
+
+
 def add_defence_commands(sub) -> None:
     from ..cli_common import dataset_option, depth_scale_option, format_option, out_option, quiet_option, subject_argument
     from ..settings import add_options
@@ -164,6 +170,10 @@ def add_defence_commands(sub) -> None:
                    help="... and on these finished attack runs' poisoned models (e.g. a grid's runs)")
     quiet_option(p)
     p.set_defaults(fn=cmd_audit_evaluate)
+    p = au.add_parser("summarize", help="fold several seeds' `semba audit evaluate` folders into one table")
+    p.add_argument("evaluations", nargs="+", metavar="EVALUATION", help="finished evaluation folders, one per seed")
+    out_option(p, "the summary folder (summary.json, summary.md, lift.png)")
+    p.set_defaults(fn=cmd_audit_summarize)
 
     add_defend_commands(sub)
 
