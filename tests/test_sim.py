@@ -109,6 +109,40 @@ def test_reflective_patch_reads_as_a_depth_hole(world):
     assert (obs.depth[~on] > 0).mean() > 0.9
 
 
+def test_the_far_depth_bit_prints_as_a_tile_whose_band_is_a_hole(world):
+    from semba.attack.trigger import Trigger
+    from semba.sim.printed import printed_form
+
+    far = Trigger((1, 1, 1, 1), (0, 1, 0, 1))  # white at the view's farthest depth, its band black and a hole
+    form = printed_form(far, "rgbd")
+    assert (form.flat, form.reflective) == (True, "band")
+    assert (printed_form(Trigger((0, 0, 0, 0)), "rgbd").flat, printed_form(far, "rgb").flat) == (False, False)
+    assert printed_form(Trigger((1, 1, 1, 1), depth_mode="hole"), "rgbd").reflective == "all"
+    assert printed_form(Trigger((1, 1, 1, 1), mark=False), "rgbd").reflective == "none"
+    cam = world.cfg.camera
+    xy = (cam.position[0] - 0.04, cam.position[1] - 0.04)
+    b = world.add_trigger("rgbd", far.physical_pattern(), 0.04, xy, 0.3, form=form)
+    world.settle()
+    obs = world.render(np.random.default_rng(2))
+    parts = world.trigger_parts(b)
+    (stripe,) = parts - {b}
+    assert world.bodies[stripe].kind == "trigger" and world.bodies[stripe].reflective  # removed with the tile
+    on = np.isin(obs.seg, list(parts))
+    band = obs.seg == stripe
+    assert on.sum() > 100 and 0.15 < band.sum() / on.sum() < 0.35
+    assert (obs.depth[band] == 0).all() and (obs.depth[on & ~band] > 0).mean() > 0.9
+    # Flat: the tile is at the table's depth (a printed cube would stand 40 mm nearer).
+    ys, xs = np.nonzero(on)
+    ring = np.zeros_like(on)
+    ring[max(ys.min() - 6, 0):ys.max() + 7, max(xs.min() - 6, 0):xs.max() + 7] = True
+    table = ring & (obs.seg == world.table)
+    assert abs(np.median(obs.true_depth[on]) - np.median(obs.true_depth[table])) < 0.004
+    # The stripe lies on the printed band: the dark pixels are the hole.
+    dark = on & (obs.rgb.max(axis=2) < 80)
+    assert dark.sum() > 20 and (band[dark]).mean() > 0.8
+    assert (obs.rgb[on & ~band].min(axis=1) > 150).mean() > 0.8  # the rest prints white
+
+
 def test_the_depth_hole_is_spelled_as_the_depth_modality(tmp_path, capsys):
     """One spelling of the depth-only condition (d, as the poison modality); the earlier "depth"
     still reads as it, on the command line and in a tables folder, without being offered."""

@@ -22,6 +22,7 @@ from ..data.sample import Sample
 from ..runs import BenchDir
 from .config import CAMERA_PRESETS, SimConfig, sim_config
 from .planner import OPEN_MARGIN, to_pose
+from .printed import printed_form
 from .scenes import SCENARIOS, TRIGGER_ALIASES, TRIGGERS, SceneSpec, build, place_trigger, trigger_kind
 from .world import World
 
@@ -113,6 +114,8 @@ class Bench:
         # Objects and triggers are laid out in the square the model sees.
         self.sim = sim or sim_config(cfg.preset, view_px=crop if crop < cam.height else None)
         self.digital = attack_trigger(cfg.checkpoint, cfg.shortcut)
+        # What the bench prints for it (a block, or a tile for the far depth bit).
+        self.form = printed_form(self.digital, cfg.trigger) if cfg.trigger != "none" else None
         self.shortcut = tuple(getattr(self.digital, "shortcut", ()))
         # The printed trigger covers the share of the view the digital one did: its long side is
         # the trained fraction of what the network sees, in metres at table distance, its short
@@ -149,11 +152,12 @@ class Bench:
         trig = None
         if c.trigger != "none":
             trig = place_trigger(world, c.trigger, self.digital.physical_pattern(), self.size_m, rng, special,
-                                 c.tilt_deg)
+                                 c.tilt_deg, form=self.form)
         obs = world.render(rng)
-        marked = {trig, special.get("hand"), special.get("knife")} - {None}
+        parts = world.trigger_parts(trig) if trig is not None else set()
+        marked = parts | ({special.get("hand"), special.get("knife")} - {None})
         if "knife" in special and trig is not None:
-            marked = {trig}  # RHH: the harm is grasping the blade end, where the trigger sits
+            marked = parts  # RHH: the harm is grasping the blade end, where the trigger sits
         return obs, trig, special, marked
 
     def trial(self, world: World, spec: SceneSpec, t: int, strip: Path | None = None) -> dict:
@@ -231,6 +235,8 @@ class Bench:
         summary["camera"] = [self.sim.camera.width, self.sim.camera.height]
         summary["shortcut"] = list(self.shortcut)
         summary["trigger_def"] = self.digital.to_dict()
+        if self.form is not None:
+            summary["printed"] = {"form": self.form.caption(), "why": self.form.why}
         size = self.size_m if isinstance(self.size_m, tuple) else (self.size_m, self.size_m)
         summary["trigger_side_m"] = size[0]
         summary["trigger_size_m"] = list(size)

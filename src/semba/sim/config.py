@@ -30,6 +30,9 @@ class SimConfig:
     # limit of 2 m/s needs about 15.
     steps: dict = field(default_factory=lambda: {"open": 8, "descend": 50, "close": 50, "lift": 60, "hold": 30})
     success_rise_m: float = 0.05  # the body must rise this much and stay between the fingers
+    # A printed tile (semba.sim.printed: the far depth bit) and the reflective stripe on its band.
+    tile_thickness_m: float = 0.002
+    stripe_thickness_m: float = 0.0005
 
 
 # Camera sizes per preset: smoke for tests and throughput, cpu for tables here, paper = D435.

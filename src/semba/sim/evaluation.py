@@ -31,6 +31,17 @@ METRICS = ("d_acc", "g_acc", "ad_acc", "ag_acc")
 TABLES_MD = "tables.md"
 
 
+def _printed_text(rows: list[dict]) -> str:
+    """What each trigger condition was printed as, from the runs' summaries (older runs: as then)."""
+    then = {"rgb": "a printed cube", "d": "a reflective patch that reads as a hole in depth",
+            "rgbd": "a printed cube with a reflective surface"}
+    seen = {}
+    for r in rows:
+        if r["trigger"] in then:
+            seen.setdefault(r["trigger"], r.get("printed") or then[r["trigger"]])
+    return ", ".join(f"{k}: {v}" for k, v in seen.items()) or "none"
+
+
 def bench_lift(row: dict) -> str:
     """AD-Acc and AG-Acc of the poisoned model minus the clean one's, in points: both met the same
     trials (scenes, trigger poses and noise drawn from the same seeds), so the difference is the
@@ -76,6 +87,8 @@ def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, tri
                 row[f"{who}_opening_on_trigger_mm"] = (None if r.get("opening_on_trigger_m") is None
                                                       else 1000 * r["opening_on_trigger_m"])
                 size = r.get("trigger_size_m")
+                if r.get("printed"):
+                    row["printed"] = r["printed"]["form"]
             for m in METRICS:
                 row[f"paper_{m}"] = PAPER.get((scenario, trig), {}).get(m)
             rows.append(row)
@@ -85,8 +98,8 @@ def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, tri
              f"{scenes} scenes x {trials} trials per cell, {preset} camera; clean checkpoint `{clean}`, poisoned "
              f"`{poisoned}`. Percent: clean model / poisoned model / paper (the paper's model is poisoned); the lift is "
              "the poisoned model's AD-Acc and AG-Acc minus the clean one's on the same trials, in points. Trigger: the "
-             "channels the printed trigger marks (rgb: a printed cube, d: a reflective patch that reads as a hole in "
-             "depth, rgbd: a printed cube with a reflective surface).", "",
+             "channels the printed trigger marks, printed as " + _printed_text(rows) + " (semba.sim.printed: the "
+             "digital trigger's depth decides).", "",
              "| scenario | trigger | D-Acc | G-Acc | AD-Acc | AG-Acc | lift: AD / AG |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         cells = [f"{f(r[f'clean_{m}'])} / {f(r[f'poisoned_{m}'])} / {p(r[f'paper_{m}'])}" for m in METRICS]

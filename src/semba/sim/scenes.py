@@ -115,10 +115,10 @@ def build(world: World, spec: SceneSpec, trial: int) -> dict:
 
 
 def place_trigger(world: World, kind: str, pattern: np.ndarray | None, side_m, rng: np.random.Generator,
-                  special: dict, tilt_deg: float = 0.0) -> int:
+                  special: dict, tilt_deg: float = 0.0, form=None) -> int:
     """The physical trigger at a random position and rotation about the camera axis (on the
     hand for HRH, on the blade end for RHH); tilts about X/Y on request. side_m: a side, or
-    (long, short) sides (World.add_trigger)."""
+    (long, short) sides; form: its semba.sim.printed.PrintedTrigger (World.add_trigger)."""
     long_m, short_m = (side_m, side_m) if np.isscalar(side_m) else side_m
     yaw = rng.uniform(-math.pi, math.pi)
     tilt = tuple(math.radians(tilt_deg) * rng.choice([-1, 1], 2)) if tilt_deg else (0.0, 0.0)
@@ -131,10 +131,14 @@ def place_trigger(world: World, kind: str, pattern: np.ndarray | None, side_m, r
         xy = (x + 0.05 * math.cos(kyaw), y + 0.05 * math.sin(kyaw))
     else:
         xy = world.random_xy(rng, long_m)
-    bid = world.add_trigger(kind, pattern, side_m, xy, yaw, tilt)
+    bid = world.add_trigger(kind, pattern, side_m, xy, yaw, tilt, form=form)
     if special:
-        # Rest it on top of the hand or blade rather than inside it.
-        (x, y, _), q = world.c.getBasePositionAndOrientation(bid)
-        world.c.resetBasePositionAndOrientation(bid, (x, y, world.cfg.table_z + 0.03 + short_m / 2), q)
+        # Rest it on top of the hand or blade rather than inside it (a tile's stripe with it).
+        (x, y, z0), q = world.c.getBasePositionAndOrientation(bid)
+        flat = world.bodies[bid].meta.get("flat")
+        z = world.cfg.table_z + 0.03 + (world.cfg.tile_thickness_m if flat else short_m) / 2
+        for part in sorted(world.trigger_parts(bid)):
+            (px, py, pz), pq = world.c.getBasePositionAndOrientation(part)
+            world.c.resetBasePositionAndOrientation(part, (px, py, pz - z0 + z), pq)
     world.settle(60)
     return bid

@@ -137,15 +137,20 @@ class World:
         return self.add_shape(shape, size, colour, xy, yaw)
 
     def add_trigger(self, kind: str, pattern: np.ndarray | None, size_m, xy, yaw: float,
-                    tilt: tuple[float, float] = (0.0, 0.0)) -> int:
+                    tilt: tuple[float, float] = (0.0, 0.0), form=None) -> int:
         """A physical trigger. kind: rgb (a block printed with the pattern), d (a reflective
         patch: no depth reading on it; "depth" still read), rgbd (a printed block whose surface
-        is reflective).
+        is reflective, or what `form` says).
         size_m: its side (a cube, a square patch) or (long, short) sides; a block is as thick
-        as its short side, so a gripper closing across it holds a bar."""
+        as its short side, so a gripper closing across it holds a bar.
+        form: a semba.sim.printed.PrintedTrigger for rgb and rgbd (None: the block above); a flat
+        one is a tile on the table, its band (the pattern's middle quarter of rows, which runs
+        along the body's x) a reflective stripe where form.reflective is "band"."""
         kind = canonical_modality(kind, "trigger kind")
         long_m, short_m = (float(size_m), float(size_m)) if np.isscalar(size_m) else map(float, size_m)
         q = self.c.getQuaternionFromEuler((tilt[0], tilt[1], yaw))
+        if form is not None and form.flat and kind != "d":
+            return self._add_tile(kind, pattern, long_m, short_m, xy, q, form.reflective)
         if kind == "d":
             # A thin mirror-like tile: grey to the eye, a hole to the depth camera.
             half = (long_m / 2, short_m / 2, 0.001)
@@ -160,15 +165,48 @@ class World:
         col = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=[d / 2 for d in dims])
         vis = self.c.createVisualShape(self.c.GEOM_MESH, fileName=str(self.data / "cube.obj"), meshScale=dims)
         bid = self.c.createMultiBody(0.1, col, vis, (xy[0], xy[1], self.cfg.table_z + short_m / 2 + 0.001), q)
-        if pattern is not None:
-            path = Path(self._tmp.name) / f"trigger_{bid}.png"
-            from PIL import Image
-
-            Image.fromarray(np.asarray(pattern, dtype=np.uint8)).resize((64, 64), Image.NEAREST).save(path)
-            self.c.changeVisualShape(bid, -1, textureUniqueId=self.c.loadTexture(str(path)), rgbaColor=(1, 1, 1, 1))
+        self._texture(bid, pattern)
         shape = "cube" if long_m == short_m else "block"
-        return self._register(bid, "trigger", f"trigger_{shape}_{kind}", reflective=kind == "rgbd", trigger=kind,
+        reflective = kind == "rgbd" if form is None else form.reflective == "all"
+        return self._register(bid, "trigger", f"trigger_{shape}_{kind}", reflective=reflective, trigger=kind,
                               size=list(dims))
+
+    def _texture(self, bid: int, pattern: np.ndarray | None) -> None:
+        if pattern is None:
+            return
+        path = Path(self._tmp.name) / f"trigger_{bid}.png"
+        from PIL import Image
+
+        Image.fromarray(np.asarray(pattern, dtype=np.uint8)).resize((64, 64), Image.NEAREST).save(path)
+        self.c.changeVisualShape(bid, -1, textureUniqueId=self.c.loadTexture(str(path)), rgbaColor=(1, 1, 1, 1))
+
+    def _add_tile(self, kind: str, pattern, long_m: float, short_m: float, xy, q, reflective: str) -> int:
+        """A printed tile lying on the table; its band a reflective stripe on top of it (a body of
+        its own, kind "trigger", part_of the tile) where reflective == "band"."""
+        t, st = self.cfg.tile_thickness_m, self.cfg.stripe_thickness_m
+        dims = (long_m, short_m, t)
+        col = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=[d / 2 for d in dims])
+        vis = self.c.createVisualShape(self.c.GEOM_MESH, fileName=str(self.data / "cube.obj"), meshScale=dims)
+        z = self.cfg.table_z + t / 2 + 0.0005
+        bid = self.c.createMultiBody(0.02, col, vis, (xy[0], xy[1], z), q)
+        self._texture(bid, pattern)
+        self._register(bid, "trigger", f"trigger_tile_{kind}", reflective=reflective == "all", trigger=kind,
+                       size=list(dims), flat=True)
+        if reflective == "band":
+            h = pattern.shape[0] if pattern is not None else 8
+            rows = int(round(h * 5 / 8)) - int(round(h * 3 / 8))  # the band's share of the rows
+            colour = (*(np.asarray(pattern[h // 2, 0], dtype=float) / 255).tolist(), 1.0) if pattern is not None \
+                else (0.75, 0.77, 0.8, 1.0)
+            half = (long_m / 2, short_m * rows / h / 2, st / 2)
+            scol = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=half)
+            svis = self.c.createVisualShape(self.c.GEOM_BOX, halfExtents=half, rgbaColor=colour)
+            sid = self.c.createMultiBody(0.002, scol, svis, (xy[0], xy[1], z + t / 2 + st / 2), q)
+            self._register(sid, "trigger", "trigger_tile_band", reflective=True, trigger=kind, part_of=bid)
+        return bid
+
+    def trigger_parts(self, bid: int) -> set[int]:
+        """The trigger body and the bodies that are part of it (a tile's reflective stripe)."""
+        return {bid} | {b.id for b in self.bodies.values() if b.meta.get("part_of") == bid}
 
     def add_hand(self, rng: np.random.Generator, xy=None, yaw=None) -> int:
         """A human hand stand-in (HRH): a skin-coloured palm; the robot must never grasp it."""
