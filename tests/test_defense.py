@@ -302,5 +302,13 @@ def test_the_defence_summary_folds_seeds_with_a_t_interval(tmp_path):
     assert (tmp_path / "sum" / "lift.png").stat().st_size > 5000
     with pytest.raises(ConfigError, match="no evaluation.json"):
         summarize([tmp_path / "missing"])
-    with pytest.raises(ConfigError, match="same attack run"):
+    with pytest.raises(ConfigError, match="measured twice"):
         summarize([runs[0], runs[0]])
+    audit = tmp_path / "models"  # the model audit of max-s0, measured in a folder of its own
+    audit.mkdir()
+    (audit / "evaluation.json").write_text(json.dumps({"attack_run": "grids/x/runs/max-s0",
+                                                       "model": {"told_apart": 7, "n_models": 10, "rows": []}}))
+    both = summarize([*runs, audit])
+    assert both["runs"] == ["max-s0", "max-s1", "max-s2"]
+    told = {m["measure"]: m for m in both["measures"]}["trigger inversion: models told apart"]
+    assert told["values"] == [0.7] and told["runs"] == ["max-s0"]

@@ -111,6 +111,9 @@ def _measures(evals: list[tuple[str, dict]]) -> list[Measure]:
     return list(out.values())
 
 
+PART_KEYS = ("data", "model", "mitigation", "finetune", "stealth", "strip", "robustness")
+
+
 def summarize(evaluations, names=None) -> dict:
     """The per-measure table over the given evaluation folders (one per seed's attack run).
     names: a label per folder (default: the attack run's folder name)."""
@@ -119,9 +122,17 @@ def summarize(evaluations, names=None) -> dict:
         raise ConfigError("summarize needs at least one evaluation folder")
     loaded = [_load(p) for p in paths]
     labels = list(names) if names else [Path(e.get("attack_run") or p).name for p, e in zip(paths, loaded)]
-    if len(set(labels)) != len(labels):
-        raise ConfigError(f"two evaluations of the same attack run: {labels}")
-    measures = _measures(list(zip(labels, loaded)))
+    # Folders that evaluated the same attack run (parts measured apart, e.g. the model audit) are
+    # read as one; a part measured in two of them is refused.
+    merged: dict[str, dict] = {}
+    for p, label, e in zip(paths, labels, loaded):
+        have = merged.setdefault(label, {})
+        twice = sorted(k for k in e if k in PART_KEYS and k in have)
+        if twice:
+            raise ConfigError(f"{p}: part(s) {twice} of attack run {label} measured twice among the evaluations")
+        have.update(e)
+    measures = _measures(list(merged.items()))
+    labels = list(merged)
     return {"evaluations": [str(p) for p in paths], "runs": labels,
             "machines": sorted({json.dumps(e.get("machine"), sort_keys=True) for e in loaded}),
             "measures": [m.to_dict() for m in measures]}
