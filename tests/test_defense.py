@@ -300,7 +300,7 @@ def test_the_defence_summary_folds_seeds_with_a_t_interval(tmp_path):
     page = (tmp_path / "sum" / "summary.md").read_text()
     assert "| lift, the poisoned model | 3 | 80.0 |" in page and "max-s0 50.0, max-s1 70.0" in page
     assert (tmp_path / "sum" / "lift.png").stat().st_size > 5000
-    with pytest.raises(ConfigError, match="no evaluation.json"):
+    with pytest.raises(ConfigError, match="evaluation.json not found"):
         summarize([tmp_path / "missing"])
     with pytest.raises(ConfigError, match="measured twice"):
         summarize([runs[0], runs[0]])

@@ -51,13 +51,9 @@ class Measure:
 
 
 def _load(path: Path) -> dict:
-    f = path / "evaluation.json" if path.is_dir() else path
-    if not f.is_file():
-        raise ConfigError(f"{path}: no evaluation.json (a finished `semba audit evaluate --out` folder)")
-    try:
-        return json.loads(f.read_text())
-    except json.JSONDecodeError as e:
-        raise ConfigError(f"{f}: not readable JSON ({e})") from None
+    from ..runs import EvaluationDir
+
+    return EvaluationDir(path).settings()  # names the file where it is missing or unreadable
 
 
 def _measures(evals: list[tuple[str, dict]]) -> list[Measure]:
