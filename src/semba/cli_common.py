@@ -154,6 +154,7 @@ EXAMPLES: dict[str, str] = {
     "audit input": "semba audit input --checkpoint runs/attack/poisoned/last --rgb a.png --depth a.tiff "
                    "--clean data/clean",
     "audit evaluate": "semba audit evaluate --attack-run runs/attack --out runs/defences --parts stealth,strip",
+    "audit summarize": "semba audit summarize runs/defences-s0 runs/defences-s1 runs/defences-s2 --out runs/defences",
     "defend prune": "semba defend prune runs/attack/poisoned/last --dataset data/clean --out runs/pruned",
     "defend abl": "semba defend abl --dataset data/single_poisoned --out runs/abl",
 }
