@@ -312,3 +312,26 @@ def test_the_defence_summary_folds_seeds_with_a_t_interval(tmp_path):
     assert both["runs"] == ["max-s0", "max-s1", "max-s2"]
     told = {m["measure"]: m for m in both["measures"]}["trigger inversion: models told apart"]
     assert told["values"] == [0.7] and told["runs"] == ["max-s0"]
+
+
+@pytest.mark.slow  # an attack run and 300 reference scenes
+def test_the_data_audit_of_a_run_on_a_generated_folder_needs_no_reference(tmp_path):
+    """A grid's run reads its scenes from a folder semba generated (data-s<seed>, with synth.json):
+    the audit makes its clean reference from the run's synth options, as for dataset: synth."""
+    from semba.attack.pipeline import ensure_synth, run_attack
+    from semba.attack.config import SynthSpec
+    from semba.config import ConfigError
+    from semba.defense.evaluation import data_audit_rates
+
+    folder = tmp_path / "data-s0"
+    ensure_synth(folder, SynthSpec(scenes=24), progress=False)
+    run = tmp_path / "run"
+    run_attack({"preset": "smoke", "dataset": str(folder), "synth": {"scenes": 24},
+                "poison": {"rate": 0.25, "depth_mode": "hole"}}, run, progress=False)
+    rows = data_audit_rates(run, tmp_path / "ev", progress=False)
+    assert [r["method"] for r in rows] == ["patch", "patch", "patch", "spectral"]
+    assert (tmp_path / "ev" / "reference").is_dir() and all(r["n_poisoned"] >= 1 for r in rows)
+    # A folder semba did not write has no options to copy: the error names it.
+    (folder / "synth.json").unlink()
+    with pytest.raises(ConfigError, match="data-s0"):
+        data_audit_rates(run, tmp_path / "ev2", progress=False)

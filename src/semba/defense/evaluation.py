@@ -26,6 +26,7 @@ from ..attack.positions import random_positions
 from ..attack.run import FinishedAttack
 from ..config import SALTS
 from ..data import open_dataset
+from ..data.synth import SYNTH_INFO
 from ..inference import Predictor, evaluate
 from ..runs import AttackRunDir, EvaluationDir
 from .config import DefenceEvaluationConfig
@@ -47,13 +48,15 @@ def data_audit_rates(run: Path, out: Path, reference: str | None = None, progres
     cfg, ds, train_idx, _, pds, _, _ = _load_run(run)
     if reference:
         ref = open_dataset(reference)
-    elif cfg.dataset == "synth":
+    elif cfg.dataset == "synth" or (Path(cfg.dataset) / SYNTH_INFO).is_file():
+        # A folder semba generated (a grid's data-s<seed>) was made with the run's synth options.
         ref = ensure_synth(out / "reference", replace(cfg.synth, scenes=ev.reference_scenes, seed=ev.reference_seed),
                            progress)
     else:
         from ..config import ConfigError
 
-        raise ConfigError("the data audit needs --reference (clean data of the same kind, other scenes)")
+        raise ConfigError(f"the data audit needs --reference (clean data of the same kind as {cfg.dataset}, "
+                          "other scenes)")
     trig = pds.trigger
     pc = cfg.poison
     size = cfg.train.input_size
