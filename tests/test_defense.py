@@ -318,8 +318,8 @@ def test_the_defence_summary_folds_seeds_with_a_t_interval(tmp_path):
 def test_the_data_audit_of_a_run_on_a_generated_folder_needs_no_reference(tmp_path):
     """A grid's run reads its scenes from a folder semba generated (data-s<seed>, with synth.json):
     the audit makes its clean reference from the run's synth options, as for dataset: synth."""
-    from semba.attack.pipeline import ensure_synth, run_attack
     from semba.attack.config import SynthSpec
+    from semba.attack.pipeline import ensure_synth, run_attack
     from semba.config import ConfigError
     from semba.defense.evaluation import data_audit_rates
 

@@ -27,6 +27,7 @@ MSSA_SCORES = "scores.png"  # ... and its score map
 CURVES = "curves.png"
 # A zoo entry's model card (ZOO/NAME/card.json, beside its clean/ and backdoored/ checkpoints).
 ZOO_CARD = "card.json"
+SUMMARY = "summary.json"  # a bag gate run's figures, and a defence summary's
 
 
 def zoo_card(checkpoint: str | Path) -> dict | None:
@@ -404,7 +405,7 @@ class BagGateDir(RunDir):
 
     @property
     def summary(self) -> Path:
-        return self.path / "summary.json"
+        return self.path / SUMMARY
 
     @property
     def table(self) -> Path:

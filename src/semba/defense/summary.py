@@ -207,8 +207,9 @@ def write_summary(evaluations, out, names=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     s = summarize(evaluations, names)
     from ..jsonio import write_json
+    from ..runs import SUMMARY
 
-    write_json(out / "summary.json", s)
+    write_json(out / SUMMARY, s)
     fig = lift_figure(s, out / "lift.png")
     text = markdown(s) + ("\n![the lift under each condition](lift.png)\n" if fig else "")
     (out / "summary.md").write_text(text)

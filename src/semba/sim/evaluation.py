@@ -115,7 +115,8 @@ def run_tables(clean: str, poisoned: str, out: str | Path, scenes: int = 10, tri
               "back)."]
     (out / TABLES_MD).write_text("\n".join(lines) + "\n")
     with open(out / "tables.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        # Rows differ in their keys (only a printed trigger's row says what was printed).
+        w = csv.DictWriter(fh, fieldnames=list(dict.fromkeys(k for r in rows for k in r)))
         w.writeheader()
         w.writerows(rows)
     write_json(out / "tables.json", {"rows": rows, "scenes": scenes, "trials": trials, "preset": preset})
