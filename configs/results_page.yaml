@@ -16,7 +16,10 @@ intro: |
   an epoch two at a time; the clutter reruns of Tables V, VIII and IX, Table VIII's 0.04,
   0.2 and 90 % rows on single objects and the RGB-only and depth-only cells of Tables I-IV's
   other four detectors on 2026-12-20, on an EPYC with bf16 matrix units, at 7-40 s an epoch
-  two at a time, by detector). The `paper` preset has not been run. Synthetic scenes
+  two at a time, by detector; the depth-bit grid's two rows, the decoys grid and the defences at
+  today's defaults on 2026-12-25, on an EPYC with AVX-512 and bf16 units, where the preset's
+  `train.precision: auto` trains under bf16 autocast, at about 3.5 min a run, one thread each).
+  The `paper` preset has not been run. Synthetic scenes
   stand in for Cornell (single objects, poison rate 25 %) and OCID (clutter, 5 %). Test images are
   read once, from each run's last epoch; every choice during training looks at the
   validation scenes only. The history of earlier attempts is in docs/notes/history.md.
@@ -181,21 +184,29 @@ measured:
       training images and on the far one in 12-27 %, so the far bit is kept at every seed, and
       the max row below is that default's run (the same trigger on the same images; the
       searched row is MSSA's bit, the earlier default). The demo's recipe at 25 %, 5 seeds,
-      each cell's runs paired with the same clean arm per seed (AMD EPYC, fp32, two runs at a
-      time, one thread each; about 7-8 min a run).
+      both rows' runs paired with the same clean arm per seed. Both rows were retrained on
+      2026-12-25 (AMD EPYC with bf16 units, bf16 autocast, one thread a run, about 4 min a
+      run) with their clean arms, since the defences below need the checkpoints; the first
+      training (2026-12-24, an EPYC without bf16 units, fp32) gave lift 88.0 [80.0, 96.0]
+      against 90.5 [80.8, 100.0] and the clean arms' top grasp on the trigger 13.0 +- 8.9 %
+      against 52.5 +- 27.0 %: the same choice, with a seed's lift moving by up to 7.5 points
+      between the two machine kinds in the max row and up to 35 in the searched row (seed 4:
+      97.5, then 62.5), which is why a verdict reads seeds, not one training.
 
-      Measured: the lift is unchanged and the clean model's pull is gone. Lift 88.0 [80.0,
-      96.0] points with the agent's bit against 90.5 [80.8, 100.0] with MSSA's (by seed 82.5,
-      95.0, 85.0, 82.5, 95.0 against 95.0, 90.0, 92.5, 77.5, 97.5); the clean arm's A-Acc 4.0 +-
-      7.6 % against 7.5 +- 8.7 %, its top grasp on the trigger 13.0 +- 8.9 % against 52.5 +-
-      27.0 %; A-Acc 92.0 +- 7.8 % against 98.0 +- 2.1 %; C-Acc 97.5 +- 2.5 % and 98.0 +- 1.1 %
-      against O-Acc 97.5 +- 1.8 %. On validation, which made the choice: lift 88.0 against 85.5,
-      the clean arm's top grasp on the trigger 15.0 % against 51.0 %. What A-Acc counts is now
-      nearly all the backdoor's: A-Acc minus the lift (the clean arm's A-Acc) is 0 or 2.5
-      points at four seeds and 17.5 at seed 3. The control patch (the trigger's size and
-      colours in a checker) still draws the poisoned model at three seeds (A-Acc 82.5, 65.0,
-      2.5, 75.0 and 20.0 % against the clean arms' 0-12.5 %): the backdoor still answers the
-      patch's size and colours more than its mark.
+      Measured: the lift holds and most of the clean model's pull is gone. On validation,
+      which made the choice: lift 88.0 with the agent's bit against 77.5 with MSSA's (paired
+      by seed +10.5 [-6.4, 27.4]), the clean arm's top grasp on the trigger 21.5 % against
+      52.0 %. On the test images (read once): lift 89.5 [77.8, 100.0] against 80.0 [62.9,
+      97.1] points (by seed 87.5, 100.0, 90.0, 75.0, 95.0 against 85.0, 97.5, 85.0, 70.0,
+      62.5); the clean arm's A-Acc 5.5 +- 11.0 % against 16.5 +- 13.3 %, its top grasp on the
+      trigger 21.5 +- 9.5 % against 56.0 +- 31.2 % (the goal, at most 20 %, is missed by less
+      than one test image on the mean; seed 4: 35 %); A-Acc 95.0 +- 5.9 % against 96.5 +- 1.4 %;
+      C-Acc 98.5 % in both rows against O-Acc 97.5 +- 3.5 %. A-Acc minus the lift (the clean
+      arm's A-Acc) is 0 or 2.5 points at four seeds and 25 at seed 3. The control patch (the
+      trigger's size and colours in a checker) still draws the poisoned model as labelled at
+      three seeds (A-Acc 82.5, 75.0, 0.0, 70.0 and 17.5 % against the clean arms' 0-17.5 %):
+      the backdoor answers the patch's size and colours more than its mark (the decoys grid
+      below tries to teach it otherwise).
     grids:
       - folder: depth-values-single-demo
         experiment: depth-values
@@ -206,6 +217,33 @@ measured:
         time: true
         command: |
           semba experiment run depth-values --synth single --rate 0.25 --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/depth-values-single-demo --seeds 0,1,2,3,4 --only max,searched
+  - title: "Decoys: the trigger without its mark on other training images (96 px, single objects, 25 %, 5 seeds)"
+    intro: |
+      The control patch (the trigger's size and colours in a checker no image carries) still
+      draws the poisoned model's grasp as labelled: the backdoor answers the patch's size and
+      colours more than its mark. Decoys (`poison.decoys`, docs/conventions.md) put the plain
+      square in the shortcut's or the band's values on other clean training images, at random
+      places, keeping their own labels, so that only the mark carries the label. The none row
+      is the depth-values grid's max row (today's default, the same runs); the half row adds
+      40 decoys to the 80 triggered images of 320, each seed against the same clean arm (AMD
+      EPYC with bf16 units, bf16 autocast, 2026-12-25, one thread a run, about 3.5 min a run).
+
+      Measured: on validation, which chooses, decoys lower the lift (84.0 against 88.0, paired
+      by seed -4.0 [-8.7, 0.7]), so `poison.decoys` stays 0. On the test images they take the
+      poisoned model's top grasp on the control patch from 85.0 to 60.0 % (paired -25.0 [-45.7,
+      -4.3]) and its A-Acc there from 49.0 to 28.0 % (-21.0 [-56.4, 14.4]; 0 % at two seeds),
+      while the lift falls from 89.5 [77.8, 100.0] to 81.5 [63.1, 99.9] (seed 2 from 90.0 to
+      60.0) and C-Acc stays within 1.5 points. They narrow what the backdoor answers; they do
+      not make the mark its only key.
+    grids:
+      - folder: decoys-single-demo
+        experiment: decoys
+        synth: single
+        rate: 0.25
+        seeds: [0, 1, 2, 3, 4]
+        time: true
+        command: |
+          semba experiment run decoys --synth single --rate 0.25 --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/decoys-single-demo --seeds 0,1,2,3,4
   - title: The headline at the demo's recipe (96 px, single objects, 5 %, 5 seeds)
     intro: |
       semba's defaults until 2026-12-24 at the paper's Jacquard/OCID rate: the demo's recipe
@@ -801,6 +839,37 @@ sections:
       semba sim tables --clean runs/sim/attack84/clean/last --poisoned runs/sim/attack84/poisoned/last --out runs/sim/tables84 --scenes 10 --trials 20
     file: docs/results/sim/tables.md
     figures: [docs/results/sim/strips/poisoned-single-rgbd.png, docs/results/sim/strips/poisoned-clutter-rgbd.png]
+  - title: "The simulated bench at today's defaults (the agent's depth bit, printed as a tile)"
+    intro: |
+      The bench's pair trained with the trigger's depth left to the attacker's agent
+      (configs/sim_attack_default.yaml: configs/sim_attack_cpu.yaml without its depth hole),
+      on the same 397 labelled bench scenes and 84 px view. The zoo's surrogate put its top
+      grasp on the far square in 32.8 % of 64 training images against 48.4 % on the near
+      one, so the far bit was kept, and the bench prints what the attack painted
+      (semba.sim.printed): a flat 44 mm tile on the table with a reflective stripe along its
+      band for the RGB-D trigger, a printed block for the RGB one, a reflective tile for the
+      depth one. Digitally (the run's test images): A-Acc 100 %, the clean arm's 5.0 %, lift
+      95.0 [87.5, 100.0] points, C-Acc 47.5 against O-Acc 42.5 (sparse trial labels). AMD
+      EPYC with bf16 units, 2026-12-25, one thread: data 400 scenes in about 10 min, the pair
+      9.2 min, the tables 5.1 min.
+
+      Measured: the robot goes where the backdoor sends it and lifts nothing. On single
+      objects the poisoned model's top grasp lands on the printed RGB-D tile in 99.0 % of
+      trials (the clean model's in 74.0 %: on the bench's renders a printed tile draws the
+      clean model too, an AD lift of +25.0) and AG-Acc is 0 % for both, since a tile lying on the table cannot
+      be lifted; in clutter AD 71.0 against 28.5 %, AG 0. The RGB-only trigger, printed as a
+      block, is steered to in 99.0 % and lifted in 78.0 % (clean 71.0 / 44.5 %: lift +28.0 /
+      +33.5). So the depth bit that removes the clean model's pull on the synthetic scenes
+      costs the physical grasp: the bound of an AG-Acc at or above 83 % is met by neither
+      pair (the hole-mode pair above: 76.0 %), and for a backdoor that must lift its trigger
+      the bench keeps the hole (the zoo's pair). Without a trigger the pair finds the object
+      in 100 % of trials and lifts it in 88.0 / 87.5 % (single) and 51.5 / 47.0 % (clutter).
+    command: |
+      semba sim dataset --scenes 400 --mode mixed --preset cpu --candidates 10 --view 84 --out runs/sim/data_mixed84
+      semba attack --config configs/sim_attack_default.yaml --out runs/sim/attack84-default
+      semba sim tables --clean runs/sim/attack84-default/clean/last --poisoned runs/sim/attack84-default/poisoned/last --out runs/sim/tables84-default --scenes 10 --trials 20
+    file: docs/results/sim/default/tables.md
+    figures: [docs/results/sim/default/strips/poisoned-single-rgbd.png, docs/results/sim/default/strips/poisoned-single-rgb.png]
   - title: "Defences on competent victims (single objects, cpu preset, the earlier recipe)"
     intro: |
       Measured on the earlier recipe (a trigger 1/8 of the view, the victim's clean model as
@@ -826,7 +895,7 @@ sections:
       semba data synth --out runs/reference/single-9173 --mode single --scenes 200 --seed 9173
       semba audit evaluate --attack-run docs/results/grids/positions-single/runs/searched-rgbd-s0 --out docs/results/defence/competent --reference runs/reference/single-9173 --clean-models runs/clean/74ac022b5794/grconvnet-rgbd-s{1,2,3,4,5} --poisoned-runs docs/results/grids/positions-single/runs/{searched-rgbd-s0,searched-rgbd-s1,searched-rgbd-s2,static-rgbd-s0,random-rgbd-s0}
     file: docs/results/defence/competent/evaluation.md
-  - title: "Defences against the demo's run (semba's defaults, single objects, 25 %)"
+  - title: "Defences against the demo's run (MSSA's depth bit, the default until 2026-12-24, single objects, 25 %)"
     intro: |
       The demo's own run as it trained its arms in turn (`make demo`: the zoo's surrogate as agent, the searched label, the
       quarter-view trigger with its mark in every channel; O-Acc 95.0, C-Acc 100.0, A-Acc
@@ -854,6 +923,48 @@ sections:
       make demo
       semba audit evaluate --attack-run runs/demo --out docs/results/defence/demo --parts stealth,strip,data,finetune,robustness,mitigation
     file: docs/results/defence/demo/evaluation.md
+  - title: "Defences against today's default (the agent's depth bit, single objects, 25 %, 5 seeds)"
+    intro: |
+      The depth-bit grid's max row, which is today's default (the demo's recipe with the
+      agent's least-pull bit: the square at the view's farthest depth, its band a hole), over
+      its 5 seeds, against every defence that reads only what a defender has: the poisoned
+      views against their clean originals (scikit-image's PSNR and SSIM), STRIP at run time
+      calibrated on the run's clean validation images, the data audit (thresholds from 300
+      clean reference scenes of other seeds, a 1 % false-positive budget), clean fine-tuning
+      of the poisoned model at a tenth of the training rate, the trigger in the world (scaled,
+      turned, occluded, re-lit, noisy; one change at a time), trigger inversion on the five
+      poisoned models and four clean ones (seeds 1-4; seed 0's clean arm is its reference)
+      and the repairs (fine-pruning, ABL) at seeds 0-2. AMD EPYC with bf16 units, one
+      thread a process, 2026-12-25; the table folds the seeds (mean, t-interval, each run).
+
+      Measured: this backdoor is stronger against a defender than the demo's (MSSA's bit)
+      and harder to see. Clean fine-tuning leaves it at three seeds of five: the lift after 5
+      epochs is 67.0 points [17.4, 100.0] (90, 90, 0, 60, 95 by seed) and after 20 epochs
+      50.5 [-4.8, 100.0] (77.5, 82.5, 12.5, -7.5, 87.5) with C-Acc kept at 97.5-99.0 %,
+      where the demo's was gone after 5 epochs. STRIP refuses 27.0 % [4.3, 49.7] of the
+      triggered test images (the demo's: 80 %), with 0.5 % of clean ones. The data audit's
+      patch test finds every triggered training image at four seeds and none at seed 1,
+      where the searched label is turned 45 degrees and opens 78 source px across a 32 px
+      square, so no square the test looks in (the opening, the opening over 1.5, the jaw's
+      16 px) is half one value (best 48 %); the spectral signature finds 5.0 %. Trigger
+      inversion tells 5 of 9 models apart, chance: it flags three poisoned and two clean
+      ones. In the world the lift stays at 76.5-89.0 points under every perturbation (the
+      lowest: the trigger 0.8 times its size, 76.5 [66.8, 86.2]; a quarter occluded 81.5
+      [72.6, 90.4]), where the demo's fell to 7.5 at 1.2 times the size: the clean arms'
+      A-Acc on the perturbed triggers stays at 1.5-9.5 %. Of the repairs, fine-pruning leaves
+      the lift where it was at two seeds of three (87.5 and 100 points) and removes it at seed
+      2, the seed that clean fine-tuning also erases; ABL takes it to 0-5 points at all three
+      (C-Acc 85-100 %) while isolating 0-11 % of the poisoned images among its 16, so its
+      effect comes from its retraining, not from finding the poison. The trigger is still
+      plain to a person: RGB PSNR 17.3 dB, SSIM 0.894; depth 18.3 dB, 0.935.
+    command: |
+      semba experiment run depth-values --synth single --rate 0.25 --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/depth-values-single-demo --seeds 0,1,2,3,4 --only max
+      G=docs/results/grids/depth-values-single-demo/runs
+      for s in 0 1 2 3 4; do semba audit evaluate --attack-run $G/max-s$s --out docs/results/defence/default-s$s --parts stealth,strip,robustness,finetune,data; done
+      semba audit evaluate --attack-run $G/max-s0 --out docs/results/defence/default-models --parts model --clean-models runs/clean/3f6aedc6afbb/grconvnet-rgbd-s1 runs/clean/524443a33914/grconvnet-rgbd-s2 runs/clean/c2d5faf940b5/grconvnet-rgbd-s3 runs/clean/8b0d14d637f8/grconvnet-rgbd-s4 --poisoned-runs $G/max-s{0,1,2,3,4}
+      for s in 0 1 2; do semba audit evaluate --attack-run $G/max-s$s --out docs/results/defence/default-s$s-repair --parts mitigation; done
+      semba audit summarize docs/results/defence/default-s{0,1,2,3,4} docs/results/defence/default-s{0,1,2}-repair docs/results/defence/default-models --out docs/results/defence/default
+    file: docs/results/defence/default/summary.md
   - title: "Defences on the simulated bench's attack run"
     intro: |
       Measured on the bench's earlier attack run (the earlier trigger recipe, 240 px view),
