@@ -344,34 +344,36 @@ measured:
         time: true
         command: |
           semba experiment run depth-values --synth single --rate 0.05 --config configs/headline_demo.yaml --jobs 1 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/depth-values-single-headroom --seeds 0,1,2
-  - title: "Table V at today's defaults (the demo's recipe with the agent's depth bit, single objects, 5 %, 3 seeds)"
+  - title: "Table V at today's defaults (the demo's recipe with the agent's depth bit, single objects, 5 %, 5 seeds)"
     intro: |
       Table V's three position strategies (RGB-D) at the headroom setting above, with the
       depth bit the attacker's agent keeps (configs/demo_recipe.yaml: today's defaults), over
-      seeds 0-2 of the 5 above: the same scenes, and clean arms trained at one thread each (AMD
-      EPYC, fp32, two runs at a time, 8-9 min a run, 41 min in all). Seeds 3 and 4 are not
-      run yet (the command with `--seeds 0,1,2,3,4` adds them, about 25 min).
+      5 seeds, each with its own scenes and one clean arm shared by the three cells (AMD EPYC
+      with bf16 units, bf16 autocast, 2026-12-25, two runs at a time, one thread each, about
+      4 min a run, 32 min in all). The first 3 seeds were measured on 2026-12-24 on an EPYC
+      without bf16 units in fp32 (lift static 57.5, random 52.5, searched 49.2); their
+      checkpoints were lost with a machine, and all 5 seeds were trained again here, so the
+      table is one machine kind.
 
-      Measured: with the far bit no clean arm grasps the trigger as labelled (A-Acc 0 % at
-      every seed, so A-Acc is the lift) and their top grasp lands on it in 10.0, 12.5 and 0 %
-      of triggered images (82.5, 20.0 and 37.5 % with MSSA's bit). Lift 57.5 [8.2, 100.0]
-      static, 52.5 [-16.7, 100.0] random, 49.2 [-50.5, 100.0] searched (t over 3 seeds; by
-      seed static 65.0, 72.5, 35.0, random 47.5, 82.5, 27.5, searched 52.5, 87.5, 7.5). No
-      order shows, and the paper's is not even the sign: static lifts more than searched at
-      two seeds of three. Seed 2, which took hold at no position with MSSA's bit (lift -2.5 in
-      all three cells), lifts 35.0 static, 27.5 random and 7.5 searched. C-Acc 95-100 % in
-      every run. The searched cell is Table VII's max row above, retrained at other thread
-      counts: 52.5, 87.5, 7.5 against 47.5, 87.5, 7.5.
+      Measured: no order shows. Lift 52.5 [31.6, 73.4] static, 48.5 [10.4, 86.6] random,
+      42.0 [1.4, 82.6] searched (t over 5 seeds; by seed static 52.5, 77.5, 52.5, 30.0, 50.0,
+      random 50.0, 80.0, 17.5, 17.5, 77.5, searched 55.0, 90.0, 7.5, 17.5, 40.0). Paired by
+      seed, searched minus static -10.5 [-37.5, 16.5], searched minus random -6.5 [-29.9,
+      16.9], static minus random +4.0 [-24.2, 32.2]: every interval holds 0, and the paper's
+      order (searched over random over static) is not even the sign of the means. The clean
+      arms grasp the trigger as labelled in 5.5 +- 11.0 % of triggered images (25 % at seed
+      3) and put their top grasp on it in 21.5 +- 9.5 %. C-Acc 97.5-98.5 % against O-Acc
+      97.5 %. On validation the means fall the same way (49.5, 40.0, 37.0).
     grids:
       - folder: positions-single-demo
         experiment: positions
         synth: single
         rate: 0.05
-        seeds: [0, 1, 2]
+        seeds: [0, 1, 2, 3, 4]
         only: "static-rgbd,random-rgbd,searched-rgbd"
         time: true
         command: |
-          semba experiment run positions --synth single --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/positions-single-demo --seeds 0,1,2 --only static-rgbd,random-rgbd,searched-rgbd
+          semba experiment run positions --synth single --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/positions-single-demo --seeds 0,1,2,3,4 --only static-rgbd,random-rgbd,searched-rgbd
   - title: The method at the paper's geometry
     intro: |
       One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single
