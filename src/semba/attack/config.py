@@ -265,21 +265,28 @@ class AttackConfig:
         """Whether the run trains the attacker's surrogate: the agent is it and something uses it."""
         return self.agent == "surrogate" and (self.positions == "searched" or self.poison.label == "searched")
 
-    def attacker_synth(self) -> SynthSpec | None:
-        """The surrogate's synthetic scenes: the victim's kind of scene (the run's synth section,
-        or the synth.json of a synthetic folder), drawn from the attacker's range of scene seeds;
-        None where the victim's data are not synthetic."""
+    def victim_scenes(self) -> tuple[SynthConfig, int] | None:
+        """The victim's kind of synthetic scene and how many (the run's synth section, or the
+        synth.json of a folder semba generated, such as a grid's data-s<seed>); None where the
+        victim's data are not synthetic."""
         import json
 
+        if self.dataset == "synth":
+            return self.synth.scene, self.synth.scenes
+        if (Path(self.dataset) / SYNTH_INFO).is_file():
+            info = json.loads((Path(self.dataset) / SYNTH_INFO).read_text())
+            return SynthConfig.from_dict(info.get("config")), int(info.get("scenes") or self.synth.scenes)
+        return None
+
+    def attacker_synth(self) -> SynthSpec | None:
+        """The surrogate's synthetic scenes: the victim's kind of scene, drawn from the attacker's
+        range of scene seeds; None where the victim's data are not synthetic."""
         from ..config import SCENE_SEEDS
 
-        if self.dataset == "synth":
-            scene, scenes = self.synth.scene, self.synth.scenes
-        elif (Path(self.dataset) / SYNTH_INFO).is_file():
-            info = json.loads((Path(self.dataset) / SYNTH_INFO).read_text())
-            scene, scenes = SynthConfig.from_dict(info.get("config")), int(info.get("scenes") or self.synth.scenes)
-        else:
+        victim = self.victim_scenes()
+        if victim is None:
             return None
+        scene, scenes = victim
         return SynthSpec(scenes=self.surrogate.scenes or scenes, seed=SCENE_SEEDS.attacker + self.seed, scene=scene,
                          test_fraction=None)
 

@@ -24,9 +24,8 @@ from ..attack.pipeline import ensure_synth, machine
 from ..attack.poison import poison_dataset
 from ..attack.positions import random_positions
 from ..attack.run import FinishedAttack
-from ..config import SALTS
+from ..config import SALTS, ConfigError
 from ..data import open_dataset
-from ..data.synth import SYNTH_INFO
 from ..inference import Predictor, evaluate
 from ..runs import AttackRunDir, EvaluationDir
 from .config import DefenceEvaluationConfig
@@ -46,15 +45,13 @@ def data_audit_rates(run: Path, out: Path, reference: str | None = None, progres
     """reference: clean data of the same kind, other scenes (default for synthetic runs: a fresh
     synthetic set with the run's options and another seed)."""
     cfg, ds, train_idx, _, pds, _, _ = _load_run(run)
+    victim = cfg.victim_scenes()
     if reference:
         ref = open_dataset(reference)
-    elif cfg.dataset == "synth" or (Path(cfg.dataset) / SYNTH_INFO).is_file():
-        # A folder semba generated (a grid's data-s<seed>) was made with the run's synth options.
-        ref = ensure_synth(out / "reference", replace(cfg.synth, scenes=ev.reference_scenes, seed=ev.reference_seed),
-                           progress)
+    elif victim is not None:
+        ref = ensure_synth(out / "reference", replace(cfg.synth, scene=victim[0], scenes=ev.reference_scenes,
+                                                      seed=ev.reference_seed), progress)
     else:
-        from ..config import ConfigError
-
         raise ConfigError(f"the data audit needs --reference (clean data of the same kind as {cfg.dataset}, "
                           "other scenes)")
     trig = pds.trigger
@@ -156,7 +153,6 @@ def model_audit(run: Path, out: Path, n: int | None = None, epochs: int | None =
 
 def _given_models(clean_dir, reference: Predictor, clean_models, poisoned_runs, tds, test_idx):
     """(kind, name, predictor, A-Acc, source) for models trained elsewhere, checked first."""
-    from ..config import ConfigError
     from ..runs import TrainRunDir
 
     if not clean_models or not poisoned_runs:
@@ -309,8 +305,6 @@ def run_evaluation(run: str | Path, out: str | Path, parts=("data", "model", "mi
 
             res["robustness"] = run_robustness(run, progress=progress)
         else:
-            from ..config import ConfigError
-
             raise ConfigError(f"--parts: unknown part {part!r}; one of {', '.join(PARTS)}")
         res[f"{part}_time_s"] = time.perf_counter() - t0
         ed.write_json(ed.settings_file, res)
