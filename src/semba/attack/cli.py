@@ -89,8 +89,9 @@ def cmd_poison(a):
     pds, m = poison_dataset(ds, train_idx, trig, None, pc, icfg, position_fn=lambda chosen: place(a.positions, ctx, chosen),
                             zoom_min=a.zoom_min)
     write_poisoned(pds, a.out, a.layout)
-    print(f"poisoned {len(m.entries)} of {len(train_idx)} images with the {trig.type_name} trigger "
-          f"({trig.caption() or trig.to_dict()}); wrote D' and manifest.json to {a.out}")
+    decoys = f", {len(m.decoys)} more with its unmarked decoys (labels kept)" if m.decoys else ""
+    print(f"poisoned {len(m.triggered)} of {len(train_idx)} images with the {trig.type_name} trigger "
+          f"({trig.caption() or trig.to_dict()}){decoys}; wrote D' and manifest.json to {a.out}")
 
 
 def _resolved(a):
