@@ -29,6 +29,41 @@ def cpu_model() -> str:
     return m.group(1).strip() if m else ""
 
 
+# What a run's numbers depend on besides its inputs and seed: training is bit-identical within
+# one kind, and across kinds a run's lift moved by up to 35 points (docs/conventions.md), so a
+# clean arm and its poisoned arm, or a shared run and the grid taking it, must be of one kind.
+KIND_KEYS = ("device", "cpu_model", "cpu_bf16_units", "torch")
+
+
+def machine_kind() -> dict:
+    """This machine's kind, as KIND_KEYS name it."""
+    dev = "cuda:" + torch.cuda.get_device_name(0) if torch.cuda.is_available() else "cpu"
+    return {"device": dev, "cpu_model": cpu_model(), "cpu_bf16_units": cpu_has_fast_bf16(), "torch": torch.__version__}
+
+
+def kind_of(record: dict | None) -> dict | None:
+    """The kind a run's machine record names; None where the record predates some of KIND_KEYS."""
+    if not isinstance(record, dict) or any(k not in record for k in KIND_KEYS):
+        return None
+    return {k: record[k] for k in KIND_KEYS}
+
+
+def describe_kind(kind: dict) -> str:
+    bf16 = " with bf16 units" if kind["cpu_bf16_units"] else ""
+    where = kind["device"] if kind["device"] != "cpu" else f"cpu {kind['cpu_model'] or '(model unknown)'}{bf16}"
+    return f"{where}, torch {kind['torch']}"
+
+
+def check_same_kind(record: dict | None, what: str) -> None:
+    """Refuse to pair with `what` (a finished training) where its record names another machine
+    kind than this one; a record without the kind (older runs) is taken as it is."""
+    theirs, mine = kind_of(record), machine_kind()
+    if theirs is not None and theirs != mine:
+        raise ConfigError(f"{what} was trained on {describe_kind(theirs)}, this machine is {describe_kind(mine)}: "
+                          "its runs would pair arms of two machine kinds, whose results differ; give --clean-root "
+                          "(or clean_dir) a folder for this kind, or remove that one to train it again here")
+
+
 def resolve_precision(precision: str, device: torch.device) -> str:
     """auto: fp16 on cuda, bf16 on CPUs with bf16 units, fp32 elsewhere."""
     if precision not in PRECISIONS:
@@ -57,4 +92,5 @@ def pick_device(name: str = "auto") -> torch.device:
     return torch.device("cpu")
 
 
-__all__ = ["autocast", "cpu_has_fast_bf16", "cpu_model", "pick_device", "resolve_precision"]
+__all__ = ["KIND_KEYS", "autocast", "check_same_kind", "cpu_has_fast_bf16", "cpu_model", "describe_kind", "kind_of",
+           "machine_kind", "pick_device", "resolve_precision"]

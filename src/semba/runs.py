@@ -196,6 +196,11 @@ class TrainRunDir(RunDir):
         return self.done_file.exists()
 
     @property
+    def machine(self) -> dict | None:
+        """The machine kind a finished training records (None: unfinished, or older than the record)."""
+        return self.read_json(self.DONE).get("machine") if self.done else None
+
+    @property
     def tensorboard(self) -> Path:
         return self.path / "tensorboard"
 

@@ -29,7 +29,7 @@ from ..config import ConfigError
 from ..data import open_dataset
 from ..data.sample import GraspDataset
 from ..data.synth import SYNTH_INFO
-from ..device import cpu_has_fast_bf16, cpu_model
+from ..device import check_same_kind, machine_kind
 from ..inference import Predictor, evaluate
 from ..jsonio import write_json
 from ..runs import CURVES, MSSA_RESULT, MSSA_SCORES, AttackRunDir, TrainRunDir
@@ -96,13 +96,10 @@ def _exclusive(lock: Path, on_wait=None):
 
 
 def machine() -> dict:
-    import torch
-
-    dev = "cuda:" + torch.cuda.get_device_name(0) if torch.cuda.is_available() else "cpu"
-    # The CPU kind and its bf16 units: precision "auto" trains in bf16 where they exist, and
-    # runs from different kinds differ in their last bits.
-    return {"platform": platform.platform(), "python": platform.python_version(), "torch": torch.__version__,
-            "cpus": os.cpu_count(), "device": dev, "cpu_model": cpu_model(), "cpu_bf16_units": cpu_has_fast_bf16()}
+    # The machine's kind (device.KIND_KEYS: the CPU model and its bf16 units, which precision
+    # "auto" trains with) and what else a reader of the results wants to know of it.
+    return {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
+            **machine_kind()}
 
 
 def _normalised(old: dict) -> dict:
@@ -189,6 +186,7 @@ class AttackRun:
     def train_clean(self, ds, train_idx, val_idx, test_idx, note: str | None = None):
         from ..train import train
 
+        check_same_kind(TrainRunDir(self.clean_dir).machine, f"the clean model in {self.clean_dir}")
         self.log(note or f"training the clean model (O-Acc) in {self.clean_dir}")
         # Invocations sharing a clean root (--clean-root) may reach one clean model together.
         with self._training_lock(self.clean_dir):
@@ -462,6 +460,7 @@ class AttackRun:
             "trigger": trig.to_dict(),
             "preset_note": preset_note(c),
             "machine": machine(),
+            "clean_machine": TrainRunDir(self.clean_dir).machine,  # the clean arm's kind (None: unrecorded)
             "per_image": {"o": o.per_image, "c": cc.per_image, "a": a.per_image, "a_clean": natural.per_image},
         }
         if t.init:

@@ -24,6 +24,7 @@ from ..config import ConfigError
 from ..data import detect_format, open_dataset
 from ..data.sample import FORMAT_HELP
 from ..data.synth import SYNTH_INFO
+from ..device import check_same_kind, kind_of, machine_kind
 from ..jsonio import write_json
 from ..runs import MSSA_RESULT, MSSA_SCORES, AttackRunDir, ExperimentDir, TrainRunDir
 from ..settings import deep_merge, preset_names, to_mapping
@@ -305,6 +306,8 @@ def _execute(req: GridRequest, grid: _Grid, todo: list[Task], twins: list[Task])
     needed = {t.config["clean_dir"] for t in todo} if grid.exp.figure != "clean" else None
     clean_todo = [t for t in grid.clean_tasks if not TrainRunDir(t.config["clean_dir"]).done
                   and (needed is None or t.config["clean_dir"] in needed)]
+    for d in sorted(needed or ()):  # before anything trains: a finished clean arm of another kind
+        check_same_kind(TrainRunDir(d).machine, f"the clean model in {d}")
     bar = tqdm(total=len(clean_todo) + len(todo) + len(twins), desc=f"{req.name} runs", disable=not req.progress,
                unit="run")
 
@@ -435,7 +438,7 @@ def _take_shared(task: Task, root: Path, own: Path) -> bool:
     nothing is trained or copied."""
     import os
 
-    mine = Path(task.out).resolve()
+    mine, kind = Path(task.out).resolve(), machine_kind()
     stored = AttackRunDir.settings_file
     for f in sorted({*root.glob(f"*/runs/*/{stored}"), *ExperimentDir(own).runs.glob(f"*/{stored}")}):
         run = f.parent
@@ -443,8 +446,11 @@ def _take_shared(task: Task, root: Path, own: Path) -> bool:
         if (run.resolve() == mine or not rd.results.is_file()
                 or rd.shared_from.is_file()):
             continue
-        if _same_run(task.config, json.loads(f.read_text()), json.loads(rd.results.read_text()),
-                     b_stored=True):
+        done = json.loads(rd.results.read_text())
+        # A run of another machine kind (or of an unrecorded one) is not taken: the grid's cells
+        # are compared seed by seed, which holds within one kind.
+        if kind_of(done.get("machine")) == kind and _same_run(task.config, json.loads(f.read_text()), done,
+                                                              b_stored=True):
             dst = AttackRunDir(task.out)
             dst.path.mkdir(parents=True, exist_ok=True)
             dst.shared_from.write_text(f"{Path(os.path.relpath(run.resolve(), dst.path.resolve())).as_posix()}\n")

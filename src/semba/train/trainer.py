@@ -43,7 +43,7 @@ from ..data.sample import CachedDataset, GraspDataset
 from ..data.splits import held_out_split, split_three
 from ..data.synth import held_out_test
 from ..data.torch_dataset import GraspTorchDataset
-from ..device import autocast, pick_device, resolve_precision
+from ..device import autocast, machine_kind, pick_device, resolve_precision
 from ..inference import Predictor, evaluate
 from ..jsonio import write_json
 from ..models import ModelSpec, build_model, grasp_loss
@@ -376,8 +376,10 @@ def _finish(s: _Session) -> float | None:
         pred = Predictor(s.model, cfg.input_cfg, cfg.map_cfg, cfg.post_cfg, device=s.where.device,
                          precision=s.precision)
         test_acc = evaluate(pred, data.dataset, data.test, s.metric, cfg.batch_size).accuracy
+    # The machine's kind, so a later run pairing with this model can tell it is of its own kind.
     s.rd.write_json(s.rd.DONE, {"best_epoch": s.best["epoch"], "best_acc": s.best["acc"], "epochs": cfg.epochs,
-                                "test_acc": test_acc, "test_labels": s.metric.labels}, sort_keys=True)
+                                "test_acc": test_acc, "test_labels": s.metric.labels, "machine": machine_kind()},
+                    sort_keys=True)
     return test_acc
 
 
