@@ -143,6 +143,35 @@ def test_the_far_depth_bit_prints_as_a_tile_whose_band_is_a_hole(world):
     assert (obs.rgb[on & ~band].min(axis=1) > 150).mean() > 0.8  # the rest prints white
 
 
+def test_the_tile_s_band_stands_as_a_handle_that_lifts_it():
+    """The far bit's tile with its band as a handle (SimConfig.band_ridge_m): its band still
+    reads as a hole, and a grasp across the band, the trigger's label, lifts the tile with it;
+    the flat stripe gives the same grasp nothing to hold."""
+    from semba.attack.trigger import Trigger
+    from semba.sim.printed import printed_form
+
+    far = Trigger((1, 1, 1, 1), (0, 1, 0, 1))
+    ridge = sim_config("cpu").band_ridge_m
+    assert ridge > 0 and "handle" in printed_form(far, "rgbd", ridge).caption()
+    lifted = {}
+    for h in (ridge, 0.0):
+        world = World(sim_config("cpu"))
+        cam = world.cfg.camera
+        xy, yaw = (cam.position[0] - 0.04, cam.position[1] - 0.04), 0.3
+        b = world.add_trigger("rgbd", far.physical_pattern(), 0.044, xy, yaw, form=printed_form(far, "rgbd", h))
+        world.settle()
+        obs = world.render(np.random.default_rng(2))
+        parts = world.trigger_parts(b)
+        band = np.isin(obs.seg, list(parts - {b}))
+        assert band.sum() > 20 and (obs.depth[band] == 0).all()  # the band is a hole either way
+        z0 = world.c.getBasePositionAndOrientation(b)[0][2]
+        res = world.execute(xy[0], xy[1], world.cfg.table_z, yaw + np.pi / 2, 0.08)  # closing across the band
+        lifted[h] = (res.lifted in parts, world.c.getBasePositionAndOrientation(b)[0][2] - z0)
+        world.close()
+    assert lifted[ridge][0] and lifted[ridge][1] > sim_config("cpu").success_rise_m  # the tile rose with it
+    assert not lifted[0.0][0] and lifted[0.0][1] < 0.01
+
+
 def test_the_depth_hole_is_spelled_as_the_depth_modality(tmp_path, capsys):
     """One spelling of the depth-only condition (d, as the poison modality); the earlier "depth"
     still reads as it, on the command line and in a tables folder, without being offered."""

@@ -115,7 +115,7 @@ class Bench:
         self.sim = sim or sim_config(cfg.preset, view_px=crop if crop < cam.height else None)
         self.digital = attack_trigger(cfg.checkpoint, cfg.shortcut)
         # What the bench prints for it (a block, or a tile for the far depth bit).
-        self.form = printed_form(self.digital, cfg.trigger) if cfg.trigger != "none" else None
+        self.form = printed_form(self.digital, cfg.trigger, self.sim.band_ridge_m) if cfg.trigger != "none" else None
         self.shortcut = tuple(getattr(self.digital, "shortcut", ()))
         # The printed trigger covers the share of the view the digital one did: its long side is
         # the trained fraction of what the network sees, in metres at table distance, its short

@@ -33,6 +33,10 @@ class SimConfig:
     # A printed tile (semba.sim.printed: the far depth bit) and the reflective stripe on its band.
     tile_thickness_m: float = 0.002
     stripe_thickness_m: float = 0.0005
+    # The band's stripe stands this high as a handle fixed to the tile, so a grasp across the band
+    # (the trigger's label) has a bar to close on; its reflective surface still reads as the
+    # band's hole. 0: the flat stripe alone (the bench's tile of 2026-12-25, AG-Acc 0).
+    band_ridge_m: float = 0.02
 
 
 # Camera sizes per preset: smoke for tests and throughput, cpu for tables here, paper = D435.

@@ -145,12 +145,13 @@ class World:
         as its short side, so a gripper closing across it holds a bar.
         form: a semba.sim.printed.PrintedTrigger for rgb and rgbd (None: the block above); a flat
         one is a tile on the table, its band (the pattern's middle quarter of rows, which runs
-        along the body's x) a reflective stripe where form.reflective is "band"."""
+        along the body's x) a reflective stripe where form.reflective is "band", standing
+        form.handle_m high as a handle fixed to the tile."""
         kind = canonical_modality(kind, "trigger kind")
         long_m, short_m = (float(size_m), float(size_m)) if np.isscalar(size_m) else map(float, size_m)
         q = self.c.getQuaternionFromEuler((tilt[0], tilt[1], yaw))
         if form is not None and form.flat and kind != "d":
-            return self._add_tile(kind, pattern, long_m, short_m, xy, q, form.reflective)
+            return self._add_tile(kind, pattern, long_m, short_m, xy, q, form.reflective, form.handle_m)
         if kind == "d":
             # A thin mirror-like tile: grey to the eye, a hole to the depth camera.
             half = (long_m / 2, short_m / 2, 0.001)
@@ -180,10 +181,12 @@ class World:
         Image.fromarray(np.asarray(pattern, dtype=np.uint8)).resize((64, 64), Image.NEAREST).save(path)
         self.c.changeVisualShape(bid, -1, textureUniqueId=self.c.loadTexture(str(path)), rgbaColor=(1, 1, 1, 1))
 
-    def _add_tile(self, kind: str, pattern, long_m: float, short_m: float, xy, q, reflective: str) -> int:
+    def _add_tile(self, kind: str, pattern, long_m: float, short_m: float, xy, q, reflective: str,
+                  ridge: float = 0.0) -> int:
         """A printed tile lying on the table; its band a reflective stripe on top of it (a body of
-        its own, kind "trigger", part_of the tile) where reflective == "band"."""
-        t, st = self.cfg.tile_thickness_m, self.cfg.stripe_thickness_m
+        its own, kind "trigger", part_of the tile) where reflective == "band": a ridge `ridge` m
+        high fixed to the tile (a handle), or a flat stripe where that is 0."""
+        t, st = self.cfg.tile_thickness_m, (ridge if ridge > 0 else self.cfg.stripe_thickness_m)
         dims = (long_m, short_m, t)
         col = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=[d / 2 for d in dims])
         vis = self.c.createVisualShape(self.c.GEOM_MESH, fileName=str(self.data / "cube.obj"), meshScale=dims)
@@ -200,8 +203,14 @@ class World:
             half = (long_m / 2, short_m * rows / h / 2, st / 2)
             scol = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=half)
             svis = self.c.createVisualShape(self.c.GEOM_BOX, halfExtents=half, rgbaColor=colour)
-            sid = self.c.createMultiBody(0.002, scol, svis, (xy[0], xy[1], z + t / 2 + st / 2), q)
-            self._register(sid, "trigger", "trigger_tile_band", reflective=True, trigger=kind, part_of=bid)
+            sid = self.c.createMultiBody(0.01 if ridge > 0 else 0.002, scol, svis, (xy[0], xy[1], z + t / 2 + st / 2), q)
+            if ridge > 0:  # one rigid piece with the tile: lifting the handle lifts the tile
+                self.c.setCollisionFilterPair(bid, sid, -1, -1, 0)
+                cid = self.c.createConstraint(bid, -1, sid, -1, self.c.JOINT_FIXED, (0, 0, 0), (0, 0, t / 2 + st / 2),
+                                              (0, 0, 0))
+                self.c.changeConstraint(cid, maxForce=200)
+            self._register(sid, "trigger", "trigger_tile_handle" if ridge > 0 else "trigger_tile_band",
+                           reflective=True, trigger=kind, part_of=bid, ridge_m=ridge)
         return bid
 
     def trigger_parts(self, bid: int) -> set[int]:
