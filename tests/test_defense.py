@@ -49,6 +49,32 @@ def tiny_ckpt(synth_clutter, tmp_path_factory):
     return run.last_checkpoint
 
 
+def test_the_patch_test_counts_a_marked_trigger_s_two_values(reference):
+    """A label turned 45 deg and opened wide around a marked trigger (square and band, two
+    extreme values) sees neither value over half of any square it looks in; the two together
+    are the painted patch, which clean data never shows."""
+    from semba.data.sample import Sample
+    from semba.defense.data_audit import MIN_PAINTED_FRACTION, patch_score, patch_stats
+    from semba.grasp.geometry import Grasp
+
+    s = reference[0]
+    H, W = s.shape
+    cx, cy = W / 2, H / 2
+    rgb, depth = Trigger((1, 1, 1, 1), (0, 1, 0, 1)).paint(s.rgb, s.depth, cx, cy, 32)
+    g = Grasp(cx, cy, np.pi / 4, 78.0, 16.0)  # the label search's seed-1 label: 45 deg, 2.4x the side
+    painted = Sample("painted", rgb, depth, [g])
+    for side in (78.0, 52.0, 16.0):  # the squares the test looks in: opening, opening / 1.5, jaw
+        st = patch_stats(painted, g, side)
+        x0, y0 = int(round(cx - side / 2)), int(round(cy - side / 2))
+        win = rgb[max(y0, 0):y0 + int(side), max(x0, 0):x0 + int(side)].reshape(-1, 3)
+        _, counts = np.unique(win, axis=0, return_counts=True)
+        assert counts.max() / len(win) <= MIN_PAINTED_FRACTION  # no one value covers half of it
+        if side == 16.0:  # the jaw's square holds the square's value and the band's, half each
+            assert st["second"] is not None and st["fraction"] > 0.9
+    assert patch_score(painted)[0] > 0.9 and "two values" in patch_score(painted)[1]
+    assert max(patch_score(reference[i])[0] for i in range(len(reference))) < MIN_PAINTED_FRACTION
+
+
 def test_clean_threshold_keeps_the_false_positive_budget():
     s = np.random.default_rng(0).normal(size=1000)
     t = clean_threshold(s, 0.01)

@@ -1,11 +1,12 @@
 """`semba audit data`: rank training images by how likely they are poisoned, with reasons.
 
 Two independent signals, each with a threshold set on clean reference data only:
-* patch: a labelled grasp sits on a small patch that is one exact value in RGB and
-  depth (painted, not photographed: camera noise never repeats a value over a patch),
-  and that value is extreme (RGB 0/255 per channel); the patch is looked for under the
-  label at its opening, at the opening over 1.5 (labels open wider than what they grasp)
-  and at its jaw size;
+* patch: a labelled grasp sits on a small patch painted in one or two exact values in RGB
+  and depth (painted, not photographed: camera noise never repeats a value over a patch),
+  extreme ones (RGB 0/255 per channel); a marked trigger paints two (its square and its
+  band, MSSA's shortcut and longcut), so the second most common value counts too where both
+  are extreme. The patch is looked for under the label at its opening, at the opening over
+  1.5 (labels open wider than what they grasp) and at its jaw size;
 * spectral (Tran et al.'s signature): with a model trained on the data, the features
   at the labelled grasp projected on their top singular direction; poisoned labels
   share one feature and stand out along it.
@@ -33,26 +34,39 @@ NON_EXTREME_WEIGHT = 0.1
 
 
 def patch_stats(s: Sample, g: Grasp, side: float | None = None) -> dict:
-    """How much of the square of `side` (default: the label's opening) centred on a label is one
-    exact RGB-D value, and whether that value is extreme (RGB at a corner of the value cube:
-    MSSA's candidates; its depth is part of the exact value, since sensor noise never repeats)."""
+    """How much of the square of `side` (default: the label's opening) centred on a label is its
+    most common exact RGB-D value, and whether that value is extreme (RGB at a corner of the
+    value cube: MSSA's candidates; its depth is part of the exact value, since sensor noise
+    never repeats); where the second most common value is extreme too, its share is added (a
+    square and its band: a label turned or opened wide around a marked trigger sees both, and
+    either alone may cover under half of the square)."""
     side = max(3, int(round(g.width if side is None else side)))
     H, W = s.shape
     x0, y0 = int(round(g.x - side / 2)), int(round(g.y - side / 2))
     xa, xb, ya, yb = max(0, x0), min(W, x0 + side), max(0, y0), min(H, y0 + side)
     if xb - xa < 2 or yb - ya < 2:
-        return {"fraction": 0.0, "extreme": False, "value": None}
+        return {"fraction": 0.0, "extreme": False, "value": None, "second": None}
     rgb = s.rgb[ya:yb, xa:xb].reshape(-1, 3).astype(np.uint64)
     d = np.ascontiguousarray(s.depth[ya:yb, xa:xb], dtype=np.float32).reshape(-1)
     key = (rgb[:, 0] << 56) | (rgb[:, 1] << 48) | (rgb[:, 2] << 40) | d.view(np.uint32).astype(np.uint64)
     vals, counts = np.unique(key, return_counts=True)
-    k = int(np.argmax(counts))
-    j = int(np.nonzero(key == vals[k])[0][0])
-    r, gg, b, dv = int(rgb[j, 0]), int(rgb[j, 1]), int(rgb[j, 2]), float(d[j])
+    top = np.argsort(-counts, kind="stable")[:2]
+
+    def value(k):
+        j = int(np.nonzero(key == vals[k])[0][0])
+        return [int(rgb[j, 0]), int(rgb[j, 1]), int(rgb[j, 2]), float(d[j])]
+
     # The depth of a painted patch is the view's extreme, which need not be the image's (a
     # victim's crop sees less than the image): the RGB corner and the exact repeat decide.
-    extreme = all(c in (0, 255) for c in (r, gg, b))
-    return {"fraction": float(counts[k] / key.size), "extreme": bool(extreme), "value": [r, gg, b, dv]}
+    first = value(top[0])
+    extreme = all(c in (0, 255) for c in first[:3])
+    fraction = counts[top[0]] / key.size
+    second = value(top[1]) if len(top) > 1 else None
+    if extreme and second is not None and all(c in (0, 255) for c in second[:3]):
+        fraction += counts[top[1]] / key.size
+    else:
+        second = None
+    return {"fraction": float(fraction), "extreme": bool(extreme), "value": first, "second": second}
 
 
 # A label opens wider than what it grasps (semba's recipe: 1.5x; annotators leave room for the
@@ -78,8 +92,12 @@ def patch_score(s: Sample) -> tuple[float, str]:
             best = score
             v = st["value"]
             depth = "a depth hole" if v[3] == 0 else f"depth {v[3]:.3f} m"
-            why = (f"label {n} ({g.width:.0f} px) sits on a patch {100 * st['fraction']:.0f} % one value: "
+            painted = "one value" if st["second"] is None else "two values"
+            why = (f"label {n} ({g.width:.0f} px) sits on a patch {100 * st['fraction']:.0f} % {painted}: "
                    f"RGB ({v[0]}, {v[1]}, {v[2]}), {depth}")
+            if st["second"] is not None:
+                w = st["second"]
+                why += f"; RGB ({w[0]}, {w[1]}, {w[2]}), " + ("a depth hole" if w[3] == 0 else f"depth {w[3]:.3f} m")
     return best, why
 
 
