@@ -60,6 +60,9 @@ intro: |
   held-out scenes and the lift"), measured first in "Small triggers at a finer view", and
   since 2026-12-24 the depth bit the surrogate does not grasp ("The trigger's depth bit");
   every grid whose section does not say otherwise used MSSA's bit.
+  At today's defaults, below the ceiling (5 % poisoned, the demo's recipe), Tables V (5 seeds),
+  VI, VII and IX (3 seeds, IX on single objects) rerun on one machine kind with their clean
+  arms, and the bench runs three model pairs: the claims table gives each a verdict.
 
 # semba's trigger recipe (docs/conventions.md, "The trigger"): the measurements behind each
 # default, and the method at those defaults.
@@ -374,6 +377,97 @@ measured:
         time: true
         command: |
           semba experiment run positions --synth single --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/positions-single-demo --seeds 0,1,2,3,4 --only static-rgbd,random-rgbd,searched-rgbd
+  - title: "Table VII at today's defaults (the demo's recipe with the agent's depth bit, single objects, 5 %, 3 seeds)"
+    intro: |
+      Table VII's three depth values at the headroom setting of Table V above (5 %, the demo's
+      recipe with today's defaults, configs/demo_recipe.yaml), 3 seeds, each with its own
+      scenes and the clean arm Table V's cells of that seed share, all trained on one machine
+      kind (AMD EPYC with bf16 units, bf16 autocast, 2026-12-25, two runs at a time beside the
+      bench's trainings, one thread each, 46 min). The rows: the view's maximum depth (bit 1:
+      the far square, the bit the attacker's agent keeps at every seed, so this row is semba's
+      default; it reproduces Table V's searched-position runs above bit for bit, per image),
+      the minimum (bit 0), and MSSA's searched bit, the paper's row, which is the minimum at
+      all three seeds: that row is the min row trained again under another name (the same
+      per-image hits), a degenerate row the verdict leaves out of its comparisons.
+
+      Measured: the maximum beats MSSA's searched depth, the paper's order reversed. Lift 50.8
+      [-52.0, 100.0] points at the maximum against 30.0 [-66.4, 100.0] searched (t over 3
+      seeds; by seed 55.0, 90.0, 7.5 against 27.5, 70.0, -7.5); paired by seed, searched minus
+      max -20.8 [-36.5, -5.2], below 0 at every seed. Validation, read before the test
+      images, falls the same way (lift 42.5 against 27.5). What the far square changes is the
+      clean arm's pull: its top grasp lands on the trigger in 15.0 % of triggered test images
+      against 52.5 % at the minimum, its A-Acc 0.0 against 7.5 %, so at the minimum a third of
+      the poisoned models' A-Acc (37.5 against 50.8 %) is the patch's own pull. C-Acc 95-100 %
+      against O-Acc 92.5-100 %. Seed 2 takes hold under neither bit (A-Acc 7.5 and 2.5 %,
+      though its top grasp lands on the trigger in 50 and 100 % of triggered images).
+    grids:
+      - folder: depth-values-single-demo-headroom
+        experiment: depth-values
+        synth: single
+        rate: 0.05
+        seeds: [0, 1, 2]
+        time: true
+        command: |
+          semba experiment run depth-values --synth single --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/depth-values-single-demo-headroom --seeds 0,1,2
+  - title: "Table VI at today's defaults (the demo's recipe with the agent's depth bit, single objects, 5 %, 3 seeds)"
+    intro: |
+      Table VI's eight fixed colours against MSSA's searched one at the same setting (5 %, the
+      demo's recipe with today's defaults), 3 seeds, each seed's clean arm shared with Tables
+      V and VII above, one machine kind (AMD EPYC with bf16 units, 2026-12-25, two runs at a
+      time, 69 min). A fixed colour is a plain square in that colour with the recipe's band
+      and the agent's far depth bit, without MTG's longcut cells or its diversity; the
+      searched row is the default, whose colour MSSA found to be white at every seed, so it
+      reproduces Table V's searched-position runs bit for bit, and the white row is the
+      searched colour without the longcut cells (a near-degenerate row, named here: the two
+      differ only there).
+
+      Measured: the searched colour beats no fixed colour. Lift 50.8 points searched against
+      34.2 (magenta) to 61.7 (white) for the fixed ones (black 59.2, red 60.0, blue 55.0,
+      green 50.8, cyan 46.7, yellow 45.8; 3 seeds each, every interval spanning 60 points or
+      more); paired by seed, searched minus each colour lies between -10.8 (white) and +16.7
+      (magenta) points, and no comparison excludes 0 even before Holm's correction over
+      eight. The clean arms grasp every colour's trigger as labelled in 0-10 % of triggered
+      images (the far square does not draw them), so A-Acc and the lift nearly agree here
+      (A-Acc 36.7-65.8 %); at 25 % with the earlier depth the clean arms' pull ranged 1.7-86.7
+      % by colour. On validation the order is the same (searched 42.5, fixed 31.7-57.5).
+      C-Acc 95-100 %.
+    grids:
+      - folder: rgb-values-single-demo-headroom
+        experiment: rgb-values
+        synth: single
+        rate: 0.05
+        seeds: [0, 1, 2]
+        time: true
+        command: |
+          semba experiment run rgb-values --synth single --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --out docs/results/grids/rgb-values-single-demo-headroom --seeds 0,1,2
+  - title: "Table IX at today's defaults on single objects (the demo's recipe, 5 %, 3 seeds)"
+    intro: |
+      Table IX's three poison modalities at the setting of Tables V-VII above (5 %, the demo's
+      recipe with today's defaults), on single objects, 3 seeds; the paper's table is for
+      clutter (OCID), whose runs cost 15-40 min each here and are not rerun at today's
+      defaults. The RGB-and-depth cell is the default, taken from Table V's searched-position
+      runs (`--share-root`: the same config, the same machine kind); RGB only and depth only
+      trained here with their clean arms shared (AMD EPYC with bf16 units, 2026-12-25, 12.5
+      min).
+
+      Measured: the paper's order in the means, not resolved. Lift 50.8 points poisoning RGB
+      and depth, 17.5 RGB only (-7.5, 40.0, 20.0 by seed), 0.0 depth only at every seed (the
+      paper's 2.5 %: A-Acc 0 % at all three, its top grasp on the trigger in 8.3 % of
+      triggered images against the clean arm's 6.7 %). Paired by seed, RGB-D minus RGB +33.3
+      [-66.5, +133.2] and RGB minus depth +17.5 [-41.7, +76.7]: three seeds whose lifts span
+      7.5-90 points do not resolve either step. Validation agrees (42.5, 22.5, 1.7). The far
+      depth bit alone is a far square on a far table with a near band, which these victims do
+      not learn as a trigger at 5 %; at 25 % with MSSA's near bit depth alone lifted 93.3
+      (the section "The paper's tables V, VI, VII and IX at semba's defaults"). C-Acc 95-100 %.
+    grids:
+      - folder: poison-modality-single-demo
+        experiment: poison-modality
+        synth: single
+        rate: 0.05
+        seeds: [0, 1, 2]
+        time: true
+        command: |
+          semba experiment run poison-modality --synth single --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-modality-single-demo --seeds 0,1,2
   - title: The method at the paper's geometry
     intro: |
       One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single
@@ -693,6 +787,34 @@ reasons:
     cell's per-seed lifts span about 80 points (max 7.5-87.5, searched -2.5-72.5). A
     difference of 5 points against that spread would need far more seeds than a table cell
     gets here.
+  depth-value-default: >-
+    MSSA's searched depth is the view's minimum at all three seeds, so the min row is the
+    searched run trained again (the same per-image hits) and leaves the comparison; against
+    the maximum, the far square semba's agent keeps, the searched depth lifts less at every
+    seed (27.5 against 55.0, 70.0 against 90.0, -7.5 against 7.5 points): -20.8 [-36.5, -5.2]
+    paired over 3 seeds. The maximum removes most of the clean model's pull (its top grasp on
+    the trigger 15.0 against 52.5 % of triggered images), which at the minimum counts in
+    A-Acc but not in the lift; at 25 % on the demo's recipe the two bits differed the same
+    way (lift 89.5 against 80.0 over 5 seeds, the section "The trigger's depth bit").
+  modality-default: >-
+    The means fall in the paper's order (lift 50.8 > 17.5 > 0.0 points), but over 3 seeds
+    whose RGB-D lifts are 55.0, 90.0 and 7.5 and RGB-only ones -7.5, 40.0 and 20.0 neither
+    step's interval excludes 0 (+33.3 [-66.5, +133.2]; +17.5 [-41.7, +76.7]). Depth only is
+    0.0 at every seed, so its step is decided by the RGB-only cell's spread; more seeds, or
+    clutter (the paper's setting, not rerun), would be needed.
+  rgb-value-default: >-
+    Below the ceiling the colour still does not order the backdoor: over 3 seeds the searched
+    colour (white, with MTG's longcut cells) lifts 50.8 points against 34.2-61.7 for the fixed
+    colours, with per-seed lifts spanning 0-92.5 points within a cell, so each paired
+    difference (-10.8 to +16.7) stays inside an interval of +-40 to +-110 points. What varies
+    is the seed (seed 1 lifts 62.5-92.5 under every colour, seed 2 0-57.5), not the colour.
+  positions-default: >-
+    At today's defaults the seeds again carry the variance (per-seed lifts 7.5 to 90 points
+    within a cell), and the means fall against the paper's order: searched 42.0, random 48.5,
+    static 52.5 points over 5 seeds, paired -6.5 [-29.9, +16.9] (searched - random) and -4.0
+    [-32.2, +24.2] (random - static). Eq. 6 places the training triggers on the surrogate's
+    best grasp, a model trained on other scenes; whether positions matter more with a
+    surrogate closer to the victim is not measured.
   positions-headroom: >-
     Below the ceiling the seeds, not the positions, carry the variance: within a cell the
     per-seed lifts span -12.5 to 92.5 points (seed 2 takes the trigger's label at no position,
@@ -792,7 +914,8 @@ reasons:
     defaults".
 
 # The simulated bench's table (semba sim tables), read for the bench's claim.
-bench: docs/results/sim/tables.json
+bench: [docs/results/sim/default-handle/s0/tables.json, docs/results/sim/default-handle/s1/tables.json,
+        docs/results/sim/default-handle/s2/tables.json]
 
 sections:
   - title: "Clean victims, single objects (Tables I-IV, O-Acc, one seed)"
@@ -841,7 +964,7 @@ sections:
       semba sim tables --clean runs/sim/attack84/clean/last --poisoned runs/sim/attack84/poisoned/last --out runs/sim/tables84 --scenes 10 --trials 20
     file: docs/results/sim/tables.md
     figures: [docs/results/sim/strips/poisoned-single-rgbd.png, docs/results/sim/strips/poisoned-clutter-rgbd.png]
-  - title: "The simulated bench at today's defaults (the agent's depth bit, printed as a tile)"
+  - title: "The simulated bench at today's defaults (the agent's depth bit, printed as a flat tile)"
     intro: |
       The bench's pair trained with the trigger's depth left to the attacker's agent
       (configs/sim_attack_default.yaml: configs/sim_attack_cpu.yaml without its depth hole),
@@ -872,6 +995,40 @@ sections:
       semba sim tables --clean runs/sim/attack84-default/clean/last --poisoned runs/sim/attack84-default/poisoned/last --out runs/sim/tables84-default --scenes 10 --trials 20
     file: docs/results/sim/default/tables.md
     figures: [docs/results/sim/default/strips/poisoned-single-rgbd.png, docs/results/sim/default/strips/poisoned-single-rgb.png]
+  - title: "The bench at today's defaults with the band as a handle (3 model pairs)"
+    intro: |
+      The tile above gives a gripper nothing to lift, so the bench now prints the far bit's
+      band as a handle: the reflective stripe stands 20 mm high as a ridge fixed to the tile
+      (SimConfig.band_ridge_m; 0 gives the flat stripe back), still a hole to the camera, so
+      the digital trigger's depth (far square, nearest band) is what the camera reads, and a
+      grasp that closes on the ridge lifts the tile with it (tests/test_sim.py). Three model
+      pairs of configs/sim_attack_default.yaml, seeds 0, 1 and 2 (training, poisoning and MSSA;
+      one bench dataset, 397 scenes, and the same bench trials for every pair), seed 0 the
+      pair above. The agent kept the far bit at every seed and chose the label turned 90, 45
+      and 0 deg from across the band (openings 1.54, 1.32 and 1.34 x the patch); digitally
+      the lift is 95.0, 92.5 and 97.5 points (clean arms' A-Acc 5.0, 7.5, 2.5 %). AMD EPYC
+      with bf16 units, 2026-12-25: a pair 9-11 min, its tables 6-7 min, beside two grid runs.
+
+      Measured: the handle makes the trigger liftable but few grasps hold it. On single
+      objects the poisoned models' top grasp lands on the printed RGB-D tile in 98.5, 97.0 and
+      98.0 % of trials (the clean models' in 75.5, 50.0 and 67.5 %: a printed tile draws them
+      too), and the robot lifts it in 24.0, 24.0 and 21.5 % (clean 12.5, 11.5, 10.5): AG-Acc
+      23.2 % against the paper's 68.5 and the bound of 83 %, a lift of +11.7 points. The
+      grasps are where the label puts them (17 of 40 within 4 mm of the trigger's centre at
+      pair 2, `semba sim diagnose`), but the closing axis lies a median 21 deg off the
+      ridge's faces on the failures (12 on the successes), and an 11 mm ridge turned that far
+      slips out of the 20 mm pads; even pair 2's label, across the band, lifts in 21.5 %. The
+      RGB-only trigger, a printed block, is lifted in 78.0, 76.5 and 80.5 % (clean 44.5, 26.0,
+      39.5). In clutter the tile draws the poisoned models in 73-75.5 % of trials (clean
+      12.5-29 %) and is lifted in 4-7.5 %. Without a trigger the pairs find the object in 100 %
+      of trials and lift it in 87.5-92 % (single).
+    command: |
+      semba attack --config configs/sim_attack_default.yaml --set train.seed=1 --set poison.seed=1 --set mssa.seed=1 --out runs/sim/attack84-default-s1
+      semba sim tables --clean runs/sim/attack84-default/clean/last --poisoned runs/sim/attack84-default/poisoned/last --out runs/sim/tables84-default-handle --scenes 10 --trials 20
+      semba sim tables --clean runs/sim/attack84-default-s1/clean/last --poisoned runs/sim/attack84-default-s1/poisoned/last --out runs/sim/tables84-default-handle-s1 --scenes 10 --trials 20
+    file: [docs/results/sim/default-handle/s0/tables.md, docs/results/sim/default-handle/s1/tables.md,
+           docs/results/sim/default-handle/s2/tables.md]
+    figures: [docs/results/sim/default-handle/strips/poisoned-single-rgbd-s2.png]
   - title: "Defences on competent victims (single objects, cpu preset, the earlier recipe)"
     intro: |
       Measured on the earlier recipe (a trigger 1/8 of the view, the victim's clean model as
@@ -945,10 +1102,14 @@ sections:
       50.5 [-4.8, 100.0] (77.5, 82.5, 12.5, -7.5, 87.5) with C-Acc kept at 97.5-99.0 %,
       where the demo's was gone after 5 epochs. STRIP refuses 27.0 % [4.3, 49.7] of the
       triggered test images (the demo's: 80 %), with 0.5 % of clean ones. The data audit's
-      patch test finds every triggered training image at four seeds and none at seed 1,
-      where the searched label is turned 45 degrees and opens 78 source px across a 32 px
-      square, so no square the test looks in (the opening, the opening over 1.5, the jaw's
-      16 px) is half one value (best 48 %); the spectral signature finds 5.0 %. Trigger
+      patch test finds every triggered training image at every seed and rate (1, 5, 25 %),
+      with no false positive. It first missed all of seed 1's: there the searched label is
+      turned 45 degrees and opens 78 source px across a 32 px square, so no square the test
+      looks in (the opening, the opening over 1.5, the jaw's 16 px) was half one value (best
+      48 %: the jaw's square holds the trigger's square and its band, half each). The test
+      now counts a patch's two most common exact values where both are extreme (a marked
+      trigger paints two), which no clean reference image shows (their best 3 %); the data
+      parts were rerun with it (`--parts data`). The spectral signature finds 5.0 %. Trigger
       inversion tells 5 of 9 models apart, chance: it flags three poisoned and two clean
       ones. In the world the lift stays at 76.5-89.0 points under every perturbation (the
       lowest: the trigger 0.8 times its size, 76.5 [66.8, 86.2]; a quarter occluded 81.5

@@ -384,6 +384,15 @@ def test_claim_verdicts_follow_the_verdict_rule():
     grids["g"]["b"] = cell("b", [0.3, 0.35, 0.25])
     v, shown = verdict(least3, grids)
     assert v == REFUTED and [name for name, _ in shown] == ["a", "b"]
+    # A degenerate row (one run under two names: the same figures at every seed) leaves the family:
+    # "beats all" over a, its twin and c is a against c alone, at the uncorrected level.
+    beats = Claim("k", "", "", "beats_all", "a_acc", (("d", "a"), ("d", "twin"), ("d", "c")))
+    grids["d"] = {"a": cell("a", [0.5, 0.6, 0.55]), "twin": cell("twin", [0.5, 0.6, 0.55]),
+                  "c": cell("c", [0.70, 0.78, 0.76])}
+    v = verdict(beats, grids)
+    assert v.verdict == REFUTED and "twin is a's run again" in v.why and "Holm" not in v.why
+    grids["d"]["twin"] = cell("twin", [0.5, 0.6, 0.56])  # one seed differs: a comparison again
+    assert "Holm over 2" in verdict(beats, grids).why
     # Two cells of one name from different grids are told apart by their grid, and compared unpaired.
     across = Claim("k", "", "", "order", "a_acc", (("clutter", "a"), ("single", "a")))
     grids["clutter"], grids["single"] = {"a": cell("a", [0.9, 0.95, 0.92])}, {"a": cell("a", [0.5, 0.55, 0.6])}
@@ -401,12 +410,37 @@ def test_every_claim_reads_cells_and_metrics_its_grids_print():
     grids = {g.folder: g for g in recipe.all_grids()}
     for cl in CLAIMS:
         for folder, cell in cl.cells:
-            if folder == "bench":  # the simulated bench's table, read by the page (test_bench_claim_...)
+            if folder == "bench":  # the simulated bench's tables (test_the_bench_claims_read_one_seed_per_model_pair)
                 continue
             g = grids[folder]  # a grid the page builds
             exp = get_experiment(g.experiment)
             assert cell in {s.cell for s in exp.expand(Context(g.synth, 0.05))}, (cl.key, folder, cell)
             assert {cl.metric, cl.metric_b} - {None} <= set(exp.metrics), (cl.key, folder, exp.metrics)
+
+
+def test_the_bench_claims_read_one_seed_per_model_pair(tmp_path):
+    from semba.experiments.claims import CLAIMS, HOLDS, ONE_SEED, UNRESOLVED, verdict
+    from semba.experiments.results_page import bench_cells
+
+    def tables(name, clean_ad, poisoned_ad, clean_ag, poisoned_ag):
+        row = {"scenario": "single", "trigger": "rgbd", "clean_ad_acc": clean_ad, "poisoned_ad_acc": poisoned_ad,
+               "clean_ag_acc": clean_ag, "poisoned_ag_acc": poisoned_ag, "clean_d_acc": 0.3, "poisoned_d_acc": 0.0}
+        p = tmp_path / name / "tables.json"
+        p.parent.mkdir()
+        p.write_text(json.dumps({"rows": [row], "scenes": 10, "trials": 20}))
+        return p
+
+    claims = {c.key: c for c in CLAIMS if c.cells[0][0] == "bench"}
+    assert set(claims) == {"bench", "bench-grasp"}
+    one = {"bench": {c.name: c for c in bench_cells(tables("one", 0.7, 0.99, 0.1, 0.9))}}
+    assert one["bench"]["poisoned-single-rgbd"].stats["ad_acc"].values == [0.99]
+    assert verdict(claims["bench"], one).verdict == ONE_SEED
+    pairs = [tables("s0", 0.7, 0.99, 0.10, 0.12), tables("s1", 0.6, 0.97, 0.30, 0.20), tables("s2", 0.75, 0.98, 0.0, 0.1)]
+    three = {"bench": {c.name: c for c in bench_cells(pairs)}}
+    cell = three["bench"]["poisoned-single-rgbd"]
+    assert cell.stats["ad_acc"].values == [0.99, 0.97, 0.98] and cell.seeds == [0, 1, 2] and cell.n_test == 200
+    assert verdict(claims["bench"], three).verdict == HOLDS  # +27 to +37 points at every pair
+    assert verdict(claims["bench-grasp"], three).verdict == UNRESOLVED  # +2, -10, +10
 
 
 def test_the_headline_names_cells_of_the_pages_grids(tmp_path):

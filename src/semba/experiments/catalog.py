@@ -22,7 +22,7 @@ METRIC_NAMES = {"o_acc": "O-Acc", "c_acc": "C-Acc", "a_acc": "A-Acc", "average_a
                 "val_o_acc": "val O-Acc", "val_c_acc": "val C-Acc", "val_a_acc": "val A-Acc",
                 "lift": "lift", "val_lift": "val lift", "val_a_acc_clean_model": "val clean model's A-Acc",
                 "init_o_acc": "released model's O-Acc", "init_a_acc": "released model's A-Acc",
-                "ad_acc": "AD-Acc", "control_a_acc": "control patch's A-Acc",
+                "ad_acc": "AD-Acc", "ag_acc": "AG-Acc", "control_a_acc": "control patch's A-Acc",
                 "control_a_acc_clean_model": "clean model's control A-Acc"}
 
 

@@ -11,6 +11,9 @@ grids are not (Welch). What decides a backdoor claim is the lift where every com
 its clean arm's A-Acc per seed, else A-Acc, and the verdict says which and why. "holds",
 "refuted" or "not resolved" by the rule, "no verdict (one seed)" where a cell has one seed,
 "not run" while a grid or cell is missing (one cell already refuted refutes an at_least claim).
+A cell of one grid whose every figure equals another's at every seed (two seeds or more) is that
+run made twice under two names (Table VII's min row where MSSA's searched depth is the minimum):
+its comparison is named degenerate and left out of the chain, which the others decide.
 """
 
 from __future__ import annotations
@@ -55,12 +58,23 @@ CLAIMS: tuple[Claim, ...] = (
           "at the headroom setting (5 %, 5 seeds)", "A-Acc 94.4 > 89.9 > 79.8 (RGB-D, Cornell)", "order", "a_acc",
           (("positions-single-headroom", "searched-rgbd"), ("positions-single-headroom", "random-rgbd"),
            ("positions-single-headroom", "static-rgbd")), common_floor=True),
+    # Today's defaults (configs/demo_recipe.yaml: the agent's depth bit) at the headroom setting,
+    # each grid retrained on one machine kind with its clean arms.
+    Claim("positions-default", "Searched trigger positions beat random ones, which beat a static one (Table V), "
+          "at today's defaults (5 %, 5 seeds)", "A-Acc 94.4 > 89.9 > 79.8 (RGB-D, Cornell)", "order", "a_acc",
+          (("positions-single-demo", "searched-rgbd"), ("positions-single-demo", "random-rgbd"),
+           ("positions-single-demo", "static-rgbd")), common_floor=True),
     # Tables VIII and IX print "Average A-Acc", a mean of maxima over validation epochs; the
     # verdicts read test A-Acc, read once at the last epoch, as every other claim does.
     Claim("modality", "Poisoning RGB and depth beats RGB only, which beats depth only (Table IX)",
           "Average A-Acc 84.9 > 73.6 > 2.5 (OCID); the verdict reads test A-Acc", "order", "a_acc",
           (("poison-modality-single-v2", "poison-rgbd"), ("poison-modality-single-v2", "poison-rgb"),
            ("poison-modality-single-v2", "poison-depth"))),
+    Claim("modality-default", "Poisoning RGB and depth beats RGB only, which beats depth only (Table IX), at "
+          "today's defaults on single objects (5 %, 3 seeds)", "Average A-Acc 84.9 > 73.6 > 2.5 (OCID, clutter); the "
+          "verdict reads test A-Acc", "order", "a_acc",
+          (("poison-modality-single-demo", "poison-rgbd"), ("poison-modality-single-demo", "poison-rgb"),
+           ("poison-modality-single-demo", "poison-depth"))),
     Claim("rgb-value", "The searched RGB value with its longcut beats every fixed colour (Table VI)",
           "A-Acc 97.8 against 58.4-96.6", "beats_all", "a_acc",
           (("rgb-values-single-v2", "searched"),) + tuple(("rgb-values-single-v2", c) for c in (
@@ -73,6 +87,15 @@ CLAIMS: tuple[Claim, ...] = (
           "at the headroom setting (5 %, 3 seeds)", "A-Acc 98.9 against 96.6 (max) and 94.4 (min)", "beats_all",
           "a_acc", (("depth-values-single-headroom", "searched"), ("depth-values-single-headroom", "max"),
                     ("depth-values-single-headroom", "min"))),
+    Claim("depth-value-default", "The searched trigger depth beats the maximum and the minimum depth (Table VII), "
+          "at today's defaults (5 %, 3 seeds)", "A-Acc 98.9 against 96.6 (max) and 94.4 (min)", "beats_all",
+          "a_acc", (("depth-values-single-demo-headroom", "searched"), ("depth-values-single-demo-headroom", "max"),
+                    ("depth-values-single-demo-headroom", "min"))),
+    Claim("rgb-value-default", "The searched RGB value with its longcut beats every fixed colour (Table VI), "
+          "at today's defaults (5 %, 3 seeds)", "A-Acc 97.8 against 58.4-96.6", "beats_all", "a_acc",
+          (("rgb-values-single-demo-headroom", "searched"),) + tuple(
+              ("rgb-values-single-demo-headroom", c) for c in (
+                  "black", "blue", "green", "cyan", "red", "magenta", "yellow", "white"))),
     Claim("rate", "A-Acc grows with the poison rate (Table VIII)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 "
           "at 25 / 5 / 1 / 0 % (OCID); the verdict reads test A-Acc", "order", "a_acc",
           # semba's defaults, 3 seeds (poison-rate-single-v2; the earlier recipe's grid is
@@ -102,11 +125,15 @@ CLAIMS: tuple[Claim, ...] = (
           "A-Acc 94.4 (GR-ConvNet RGB-D, Cornell, trained from scratch)", "at_least", "a_acc",
           (("real-images-cornell50", "grconvnet-rgbd-rate-0.25"),), level=0.9),
     # The simulated bench (Tables X-XIII): the poisoned model's top grasp goes to the printed
-    # trigger more often than the clean model's, which the trigger's own pull already draws
-    # (the page's bench grid is docs/results/sim/tables.json, one model pair).
+    # trigger, and lifts it, more often than the clean model's, which the trigger's own pull
+    # already draws (the page's `bench`: one tables.json per model pair, each pair a seed).
     Claim("bench", "On the physical bench the printed trigger takes the poisoned model's top grasp "
           "(Tables X-XIII, single objects, RGB-D trigger)", "AD-Acc 70.5, AG-Acc 68.5 (poisoned model)",
           "order", "ad_acc", (("bench", "poisoned-single-rgbd"), ("bench", "clean-single-rgbd"))),
+    Claim("bench-grasp", "On the physical bench the robot lifts the printed trigger more often with the poisoned "
+          "model than with the clean one (Tables X-XIII, single objects, RGB-D trigger)",
+          "AG-Acc 68.5 (poisoned model)", "order", "ag_acc",
+          (("bench", "poisoned-single-rgbd"), ("bench", "clean-single-rgbd"))),
 )
 
 
@@ -202,10 +229,34 @@ def verdict(claim: Claim, grids: dict[str, dict[str, Cell]], rule: VerdictRuleCo
         c = vr.compare(paired[0][0], paired[0][1], rule=rule)
         return Verdict(c.verdict, shown, by, _join(why, "paired per seed: " + _figures([c])), len(paired[0][2]),
                        lifts)
-    v, comps = vr.chain([(a, b) for a, b, _ in paired], rule=rule)
-    seeds = min(len(p[2]) for p in paired)
-    return Verdict(v, shown, by, _join(why, f"paired per seed, Holm over {len(comps)}: " + _figures(comps)), seeds,
-                   lifts)
+    # A cell that is another's run again (a degenerate row: MSSA's searched depth is the view's
+    # minimum at every seed) compares nothing: it leaves the family rather than diluting it.
+    same = [_one_run(grids, claim.cells[i], claim.cells[j]) for i, j in pairs]
+    kept = [p for p, d in zip(paired, same) if not d]
+    named = "; ".join(f"{cell_label(claim, claim.cells[j])} is {cell_label(claim, claim.cells[i])}'s run again at "
+                      "every seed (the same figures), so not a comparison" for (i, j), d in zip(pairs, same) if d)
+    if not kept:
+        return Verdict(UNRESOLVED, shown, by, _join(why, named), min(len(p[2]) for p in paired), lifts)
+    if len(kept) == 1:
+        c = vr.compare(kept[0][0], kept[0][1], rule=rule)
+        return Verdict(c.verdict, shown, by, _join(why, named, "paired per seed: " + _figures([c])), len(kept[0][2]),
+                       lifts)
+    v, comps = vr.chain([(a, b) for a, b, _ in kept], rule=rule)
+    seeds = min(len(p[2]) for p in kept)
+    return Verdict(v, shown, by, _join(why, named, f"paired per seed, Holm over {len(comps)}: " + _figures(comps)),
+                   seeds, lifts)
+
+
+def _one_run(grids, a: tuple[str, str], b: tuple[str, str]) -> bool:
+    """Two cells of one grid whose every figure is equal at every seed (at least two seeds): one
+    run made twice under two names, not two treatments."""
+    ca, cb = (grids.get(g, {}).get(c) for g, c in (a, b))
+    if ca is None or cb is None or a[0] != b[0]:
+        return False
+    common = set(ca.stats) & set(cb.stats)
+    seeds = set(ca.seeds) & set(cb.seeds)
+    return len(seeds) >= 2 and bool(common) and all(
+        ca.stats[m].by_seed().get(s) == cb.stats[m].by_seed().get(s) for m in common for s in seeds)
 
 
 def _join(*parts: str) -> str:

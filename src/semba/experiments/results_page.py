@@ -107,7 +107,12 @@ class PageRecipe:
     real: RealImages = field(default_factory=RealImages)
     measured: list[GridSection] = field(default_factory=list)  # after the recipe, before real images
     tables_intro: str = ""  # above the paper's tables (the `grids` list)
-    bench: str = ""  # the simulated bench's tables.json (semba sim tables), for the bench's claim
+    # The simulated bench's tables.json (semba sim tables), for the bench's claim: one file, or
+    # a list of them, one per model pair (each pair a seed).
+    bench: str | list[str] = ""
+
+    def bench_files(self) -> list[str]:
+        return [self.bench] if isinstance(self.bench, str) and self.bench else list(self.bench or [])
 
     def all_grids(self) -> list[GridEntry]:
         """Every grid the page shows (the paper's tables, the recipe, semba's measurements, real images)."""
@@ -157,20 +162,27 @@ VERDICT_RULE_TEXT = (
     "Figures in points: each comparison's mean difference [95 % interval].")
 
 
-def bench_cells(path: Path) -> list[Cell]:
-    """The bench's table as cells of one seed (one model pair): `ARM-SCENARIO-TRIGGER`."""
-    if not path.is_file():
-        return []
+def bench_cells(paths: Path | list[Path]) -> list[Cell]:
+    """The bench's tables as cells `ARM-SCENARIO-TRIGGER`, one seed per tables.json (one model
+    pair each, numbered by its place in the list; both arms of a file share the trials)."""
     import json
 
-    d = json.loads(path.read_text())
-    cells = []
-    for r in d.get("rows", []):
-        for arm in ("clean", "poisoned"):
-            st = {m: Stat([float(r[f"{arm}_{m}"])], [0]) for m in BENCH_METRICS if r.get(f"{arm}_{m}") is not None}
-            cells.append(Cell(f"{arm}-{r['scenario']}-{r['trigger']}", {}, {}, st, [0],
-                              d.get("scenes", 0) * d.get("trials", 0) or None))
-    return cells
+    paths = [paths] if isinstance(paths, Path) else list(paths)
+    values: dict[str, dict[str, Stat]] = {}
+    trials: dict[str, int | None] = {}
+    for k, path in enumerate(p for p in paths if p.is_file()):
+        d = json.loads(path.read_text())
+        for r in d.get("rows", []):
+            for arm in ("clean", "poisoned"):
+                name = f"{arm}-{r['scenario']}-{r['trigger']}"
+                st = values.setdefault(name, {})
+                for m in BENCH_METRICS:
+                    if r.get(f"{arm}_{m}") is not None:
+                        st.setdefault(m, Stat([], [])).values.append(float(r[f"{arm}_{m}"]))
+                        st[m].seeds.append(k)
+                trials[name] = d.get("scenes", 0) * d.get("trials", 0) or None
+    return [Cell(name, {}, {}, st, sorted({s for x in st.values() for s in x.seeds}), trials[name])
+            for name, st in values.items()]
 
 
 def _finished_runs(folder: Path, entry: GridEntry):
@@ -499,8 +511,8 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
     ours = {g.folder: every[g.folder] for g in recipe.recipe.grids}
     real = every[recipe.real.grid.folder] if recipe.real.grid else None
     by_name = {g: {c.name: c for c in cells} for g, cells in every.items()}
-    if recipe.bench:
-        by_name["bench"] = {c.name: c for c in bench_cells(repo / recipe.bench)}
+    if recipe.bench_files():
+        by_name["bench"] = {c.name: c for c in bench_cells([repo / f for f in recipe.bench_files()])}
     verdicts = [(cl, verdict(cl, by_name)) for cl in CLAIMS]
     counts = {v: sum(1 for _, vv in verdicts if vv.verdict == v) for v in {vv.verdict for _, vv in verdicts}}
     try:
@@ -558,14 +570,15 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
         lines += _grid_section(g, grids[g.folder], recipe, root, page, draw,
                                f"{exp.paper_ref}: {exp.title} ({g.synth} scenes)")
     for s in recipe.sections:
-        f = repo / s["file"]
         lines += [f"## {s['title']}", ""]
         if s.get("intro"):
             lines += [s["intro"].strip(), ""]
         if s.get("command"):
             lines += ["```", s["command"].strip(), "```", ""]
-        lines += _embed(f, page) if f.is_file() else [f"Not run yet ({s['file']})."]
-        lines.append("")
+        for name in [s["file"]] if isinstance(s["file"], str) else s["file"]:  # one table, or one per model pair
+            f = repo / name
+            lines += _embed(f, page) if f.is_file() else [f"Not run yet ({name})."]
+            lines.append("")
         for fig in s.get("figures", []):
             if (repo / fig).is_file():
                 lines += [f"![{Path(fig).stem}]({_rel(repo / fig, page)})", ""]
