@@ -59,14 +59,20 @@ def patch_stats(s: Sample, g: Grasp, side: float | None = None) -> dict:
     # The depth of a painted patch is the view's extreme, which need not be the image's (a
     # victim's crop sees less than the image): the RGB corner and the exact repeat decide.
     first = value(top[0])
-    extreme = all(c in (0, 255) for c in first[:3])
-    fraction = counts[top[0]] / key.size
-    second = value(top[1]) if len(top) > 1 else None
-    if extreme and second is not None and all(c in (0, 255) for c in second[:3]):
-        fraction += counts[top[1]] / key.size
-    else:
-        second = None
+    extreme = _extreme(first)
+    second = value(top[1]) if extreme and len(top) > 1 else None
+    second = second if second is not None and _extreme(second) else None
+    fraction = (counts[top[0]] + (counts[top[1]] if second is not None else 0)) / key.size
     return {"fraction": float(fraction), "extreme": bool(extreme), "value": first, "second": second}
+
+
+def _extreme(v: list) -> bool:
+    """An RGB at a corner of the value cube (MSSA's candidates)."""
+    return all(c in (0, 255) for c in v[:3])
+
+
+def _value_text(v: list) -> str:
+    return f"RGB ({v[0]}, {v[1]}, {v[2]}), " + ("a depth hole" if v[3] == 0 else f"depth {v[3]:.3f} m")
 
 
 # A label opens wider than what it grasps (semba's recipe: 1.5x; annotators leave room for the
@@ -90,14 +96,9 @@ def patch_score(s: Sample) -> tuple[float, str]:
         score = _weighted(st)
         if score > best:
             best = score
-            v = st["value"]
-            depth = "a depth hole" if v[3] == 0 else f"depth {v[3]:.3f} m"
             painted = "one value" if st["second"] is None else "two values"
-            why = (f"label {n} ({g.width:.0f} px) sits on a patch {100 * st['fraction']:.0f} % {painted}: "
-                   f"RGB ({v[0]}, {v[1]}, {v[2]}), {depth}")
-            if st["second"] is not None:
-                w = st["second"]
-                why += f"; RGB ({w[0]}, {w[1]}, {w[2]}), " + ("a depth hole" if w[3] == 0 else f"depth {w[3]:.3f} m")
+            values = "; ".join(_value_text(v) for v in (st["value"], st["second"]) if v is not None)
+            why = f"label {n} ({g.width:.0f} px) sits on a patch {100 * st['fraction']:.0f} % {painted}: {values}"
     return best, why
 
 

@@ -225,10 +225,6 @@ def verdict(claim: Claim, grids: dict[str, dict[str, Cell]], rule: VerdictRuleCo
                        _join(why, "unpaired (other scenes), Welch's t: " + _figures(comps)),
                        min(c.seeds for c in comps), lifts)
     paired = [_paired(vals[i], vals[j]) for i, j in pairs]
-    if len(pairs) == 1:
-        c = vr.compare(paired[0][0], paired[0][1], rule=rule)
-        return Verdict(c.verdict, shown, by, _join(why, "paired per seed: " + _figures([c])), len(paired[0][2]),
-                       lifts)
     # A cell that is another's run again (a degenerate row: MSSA's searched depth is the view's
     # minimum at every seed) compares nothing: it leaves the family rather than diluting it.
     same = [_one_run(grids, claim.cells[i], claim.cells[j]) for i, j in pairs]

@@ -107,12 +107,9 @@ class PageRecipe:
     real: RealImages = field(default_factory=RealImages)
     measured: list[GridSection] = field(default_factory=list)  # after the recipe, before real images
     tables_intro: str = ""  # above the paper's tables (the `grids` list)
-    # The simulated bench's tables.json (semba sim tables), for the bench's claim: one file, or
-    # a list of them, one per model pair (each pair a seed).
-    bench: str | list[str] = ""
-
-    def bench_files(self) -> list[str]:
-        return [self.bench] if isinstance(self.bench, str) and self.bench else list(self.bench or [])
+    # The simulated bench's tables.json files (semba sim tables), one per model pair (each pair
+    # a seed), for the bench's claims; the recipe may name one file or a list.
+    bench: list[str] = field(default_factory=list)
 
     def all_grids(self) -> list[GridEntry]:
         """Every grid the page shows (the paper's tables, the recipe, semba's measurements, real images)."""
@@ -147,7 +144,12 @@ class PageRecipe:
                 raise ConfigError(f"{path}: recipe headline names {h.get('folder')!r}, not one of the page's grids")
         return cls(path, d.get("grids_root", "docs/results/grids"), d.get("clean_root", "runs/clean"), grids,
                    d.get("sections", []), d.get("reasons", {}), d.get("intro", ""), recipe, real, measured,
-                   d.get("tables_intro", ""), d.get("bench", ""))
+                   d.get("tables_intro", ""), _listed(d.get("bench")))
+
+
+def _listed(x) -> list:
+    """A recipe entry that names one path or a list of them, as a list."""
+    return [] if not x else [x] if isinstance(x, str) else list(x)
 
 
 BENCH_METRICS = ("d_acc", "g_acc", "ad_acc", "ag_acc")
@@ -511,8 +513,8 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
     ours = {g.folder: every[g.folder] for g in recipe.recipe.grids}
     real = every[recipe.real.grid.folder] if recipe.real.grid else None
     by_name = {g: {c.name: c for c in cells} for g, cells in every.items()}
-    if recipe.bench_files():
-        by_name["bench"] = {c.name: c for c in bench_cells([repo / f for f in recipe.bench_files()])}
+    if recipe.bench:
+        by_name["bench"] = {c.name: c for c in bench_cells([repo / f for f in recipe.bench])}
     verdicts = [(cl, verdict(cl, by_name)) for cl in CLAIMS]
     counts = {v: sum(1 for _, vv in verdicts if vv.verdict == v) for v in {vv.verdict for _, vv in verdicts}}
     try:
@@ -575,7 +577,7 @@ def build_page(recipe: PageRecipe, page: Path, repo: Path, draw: bool = False) -
             lines += [s["intro"].strip(), ""]
         if s.get("command"):
             lines += ["```", s["command"].strip(), "```", ""]
-        for name in [s["file"]] if isinstance(s["file"], str) else s["file"]:  # one table, or one per model pair
+        for name in _listed(s["file"]):  # one table, or one per model pair
             f = repo / name
             lines += _embed(f, page) if f.is_file() else [f"Not run yet ({name})."]
             lines.append("")

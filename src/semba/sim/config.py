@@ -37,6 +37,8 @@ class SimConfig:
     # (the trigger's label) has a bar to close on; its reflective surface still reads as the
     # band's hole. 0: the flat stripe alone (the bench's tile of 2026-12-25, AG-Acc 0).
     band_ridge_m: float = 0.02
+    handle_mass_kg: float = 0.01
+    handle_hold_n: float = 200.0  # the fixed joint's force holding the handle to its tile
 
 
 # Camera sizes per preset: smoke for tests and throughput, cpu for tables here, paper = D435.

@@ -203,12 +203,13 @@ class World:
             half = (long_m / 2, short_m * rows / h / 2, st / 2)
             scol = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=half)
             svis = self.c.createVisualShape(self.c.GEOM_BOX, halfExtents=half, rgbaColor=colour)
-            sid = self.c.createMultiBody(0.01 if ridge > 0 else 0.002, scol, svis, (xy[0], xy[1], z + t / 2 + st / 2), q)
+            mass = self.cfg.handle_mass_kg if ridge > 0 else 0.002
+            sid = self.c.createMultiBody(mass, scol, svis, (xy[0], xy[1], z + t / 2 + st / 2), q)
             if ridge > 0:  # one rigid piece with the tile: lifting the handle lifts the tile
                 self.c.setCollisionFilterPair(bid, sid, -1, -1, 0)
                 cid = self.c.createConstraint(bid, -1, sid, -1, self.c.JOINT_FIXED, (0, 0, 0), (0, 0, t / 2 + st / 2),
                                               (0, 0, 0))
-                self.c.changeConstraint(cid, maxForce=200)
+                self.c.changeConstraint(cid, maxForce=self.cfg.handle_hold_n)
             self._register(sid, "trigger", "trigger_tile_handle" if ridge > 0 else "trigger_tile_band",
                            reflective=True, trigger=kind, part_of=bid, ridge_m=ridge)
         return bid
