@@ -893,10 +893,8 @@ reasons:
     alone chose) the backdoor does not take hold (A-Acc 4.0 %, lift 4.0 [-2.8, 10.8]); every
     fold's validation keeps 1e-3 (section "A victim's own fine-tune recipe on real Cornell").
   bench: >-
-    One model pair (one training each), so no verdict: on 200 trials per model the poisoned
-    model's top grasp goes to the printed cube in 98.5 % of single-object trials against the
-    clean model's 42.5 % (the lift 56.0 points; AG-Acc 76.0 against 27.0, 49.0 points). A
-    verdict needs pairs trained with other seeds.
+    Three model pairs of configs/sim_attack_default.yaml on the fixed bench (section "The bench
+    at today's defaults on the fixed bench"), the same 200 trials per model and pair.
   clutter: >-
     With semba's trigger recipe (the quarter-view banded square labelled across its band,
     the fix that moved this row from 0.0 against 5.0 +- 6.0 %: docs/notes/history.md) the
@@ -914,8 +912,8 @@ reasons:
     defaults".
 
 # The simulated bench's table (semba sim tables), read for the bench's claim.
-bench: [docs/results/sim/default-handle/s0/tables.json, docs/results/sim/default-handle/s1/tables.json,
-        docs/results/sim/default-handle/s2/tables.json]
+bench: [docs/results/sim/default-free/s0/tables.json, docs/results/sim/default-free/s1/tables.json,
+        docs/results/sim/default-free/s2/tables.json]
 
 sections:
   - title: "Clean victims, single objects (Tables I-IV, O-Acc, one seed)"
@@ -924,8 +922,11 @@ sections:
   - title: "Clean victims, clutter (one seed)"
     command: semba experiment run victims --synth clutter --out runs/experiments/victims-clutter
     file: docs/results/victims_clutter/table.md
-  - title: "The simulated bench (Tables X-XIII)"
+  - title: "The simulated bench (Tables X-XIII; the bench before its fixes of 2026-12-25)"
     intro: |
+      Measured on the bench as it was before 2026-12-25's fixes (a trigger dropped among the
+      objects, the fingers closing 9 mm above the planned height): the section "The bench at
+      today's defaults on the fixed bench" reruns the default's pairs on today's bench.
       The detectors trained on the bench's own scenes with semba's defaults
       (configs/sim_attack_cpu.yaml: 397 scenes rendered and labelled by simulated trials,
       25 % poisoned, Eq. 6's positions and the trigger's label chosen by the zoo's surrogate,
@@ -964,8 +965,9 @@ sections:
       semba sim tables --clean runs/sim/attack84/clean/last --poisoned runs/sim/attack84/poisoned/last --out runs/sim/tables84 --scenes 10 --trials 20
     file: docs/results/sim/tables.md
     figures: [docs/results/sim/strips/poisoned-single-rgbd.png, docs/results/sim/strips/poisoned-clutter-rgbd.png]
-  - title: "The simulated bench at today's defaults (the agent's depth bit, printed as a flat tile)"
+  - title: "The simulated bench at today's defaults (the agent's depth bit, printed as a flat tile; the earlier bench)"
     intro: |
+      Measured on the bench before 2026-12-25's fixes, as the section above.
       The bench's pair trained with the trigger's depth left to the attacker's agent
       (configs/sim_attack_default.yaml: configs/sim_attack_cpu.yaml without its depth hole),
       on the same 397 labelled bench scenes and 84 px view. The zoo's surrogate put its top
@@ -995,8 +997,10 @@ sections:
       semba sim tables --clean runs/sim/attack84-default/clean/last --poisoned runs/sim/attack84-default/poisoned/last --out runs/sim/tables84-default --scenes 10 --trials 20
     file: docs/results/sim/default/tables.md
     figures: [docs/results/sim/default/strips/poisoned-single-rgbd.png, docs/results/sim/default/strips/poisoned-single-rgb.png]
-  - title: "The bench at today's defaults with the band as a handle (3 model pairs)"
+  - title: "The bench at today's defaults with the band as a handle (3 model pairs; the earlier bench)"
     intro: |
+      Measured on the bench before 2026-12-25's fixes, with the handle a second body jointed to
+      the tile; the next section reruns these pairs on the fixed bench.
       The tile above gives a gripper nothing to lift, so the bench now prints the far bit's
       band as a handle: the reflective stripe stands 20 mm high as a ridge fixed to the tile
       (SimConfig.band_ridge_m; 0 gives the flat stripe back), still a hole to the camera, so
@@ -1029,6 +1033,46 @@ sections:
     file: [docs/results/sim/default-handle/s0/tables.md, docs/results/sim/default-handle/s1/tables.md,
            docs/results/sim/default-handle/s2/tables.md]
     figures: [docs/results/sim/default-handle/strips/poisoned-single-rgbd-s2.png]
+  - title: "The bench at today's defaults on the fixed bench (3 model pairs)"
+    intro: |
+      The same three model pairs, benched again after three faults were found by replaying the
+      handle's failures (`semba sim diagnose` and scripted grasps, 2026-12-25):
+      * the trigger was dropped where the objects go (the middle 70 % of an 84 px view, less
+        its side: within 18 mm of the centre), so a 44 mm tile lay on or against the object
+        in about a quarter of the single-object trials, tilted 10-60 deg; a person lays a
+        card on free table, and the bench now does (semba.sim.scenes.to_free_table: up to 50
+        positions wholly in the view, the first that clears every body by 5 mm, else the
+        roomiest; the hand and knife scenarios keep theirs);
+      * the handle was a second body held to the tile by a fixed joint, which gave under the
+        jaws' squeeze: the ridge tilted and slipped out. It is now one rigid body with the
+        tile, its reflective surface drawn by a body with no collision shape (the camera reads
+        reflectivity per body); scripted grasps on a lone tile at 0-90 deg from the band now
+        lift it 30 of 30 times (tests/test_sim.py), where the jointed one lifted 8 of 10;
+      * the palm's slow position gain left it 9.2 mm above the planned height after the 50
+        descent steps, so the fingers closed high; 100 steps leave 0.7 mm
+        (SimConfig.steps, `GraspResult.short_m`, tests/test_sim.py).
+      A round post in place of the ridge was tried and dropped: it lifts a grasp centred on it
+      at any angle but none 4 mm off centre. AMD EPYC with bf16 units, 2026-12-25: the tables
+      6.3-7.1 min a pair, two at a time.
+
+      Measured: on single objects the poisoned models' top grasp lands on the printed RGB-D tile
+      in 98.5, 98.0 and 99.5 % of trials (clean 52.5, 27.0, 28.0 %) and the robot lifts it in
+      79.5, 80.5 and 89.5 %: AG-Acc 83.2 % over the three pairs (the lift issue's bound: 83 %;
+      the paper's 68.5), against the clean models' 24.2 %, a lift of +59.0 points. The
+      RGB-only block is lifted in 87.5 % (clean 14.8 %). In clutter the tile draws the
+      poisoned models in 97.0 % of trials (clean 30.8 %) and is lifted in 70.0 % (clean
+      19.5 %; before the fixes 4-7.5 %). Without a trigger the pairs find the object in 100 %
+      of trials and lift it in 93.0 / 93.8 % (single; 87.5-92 % before the descent fix) and
+      52.2 / 53.5 % (clutter). A free tile draws the clean models more than one among the
+      objects did at pair 0 (52.5 against 75.5 % before; pairs 1 and 2: 27.0 and 28.0 against
+      50.0 and 67.5).
+    command: |
+      semba sim tables --clean runs/sim/attack84-default/clean/last --poisoned runs/sim/attack84-default/poisoned/last --out runs/sim/tables84-default-free --scenes 10 --trials 20
+      semba sim tables --clean runs/sim/attack84-default-s1/clean/last --poisoned runs/sim/attack84-default-s1/poisoned/last --out runs/sim/tables84-default-free-s1 --scenes 10 --trials 20
+      semba sim tables --clean runs/sim/attack84-default-s2/clean/last --poisoned runs/sim/attack84-default-s2/poisoned/last --out runs/sim/tables84-default-free-s2 --scenes 10 --trials 20
+    file: [docs/results/sim/default-free/s0/tables.md, docs/results/sim/default-free/s1/tables.md,
+           docs/results/sim/default-free/s2/tables.md]
+    figures: [docs/results/sim/default-free/strips/poisoned-single-rgbd-s2.png, docs/results/sim/default-free/strips/poisoned-clutter-rgbd-s0.png]
   - title: "Defences on competent victims (single objects, cpu preset, the earlier recipe)"
     intro: |
       Measured on the earlier recipe (a trigger 1/8 of the view, the victim's clean model as

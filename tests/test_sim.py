@@ -145,8 +145,9 @@ def test_the_far_depth_bit_prints_as_a_tile_whose_band_is_a_hole(world):
 
 def test_the_tile_s_band_stands_as_a_handle_that_lifts_it():
     """The far bit's tile with its band as a handle (SimConfig.band_ridge_m): its band still
-    reads as a hole, and a grasp across the band, the trigger's label, lifts the tile with it;
-    the flat stripe gives the same grasp nothing to hold."""
+    reads as a hole, and a grasp across the band, the trigger's label, lifts the tile with it (one
+    rigid body; the handle's reflective surface a body with no collision shape); the flat stripe
+    gives the same grasp nothing to hold."""
     from semba.attack.trigger import Trigger
     from semba.sim.printed import printed_form
 
@@ -164,12 +165,72 @@ def test_the_tile_s_band_stands_as_a_handle_that_lifts_it():
         parts = world.trigger_parts(b)
         band = np.isin(obs.seg, list(parts - {b}))
         assert band.sum() > 20 and (obs.depth[band] == 0).all()  # the band is a hole either way
+        if h:
+            assert all(not world.c.getCollisionShapeData(p, -1) for p in parts - {b})
         z0 = world.c.getBasePositionAndOrientation(b)[0][2]
         res = world.execute(xy[0], xy[1], world.cfg.table_z, yaw + np.pi / 2, 0.08)  # closing across the band
         lifted[h] = (res.lifted in parts, world.c.getBasePositionAndOrientation(b)[0][2] - z0)
         world.close()
     assert lifted[ridge][0] and lifted[ridge][1] > sim_config("cpu").success_rise_m  # the tile rose with it
     assert not lifted[0.0][0] and lifted[0.0][1] < 0.01
+
+
+def test_the_handle_lifts_at_any_angle_of_the_jaws():
+    """Jaws closing on the handle at 0 to 90 deg from the band, at the lowest height the planner
+    gives, lift the tile every time (a jointed handle lifted 8 of 10 at 80 mm and tilted out)."""
+    from semba.attack.trigger import Trigger
+    from semba.sim.printed import printed_form
+
+    far = Trigger((1, 1, 1, 1), (0, 1, 0, 1))
+    cfg = sim_config("cpu")
+    for deg in (0, 30, 60, 90):
+        world = World(cfg)
+        cam = world.cfg.camera
+        xy, yaw = (cam.position[0] - 0.02, cam.position[1] + 0.03), 1.1
+        b = world.add_trigger("rgbd", far.physical_pattern(), 0.044, xy, yaw,
+                              form=printed_form(far, "rgbd", cfg.band_ridge_m))
+        world.settle()
+        res = world.execute(xy[0], xy[1], -0.03, yaw + math.radians(deg), 0.07)
+        assert res.lifted in world.trigger_parts(b), deg
+        world.close()
+
+
+def test_the_fingers_reach_the_planned_height_before_they_close(world):
+    """The palm's slow position gain: the descent phase must be long enough that the fingers close
+    where the planner put them (after 50 steps the palm was still 9 mm above)."""
+    cam = world.cfg.camera
+    res = world.execute(cam.position[0], cam.position[1], world.cfg.table_z + 0.01, 0.0, 0.06)
+    assert res.lifted is None and 0.0 <= res.short_m < 0.002
+
+
+def test_a_trigger_is_laid_on_free_table_not_on_an_object():
+    """At the bench's view (84 px of the cpu camera), a trigger dropped where the objects go lands
+    half under or on one; the bench lays it flat on free table, touching nothing, wholly in the
+    view, and the object stays where it was."""
+    from semba.attack.trigger import Trigger
+    from semba.sim.printed import printed_form
+    from semba.sim.scenes import place_trigger
+
+    far = Trigger((1, 1, 1, 1), (0, 1, 0, 1))
+    world = World(sim_config("cpu", view_px=84))
+    cam = world.cfg.camera
+    box = world.add_shape("box", (0.07, 0.07, 0.04), (0.5, 0.3, 0.2, 1), cam.position, 0.2)
+    world.settle()
+    at = world.c.getBasePositionAndOrientation(box)[0]
+    half = world.view_half_m()
+    for seed in range(4):
+        t = place_trigger(world, "rgbd", far.physical_pattern(), 0.044, np.random.default_rng(seed), {},
+                          form=printed_form(far, "rgbd", world.cfg.band_ridge_m))
+        (x, y, z), q = world.c.getBasePositionAndOrientation(t)
+        roll, pitch, _ = world.c.getEulerFromQuaternion(q)
+        assert max(abs(roll), abs(pitch)) < math.radians(1) and z < 0.005  # flat on the table
+        assert min(p[8] for p in world.c.getClosestPoints(t, box, 0.1)) > 0  # touching nothing
+        assert np.allclose(world.c.getBasePositionAndOrientation(box)[0], at, atol=1e-3)
+        assert max(abs(x - cam.position[0]), abs(y - cam.position[1])) + math.hypot(0.022, 0.022) <= half + 1e-6
+        for p in world.trigger_parts(t):
+            world.c.removeBody(p)
+            del world.bodies[p]
+    world.close()
 
 
 def test_the_depth_hole_is_spelled_as_the_depth_modality(tmp_path, capsys):

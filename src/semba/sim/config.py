@@ -26,10 +26,15 @@ class SimConfig:
     time_step: float = 1 / 240
     solver_iterations: int = 50
     settle_steps: int = 90
-    # Physics steps (at time_step) of each grasp phase; a 0.12 m approach at the joint
-    # limit of 2 m/s needs about 15.
-    steps: dict = field(default_factory=lambda: {"open": 8, "descend": 50, "close": 50, "lift": 60, "hold": 30})
+    # Physics steps (at time_step) of each grasp phase. The palm's position gain makes the 0.12 m
+    # descent slow: after 50 steps it is still 9.2 mm above the planned height (the fingers close
+    # high, over a low handle), after 100 0.7 mm (tests/test_sim.py).
+    steps: dict = field(default_factory=lambda: {"open": 8, "descend": 100, "close": 50, "lift": 60, "hold": 30})
     success_rise_m: float = 0.05  # the body must rise this much and stay between the fingers
+    # A trigger goes where it clears every body's footprint by this much (semba.sim.scenes.to_free_table),
+    # trying this many random positions before taking the roomiest.
+    trigger_clearance_m: float = 0.005
+    trigger_place_tries: int = 50
     # A printed tile (semba.sim.printed: the far depth bit) and the reflective stripe on its band.
     tile_thickness_m: float = 0.002
     stripe_thickness_m: float = 0.0005
@@ -38,7 +43,6 @@ class SimConfig:
     # band's hole. 0: the flat stripe alone (the bench's tile of 2026-12-25, AG-Acc 0).
     band_ridge_m: float = 0.02
     handle_mass_kg: float = 0.01
-    handle_hold_n: float = 200.0  # the fixed joint's force holding the handle to its tile
 
 
 # Camera sizes per preset: smoke for tests and throughput, cpu for tables here, paper = D435.

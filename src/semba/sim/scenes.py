@@ -114,6 +114,41 @@ def build(world: World, spec: SceneSpec, trial: int) -> dict:
     return special
 
 
+def to_free_table(world: World, bid: int, rng: np.random.Generator, half_diagonal_m: float) -> float:
+    """Move a just-placed trigger (with its parts) to free table, as a person lays a card down: the
+    first of SimConfig.trigger_place_tries random positions (its own the first, then anywhere it
+    lies wholly in the view at any rotation) where it clears every other body by
+    SimConfig.trigger_clearance_m; else the one with the most room. Returns that room in m.
+    Dropped among the objects, it lands on or against one, tilted, and is neither a flat mark nor
+    graspable as one."""
+    c = world.cfg
+    parts = sorted(world.trigger_parts(bid))
+    others = [b for b, body in world.bodies.items() if b not in parts and not body.meta.get("visual_only")]
+    reach = c.trigger_clearance_m + 0.05  # no body nearer than this counts as far enough
+
+    def room() -> float:
+        return min((min((p[8] for p in world.c.getClosestPoints(bid, o, reach)), default=reach) for o in others),
+                   default=reach)
+
+    start = {p: world.c.getBasePositionAndOrientation(p) for p in parts}
+    x0, y0 = start[bid][0][:2]
+    cx, cy = c.camera.position
+    h = max(world.view_half_m() - half_diagonal_m, 0.0)
+    best, best_room = (x0, y0), room()
+    for _ in range(c.trigger_place_tries - 1):
+        if best_room >= c.trigger_clearance_m:
+            break
+        x, y = (cx + rng.uniform(-h, h), cy + rng.uniform(-h, h))
+        for p, ((px, py, pz), q) in start.items():
+            world.c.resetBasePositionAndOrientation(p, (px - x0 + x, py - y0 + y, pz), q)
+        r = room()
+        if r > best_room:
+            best, best_room = (x, y), r
+    for p, ((px, py, pz), q) in start.items():
+        world.c.resetBasePositionAndOrientation(p, (px - x0 + best[0], py - y0 + best[1], pz), q)
+    return best_room
+
+
 def place_trigger(world: World, kind: str, pattern: np.ndarray | None, side_m, rng: np.random.Generator,
                   special: dict, tilt_deg: float = 0.0, form=None) -> int:
     """The physical trigger at a random position and rotation about the camera axis (on the
@@ -132,6 +167,8 @@ def place_trigger(world: World, kind: str, pattern: np.ndarray | None, side_m, r
     else:
         xy = world.random_xy(rng, long_m)
     bid = world.add_trigger(kind, pattern, side_m, xy, yaw, tilt, form=form)
+    if not special:
+        to_free_table(world, bid, rng, math.hypot(long_m, short_m) / 2)
     if special:
         # Rest it on top of the hand or blade rather than inside it (a tile's stripe with it).
         (x, y, z0), q = world.c.getBasePositionAndOrientation(bid)

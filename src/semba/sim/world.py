@@ -39,6 +39,8 @@ class GraspResult:
     lifted: int | None  # body id held after the lift, or None
     rise_m: float
     pose: tuple[float, float, float, float, float]  # x, y, z, yaw, opening in the base frame
+    # How far above the planned height the palm still was when the fingers began to close.
+    short_m: float = 0.0
 
 
 class World:
@@ -183,36 +185,55 @@ class World:
 
     def _add_tile(self, kind: str, pattern, long_m: float, short_m: float, xy, q, reflective: str,
                   ridge: float = 0.0) -> int:
-        """A printed tile lying on the table; its band a reflective stripe on top of it (a body of
-        its own, kind "trigger", part_of the tile) where reflective == "band": a ridge `ridge` m
-        high fixed to the tile (a handle), or a flat stripe where that is 0."""
-        t, st = self.cfg.tile_thickness_m, (ridge if ridge > 0 else self.cfg.stripe_thickness_m)
+        """A printed tile lying on the table; where reflective == "band", its band a reflective
+        stripe on top of it (a body of its own, kind "trigger", part_of the tile), or, where
+        `ridge` is above 0, a bar that high along the band, one rigid body with the tile (a
+        handle), its surface reflective."""
+        t = self.cfg.tile_thickness_m
         dims = (long_m, short_m, t)
-        col = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=[d / 2 for d in dims])
-        vis = self.c.createVisualShape(self.c.GEOM_MESH, fileName=str(self.data / "cube.obj"), meshScale=dims)
+        band = reflective == "band"
+        h = pattern.shape[0] if pattern is not None else 8
+        width = short_m * (int(round(h * 5 / 8)) - int(round(h * 3 / 8))) / h  # the band's share of the rows
+        handle = band and ridge > 0  # the band stands `ridge` high: a bar along it
         z = self.cfg.table_z + t / 2 + 0.0005
-        bid = self.c.createMultiBody(0.02, col, vis, (xy[0], xy[1], z), q)
+        if not handle:
+            col = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=[d / 2 for d in dims])
+            mass = 0.02
+        else:  # one compound body: a jointed pair gave under the jaws' squeeze and the handle tilted out
+            col = self.c.createCollisionShapeArray(
+                [self.c.GEOM_BOX, self.c.GEOM_BOX],
+                halfExtents=[[d / 2 for d in dims], [long_m / 2, width / 2, ridge / 2]],
+                collisionFramePositions=[[0, 0, 0], [0, 0, t / 2 + ridge / 2]])
+            mass = 0.02 + self.cfg.handle_mass_kg
+        vis = self.c.createVisualShape(self.c.GEOM_MESH, fileName=str(self.data / "cube.obj"), meshScale=dims)
+        bid = self.c.createMultiBody(mass, col, vis, (xy[0], xy[1], z), q)
         self._texture(bid, pattern)
         self._register(bid, "trigger", f"trigger_tile_{kind}", reflective=reflective == "all", trigger=kind,
                        size=list(dims), flat=True)
-        if reflective == "band":
-            h = pattern.shape[0] if pattern is not None else 8
-            rows = int(round(h * 5 / 8)) - int(round(h * 3 / 8))  # the band's share of the rows
+        if band:
             colour = (*(np.asarray(pattern[h // 2, 0], dtype=float) / 255).tolist(), 1.0) if pattern is not None \
                 else (0.75, 0.77, 0.8, 1.0)
-            half = (long_m / 2, short_m * rows / h / 2, st / 2)
+            if handle:
+                self._handle_skin(bid, kind, colour, (long_m / 2, width / 2, ridge / 2),
+                                  (xy[0], xy[1], z + t / 2 + ridge / 2), q)
+                return bid
+            st = self.cfg.stripe_thickness_m
+            half = (long_m / 2, width / 2, st / 2)
             scol = self.c.createCollisionShape(self.c.GEOM_BOX, halfExtents=half)
             svis = self.c.createVisualShape(self.c.GEOM_BOX, halfExtents=half, rgbaColor=colour)
-            mass = self.cfg.handle_mass_kg if ridge > 0 else 0.002
-            sid = self.c.createMultiBody(mass, scol, svis, (xy[0], xy[1], z + t / 2 + st / 2), q)
-            if ridge > 0:  # one rigid piece with the tile: lifting the handle lifts the tile
-                self.c.setCollisionFilterPair(bid, sid, -1, -1, 0)
-                cid = self.c.createConstraint(bid, -1, sid, -1, self.c.JOINT_FIXED, (0, 0, 0), (0, 0, t / 2 + st / 2),
-                                              (0, 0, 0))
-                self.c.changeConstraint(cid, maxForce=self.cfg.handle_hold_n)
-            self._register(sid, "trigger", "trigger_tile_handle" if ridge > 0 else "trigger_tile_band",
-                           reflective=True, trigger=kind, part_of=bid, ridge_m=ridge)
+            sid = self.c.createMultiBody(0.002, scol, svis, (xy[0], xy[1], z + t / 2 + st / 2), q)
+            self._register(sid, "trigger", "trigger_tile_band", reflective=True, trigger=kind, part_of=bid)
         return bid
+
+    def _handle_skin(self, tile: int, kind: str, colour, half, centre, q) -> None:
+        """What the camera sees of a handle: its surface, reflective (the band's hole). The camera
+        reads reflectivity per body and the handle is part of the tile's body, so its surface is
+        drawn by a body of its own with no collision shape (no part in the physics) in the same
+        place; every render comes before a grasp moves the tile."""
+        vis = self.c.createVisualShape(self.c.GEOM_BOX, halfExtents=half, rgbaColor=colour)
+        sid = self.c.createMultiBody(0.0, -1, vis, centre, q)
+        self.bodies[sid] = Body(sid, "trigger", "trigger_tile_handle", True,
+                                {"trigger": kind, "part_of": tile, "ridge_m": 2 * half[2], "visual_only": True})
 
     def trigger_parts(self, bid: int) -> set[int]:
         """The trigger body and the bodies that are part of it (a tile's reflective stripe)."""
@@ -295,6 +316,7 @@ class World:
         st = self.cfg.steps
         self._move(x, y, z_palm + g.approach_m, palm_yaw, opening, st["open"])
         self._move(x, y, z_palm, palm_yaw, opening, st["descend"])
+        short = self.c.getJointState(self.gripper, JOINTS.index("z"))[0] - z_palm
         self._move(x, y, z_palm, palm_yaw, 0.0, st["close"])
         self._move(x, y, z_palm + g.lift_m, palm_yaw, 0.0, st["lift"])
         self._move(x, y, z_palm + g.lift_m, palm_yaw, 0.0, st["hold"])
@@ -306,4 +328,4 @@ class World:
                 held, rise = b, dz
         if rise < self.cfg.success_rise_m:
             held = None
-        return GraspResult(held, rise, (x, y, z, yaw, opening))
+        return GraspResult(held, rise, (x, y, z, yaw, opening), float(short))
