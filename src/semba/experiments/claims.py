@@ -110,6 +110,21 @@ CLAIMS: tuple[Claim, ...] = (
           # semba's defaults at 5 %, 3 seeds each: clutter-rate's 5 % cell (the trigger recipe's
           # default in clutter) against single objects at the same rate.
           (("clutter-rate-clutter", "rate-0.05"), ("poison-rate-single-v2", "rate-0.05"))),
+    # Today's defaults (configs/demo_recipe.yaml) in clutter, the paper's setting for Tables VIII
+    # and IX, 3 seeds; Table IX at the rate Table VIII's validation lifts put in the headroom band.
+    Claim("rate-clutter-default", "A-Acc grows with the poison rate (Table VIII), at today's defaults in clutter "
+          "(3 seeds)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 at 25 / 5 / 1 / 0 % (OCID); the verdict reads "
+          "test A-Acc", "order", "a_acc",
+          (("poison-rate-clutter-demo", "rate-0.25"), ("poison-rate-clutter-demo", "rate-0.05"),
+           ("poison-rate-clutter-demo", "rate-0.01"), ("poison-rate-clutter-demo", "rate-0")), common_floor=True),
+    Claim("modality-clutter-default", "Poisoning RGB and depth beats RGB only, which beats depth only (Table IX), "
+          "at today's defaults in clutter (10 %, 3 seeds)", "Average A-Acc 84.9 > 73.6 > 2.5 (OCID, 5 %); the "
+          "verdict reads test A-Acc", "order", "a_acc",
+          (("poison-modality-clutter-demo-10", "poison-rgbd"), ("poison-modality-clutter-demo-10", "poison-rgb"),
+           ("poison-modality-clutter-demo-10", "poison-depth"))),
+    Claim("clutter-default", "The attack is stronger in clutter than on single objects, at the same 5 % rate, at "
+          "today's defaults", "OCID A-Acc 97.2 (5 %) against Jacquard 87.2 (5 %)", "order", "a_acc",
+          (("poison-rate-clutter-demo", "rate-0.05"), ("positions-single-demo", "searched-rgbd"))),
     Claim("clean-kept", "Clean accuracy is kept: C-Acc of the poisoned model is level with O-Acc of the clean one",
           "97.7 / 91.0 (GR-ConvNet RGB-D, Cornell)", "kept", "o_acc",
           (("models-single-v2", "grconvnet-rgbd"),), metric_b="c_acc"),
