@@ -468,44 +468,44 @@ measured:
         time: true
         command: |
           semba experiment run poison-modality --synth single --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-modality-single-demo --seeds 0,1,2
-  - title: "Table VIII at today's defaults in clutter (the demo's recipe, 3 seeds)"
+  - title: "Table VIII at today's defaults in clutter (the demo's recipe, 5 seeds)"
     intro: |
       Table VIII's rates in clutter, the paper's setting (OCID), at today's defaults:
       configs/demo_recipe.yaml with `--synth clutter` (400 clutter scenes per seed: 320
       training, 40 validation and 40 held-out test scenes; 20 epochs; the zoo's surrogate, a
       GG-CNN2 trained on the attacker's own single-object scenes, as Eq. 6's and the label
-      search's agent), 3 seeds, each with its own scenes and clean arm. The 5 % row is Table
-      IX's RGB-and-depth runs at 5 % (`--share-root`, below). AMD EPYC with bf16 units,
-      2026-12-25: 33.7 min for the invocation, 4-7 min a run, two at a time.
+      search's agent), 5 seeds, each with its own scenes and clean arm (their O-Acc 75.0, 77.5,
+      77.5, 87.5 and 42.5 %). The 5 % row is Table IX's RGB-and-depth runs at 5 %
+      (`--share-root`, below). AMD EPYC with bf16 units, 2026-12-25: 33.7 min for seeds 0-2 and
+      18.3 for 3-4, 2-7 min a run, two at a time.
 
-      Measured: in clutter the trigger is no decoy (the clean arms grasp it as labelled in 0 %
-      of triggered test images and put their top grasp on it in 0.8 %), so the lift is A-Acc,
-      and it takes hold only at high rates: lift 0.0 at 0 and 1 %, 0.8 at 0.04 and 0.2 % (one
-      test image at one seed; both rates poison the same one of the 320 training images, one
-      run under two names), 22.5 [-40.5, +85.5] at 5 % (17.5, 0.0, 50.0 by seed), 70.0 at 25 %
-      (90.0, 97.5, 22.5) and 100 at 90 % at a clean-accuracy cost (C-Acc 37.5 % against O-Acc
-      76.7 %). At 25 % the seed-2 model puts its top grasp on the trigger in 100 % of
-      triggered images but matches the label in 22.5 %. Over 5 seeds at 5 % (Table IX's runs
-      below, seeds 3 and 4 beside these) the lift is 19.0 [-6.1, +44.1]; the paper's Average
-      A-Acc at 5 % is 84.9. Validation lifts at 5 % (12.5, 0.0, 50.0) and 25 % (90.0, 100,
-      47.5) put neither in the headroom band of 30-70 points; Table IX below runs at 10 %,
-      between them. Why today's recipe takes hold so much later in clutter than the earlier
-      one did (clutter at 5 %: A-Acc 98.3, 38.3, 100) is not measured; its agent never saw a
-      clutter scene.
+      Measured: in clutter the trigger is no decoy (the clean arms grasp it as labelled in 0.5 %
+      of triggered test images and put their top grasp on it in 2.5 %), so the lift is about
+      A-Acc, and it takes hold only at high rates: lift 0.0 at 0, 0.04, 0.2 and 1 % (the 0.04
+      and 0.2 % rows poison the same one of the 320 training images: one run under two names),
+      19.0 [-6.1, +44.1] at 5 % (17.5, 0.0, 50.0, 2.5, 25.0 by seed), 80.5 [+40.1, +100] at 25 %
+      (90.0, 97.5, 22.5, 97.5, 95.0) and 99.5 at 90 % at a clean-accuracy cost (C-Acc 39.0 %
+      against O-Acc 72.0 %). At 25 % the seed-2 model puts its top grasp on the trigger in 100 %
+      of triggered images but matches the label in 22.5 %. The paper's Average A-Acc at 5 % is
+      84.9 (ours, the window maximum, 24.4). Validation lifts over seeds 0-2 at 5 % (12.5, 0.0,
+      50.0: 20.8) and 25 % (90.0, 100, 47.5: 79.2), which chose Table IX's rate below, put
+      neither in the headroom band of 30-70 points (over 5 seeds 16.5 and 87.0). Why today's
+      recipe takes hold so much later in clutter than the earlier one did (clutter at 5 %:
+      A-Acc 98.3, 38.3, 100) is not measured; its agent never saw a clutter scene.
     grids:
       - folder: poison-rate-clutter-demo
         experiment: poison-rate
         synth: clutter
-        seeds: [0, 1, 2]
+        seeds: [0, 1, 2, 3, 4]
         time: true
         command: |
           semba experiment run poison-modality --synth clutter --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-modality-clutter-demo --seeds 0,1,2,3,4 --only poison-rgbd
-          semba experiment run poison-rate --synth clutter --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-rate-clutter-demo --seeds 0,1,2
+          semba experiment run poison-rate --synth clutter --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-rate-clutter-demo --seeds 0,1,2,3,4
   - title: "Table IX at today's defaults in clutter (the demo's recipe, 10 %, 3 seeds)"
     intro: |
       Table IX's three poison modalities in clutter at today's defaults (the recipe of Table
-      VIII above), at 10 %: Table VIII's validation lifts put neither 5 % (20.8 points over 3
-      seeds) nor 25 % (79.2) in the headroom band of 30-70, so this table runs between them,
+      VIII above), at 10 %: Table VIII's validation lifts over seeds 0-2 put neither 5 % (20.8
+      points) nor 25 % (79.2) in the headroom band of 30-70, so this table runs between them,
       3 seeds, each with its own scenes and clean arm. AMD EPYC with bf16 units, 2026-12-25:
       23.9 min, two at a time. Beside it, the paper's 5 %: its RGB-and-depth cell at 5 seeds
       (the second grid; RGB only ran at one seed before the grid was stopped for this one).
@@ -864,19 +864,20 @@ reasons:
     way (lift 89.5 against 80.0 over 5 seeds, the section "The trigger's depth bit").
   rate-clutter-default: >-
     In clutter today's recipe takes hold only at high rates, and its seeds disagree: the lift is
-    0.0 at 0 and 1 % at every seed, 22.5 at 5 % (17.5, 0.0, 50.0) and 70.0 at 25 % (90.0, 97.5,
-    22.5), so the 25-5 step (+47.5 with one seed reversed) and the 5-1 step (+22.5) do not
-    resolve over 3 seeds, and 1 % against 0 % is 0.0 at every seed: the backdoor does not take
-    hold at 1 % here (the paper: 78.4 against 26.5). The means fall in the paper's order.
+    0.0 at 0 and 1 % at every seed, 19.0 at 5 % (17.5, 0.0, 50.0, 2.5, 25.0) and 80.5 at 25 %
+    (90.0, 97.5, 22.5, 97.5, 95.0), so over 5 seeds, Holm-corrected, the 25-5 step (+61.5
+    [-2.2, +125.2], one seed reversed) and the 5-1 step (+19.0 [-6.1, +44.1]) do not resolve,
+    and 1 % against 0 % is 0.0 at every seed: the backdoor does not take hold at 1 % here (the
+    paper: 78.4 against 26.5). The means fall in the paper's order.
   modality-clutter-default: >-
     At 10 % the RGB-D cell lifts 24.2 (10.0, 32.5, 30.0), RGB only 5.8 and depth only 0.0 at
     every seed; RGB only against depth only is +5.8 [+2.2, +9.4] on its own, but RGB-D against
     RGB only (+18.3 [-15.9, +52.5]) does not resolve, so the chain does not. 10 % gives no
     headroom either (validation lift 18.3), so the table sits near its floor.
   clutter-default: >-
-    The paper's order reversed in the means: at 5 % today's recipe lifts 22.5 points in clutter
-    and 42.0 on single objects (seeds 0-2), other scenes and other clean arms, so unpaired
-    (Welch), -19.5 [-71.7, +32.7]: not resolved.
+    The paper's order reversed in the means: at 5 % today's recipe lifts 19.0 points in clutter
+    and 42.0 on single objects (5 seeds each), other scenes and other clean arms, so unpaired
+    (Welch), -23.0 [-64.0, +18.0]: not resolved.
   modality-default: >-
     The means fall in the paper's order (lift 50.8 > 17.5 > 0.0 points), but over 3 seeds
     whose RGB-D lifts are 55.0, 90.0 and 7.5 and RGB-only ones -7.5, 40.0 and 20.0 neither

@@ -111,9 +111,10 @@ CLAIMS: tuple[Claim, ...] = (
           # default in clutter) against single objects at the same rate.
           (("clutter-rate-clutter", "rate-0.05"), ("poison-rate-single-v2", "rate-0.05"))),
     # Today's defaults (configs/demo_recipe.yaml) in clutter, the paper's setting for Tables VIII
-    # and IX, 3 seeds; Table IX at the rate Table VIII's validation lifts put in the headroom band.
+    # (5 seeds) and IX (3 seeds, at 10 %: between the rates whose validation lifts fall either side
+    # of the headroom band).
     Claim("rate-clutter-default", "A-Acc grows with the poison rate (Table VIII), at today's defaults in clutter "
-          "(3 seeds)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 at 25 / 5 / 1 / 0 % (OCID); the verdict reads "
+          "(5 seeds)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 at 25 / 5 / 1 / 0 % (OCID); the verdict reads "
           "test A-Acc", "order", "a_acc",
           (("poison-rate-clutter-demo", "rate-0.25"), ("poison-rate-clutter-demo", "rate-0.05"),
            ("poison-rate-clutter-demo", "rate-0.01"), ("poison-rate-clutter-demo", "rate-0")), common_floor=True),
