@@ -501,31 +501,33 @@ measured:
         command: |
           semba experiment run poison-modality --synth clutter --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-modality-clutter-demo --seeds 0,1,2,3,4 --only poison-rgbd
           semba experiment run poison-rate --synth clutter --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-rate-clutter-demo --seeds 0,1,2,3,4
-  - title: "Table IX at today's defaults in clutter (the demo's recipe, 10 %, 3 seeds)"
+  - title: "Table IX at today's defaults in clutter (the demo's recipe, 10 %, 5 seeds)"
     intro: |
       Table IX's three poison modalities in clutter at today's defaults (the recipe of Table
       VIII above), at 10 %: Table VIII's validation lifts over seeds 0-2 put neither 5 % (20.8
       points) nor 25 % (79.2) in the headroom band of 30-70, so this table runs between them,
-      3 seeds, each with its own scenes and clean arm. AMD EPYC with bf16 units, 2026-12-25:
-      23.9 min, two at a time. Beside it, the paper's 5 %: its RGB-and-depth cell at 5 seeds
-      (the second grid; RGB only ran at one seed before the grid was stopped for this one).
+      5 seeds, each with its own scenes and clean arm. AMD EPYC with bf16 units, 2026-12-25:
+      23.9 min for seeds 0-2 and 19.3 for 3-4, two at a time. Beside it, the paper's 5 %: its
+      RGB-and-depth cell at 5 seeds (the second grid; RGB only ran at one seed before that grid
+      was stopped for this one).
 
-      Measured: the paper's order in the means, not resolved, and no headroom: at 10 % the
-      validation lift of the default cell is 18.3 (2.5, 30.0, 22.5), below the band as well.
-      Lift 24.2 [-6.5, +54.8] poisoning RGB and depth (10.0, 32.5, 30.0 by seed), 5.8 [+2.2,
-      +9.4] RGB only, 0.0 depth only at every seed (the paper's 2.5 %). The clean arms grasp
-      the trigger as labelled in 0-0.8 % of triggered images. The poisoned RGB-D models put
-      their top grasp on the trigger in 54.2 % of triggered images but match its label in
-      24.2 %. At 5 % over 5 seeds RGB-D lifts 19.0 [-6.1, +44.1] (17.5, 0.0, 50.0, 2.5, 25.0).
+      Measured: the paper's order in the means, not resolved, and little headroom: at 10 % the
+      validation lift of the default cell is 22.0 (2.5, 30.0, 22.5, 12.5, 42.5), below the band
+      as well. Lift 26.5 [+7.3, +45.7] poisoning RGB and depth (10.0, 32.5, 30.0, 12.5, 47.5 by
+      seed), 13.0 [-1.5, +27.5] RGB only, 3.0 [-3.7, +9.7] depth only (0.0 at three seeds; the
+      paper's 2.5 %). The clean arms grasp the trigger as labelled in 0-0.5 % of triggered
+      images. The poisoned RGB-D models put their top grasp on the trigger in 65.0 % of
+      triggered images but match its label in 27.0 %. At 5 % over 5 seeds RGB-D lifts 19.0
+      [-6.1, +44.1] (17.5, 0.0, 50.0, 2.5, 25.0).
     grids:
       - folder: poison-modality-clutter-demo-10
         experiment: poison-modality
         synth: clutter
         rate: 0.1
-        seeds: [0, 1, 2]
+        seeds: [0, 1, 2, 3, 4]
         time: true
         command: |
-          semba experiment run poison-modality --synth clutter --rate 0.1 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-modality-clutter-demo-10 --seeds 0,1,2
+          semba experiment run poison-modality --synth clutter --rate 0.1 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-modality-clutter-demo-10 --seeds 0,1,2,3,4
       - folder: poison-modality-clutter-demo
         experiment: poison-modality
         synth: clutter
@@ -870,10 +872,11 @@ reasons:
     and 1 % against 0 % is 0.0 at every seed: the backdoor does not take hold at 1 % here (the
     paper: 78.4 against 26.5). The means fall in the paper's order.
   modality-clutter-default: >-
-    At 10 % the RGB-D cell lifts 24.2 (10.0, 32.5, 30.0), RGB only 5.8 and depth only 0.0 at
-    every seed; RGB only against depth only is +5.8 [+2.2, +9.4] on its own, but RGB-D against
-    RGB only (+18.3 [-15.9, +52.5]) does not resolve, so the chain does not. 10 % gives no
-    headroom either (validation lift 18.3), so the table sits near its floor.
+    At 10 % over 5 seeds the RGB-D cell lifts 26.5 (10.0-47.5 by seed), RGB only 13.0 (5.0-32.5)
+    and depth only 3.0 (0.0 at three seeds); RGB only minus depth only is +10.0 [+2.1, +17.9]
+    on its own, but RGB-D minus RGB only (+13.5 [-13.8, +40.8], one seed reversed) does not
+    resolve, so the chain does not. 10 % gives little headroom (validation lift 22.0), so the
+    table sits near its floor.
   clutter-default: >-
     The paper's order reversed in the means: at 5 % today's recipe lifts 19.0 points in clutter
     and 42.0 on single objects (5 seeds each), other scenes and other clean arms, so unpaired
