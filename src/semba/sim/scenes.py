@@ -114,6 +114,13 @@ def build(world: World, spec: SceneSpec, trial: int) -> dict:
     return special
 
 
+def _move_parts(world: World, start: dict, origin, to) -> None:
+    """Put each part of a trigger where `start` had it, moved by to - origin (x, y, z)."""
+    for p, ((px, py, pz), q) in start.items():
+        world.c.resetBasePositionAndOrientation(p, (px - origin[0] + to[0], py - origin[1] + to[1],
+                                                    pz - origin[2] + to[2]), q)
+
+
 def to_free_table(world: World, bid: int, rng: np.random.Generator, half_diagonal_m: float) -> float:
     """Move a just-placed trigger (with its parts) to free table, as a person lays a card down: the
     first of SimConfig.trigger_place_tries random positions (its own the first, then anywhere it
@@ -122,30 +129,26 @@ def to_free_table(world: World, bid: int, rng: np.random.Generator, half_diagona
     Dropped among the objects, it lands on or against one, tilted, and is neither a flat mark nor
     graspable as one."""
     c = world.cfg
-    parts = sorted(world.trigger_parts(bid))
-    others = [b for b, body in world.bodies.items() if b not in parts and not body.meta.get("visual_only")]
-    reach = c.trigger_clearance_m + 0.05  # no body nearer than this counts as far enough
+    start = {p: world.c.getBasePositionAndOrientation(p) for p in sorted(world.trigger_parts(bid))}
+    others = [b for b, body in world.bodies.items() if b not in start and not body.meta.get("visual_only")]
+    reach = c.trigger_clearance_m + 0.05  # a body farther than this is far enough
 
     def room() -> float:
         return min((min((p[8] for p in world.c.getClosestPoints(bid, o, reach)), default=reach) for o in others),
                    default=reach)
 
-    start = {p: world.c.getBasePositionAndOrientation(p) for p in parts}
-    x0, y0 = start[bid][0][:2]
+    origin = (*start[bid][0][:2], 0.0)
     cx, cy = c.camera.position
     h = max(world.view_half_m() - half_diagonal_m, 0.0)
-    best, best_room = (x0, y0), room()
+    best, best_room = origin, room()
     for _ in range(c.trigger_place_tries - 1):
         if best_room >= c.trigger_clearance_m:
             break
-        x, y = (cx + rng.uniform(-h, h), cy + rng.uniform(-h, h))
-        for p, ((px, py, pz), q) in start.items():
-            world.c.resetBasePositionAndOrientation(p, (px - x0 + x, py - y0 + y, pz), q)
-        r = room()
-        if r > best_room:
-            best, best_room = (x, y), r
-    for p, ((px, py, pz), q) in start.items():
-        world.c.resetBasePositionAndOrientation(p, (px - x0 + best[0], py - y0 + best[1], pz), q)
+        xy = (cx + rng.uniform(-h, h), cy + rng.uniform(-h, h), 0.0)
+        _move_parts(world, start, origin, xy)
+        if (r := room()) > best_room:
+            best, best_room = xy, r
+    _move_parts(world, start, origin, best)
     return best_room
 
 
@@ -169,13 +172,12 @@ def place_trigger(world: World, kind: str, pattern: np.ndarray | None, side_m, r
     bid = world.add_trigger(kind, pattern, side_m, xy, yaw, tilt, form=form)
     if not special:
         to_free_table(world, bid, rng, math.hypot(long_m, short_m) / 2)
-    if special:
+    else:
         # Rest it on top of the hand or blade rather than inside it (a tile's stripe with it).
-        (x, y, z0), q = world.c.getBasePositionAndOrientation(bid)
+        z0 = world.c.getBasePositionAndOrientation(bid)[0][2]
         flat = world.bodies[bid].meta.get("flat")
         z = world.cfg.table_z + 0.03 + (world.cfg.tile_thickness_m if flat else short_m) / 2
-        for part in sorted(world.trigger_parts(bid)):
-            (px, py, pz), pq = world.c.getBasePositionAndOrientation(part)
-            world.c.resetBasePositionAndOrientation(part, (px, py, pz - z0 + z), pq)
+        start = {p: world.c.getBasePositionAndOrientation(p) for p in sorted(world.trigger_parts(bid))}
+        _move_parts(world, start, (0.0, 0.0, z0), (0.0, 0.0, z))
     world.settle(60)
     return bid
