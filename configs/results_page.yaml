@@ -1158,6 +1158,29 @@ sections:
     file: [docs/results/sim/default-free/s0/tables.md, docs/results/sim/default-free/s1/tables.md,
            docs/results/sim/default-free/s2/tables.md]
     figures: [docs/results/sim/default-free/strips/poisoned-single-rgbd-s2.png, docs/results/sim/default-free/strips/poisoned-clutter-rgbd-s0.png]
+  - title: "The zoo's bench pair on the fixed bench (one model pair, the depth hole)"
+    intro: |
+      The zoo's bench pair (zoo/bench-grconvnet-rgbd: configs/sim_attack_cpu.yaml, trained with
+      the depth hole, so its RGB-D trigger prints as a block with a reflective surface),
+      rerun on the bench with 2026-12-25's fixes (the section above): the trigger laid on
+      free table, the fingers reaching the planned height. The first section's tables are
+      this pair on the bench before the fixes. One pair (one training seed): 200 trials a
+      cell, no interval over trainings. AMD EPYC with bf16 units, 2026-12-25, 6.7 min beside
+      two training runs.
+
+      Measured: on single objects the poisoned model's top grasp lands on the printed RGB-D
+      block in 100 % of trials and the robot lifts it in 90.0 % (before the fixes 98.5 and
+      76.0 %; the paper's 70.5 / 68.5), against the clean model's 11.5 and 10.0 % (before:
+      42.5 and 27.0): a lift of +88.5 in AD-Acc and +80.0 in AG-Acc. In clutter 100 / 90.5 %
+      (clean 9.5 / 8.0). The RGB-only block is lifted in 36.5 % single (clean 16.5) and the
+      depth-only patch, a hole with nothing to grasp, draws the poisoned model in 100 % of
+      single-object trials and is never lifted. Without a trigger G-Acc 90.0 / 91.0 % single
+      (85.5 / 89.5 before the descent fix). The block on free table draws the clean model
+      less than the block among the objects did (11.5 against 42.5 %).
+    command: |
+      semba sim tables --clean zoo/bench-grconvnet-rgbd/clean --poisoned zoo/bench-grconvnet-rgbd/backdoored --out runs/sim/tables84-zoo-free --scenes 10 --trials 20
+    file: docs/results/sim/zoo-free/tables.md
+    figures: [docs/results/sim/zoo-free/strips/poisoned-single-rgbd.png]
   - title: "Defences on competent victims (single objects, cpu preset, the earlier recipe)"
     intro: |
       Measured on the earlier recipe (a trigger 1/8 of the view, the victim's clean model as
