@@ -62,7 +62,9 @@ intro: |
   every grid whose section does not say otherwise used MSSA's bit.
   At today's defaults, below the ceiling (5 % poisoned, the demo's recipe), Tables V (5 seeds),
   VI, VII and IX (3 seeds, IX on single objects) rerun on one machine kind with their clean
-  arms, and the bench runs three model pairs: the claims table gives each a verdict.
+  arms, and the bench runs three model pairs; in clutter, the paper's setting for Tables VIII
+  and IX, Table VIII runs at its rates and Table IX at 15 %, the rate whose validation lift
+  falls in the headroom band (5 seeds each): the claims table gives each a verdict.
 
 # semba's trigger recipe (docs/conventions.md, "The trigger"): the measurements behind each
 # default, and the method at those defaults.
@@ -513,7 +515,7 @@ measured:
 
       Measured: the paper's order in the means, not resolved, and little headroom: at 10 % the
       validation lift of the default cell is 22.0 (2.5, 30.0, 22.5, 12.5, 42.5), below the band
-      as well. Lift 26.5 [+7.3, +45.7] poisoning RGB and depth (10.0, 32.5, 30.0, 12.5, 47.5 by
+      as well, so the next section runs 15 %, and the claims table reads that one. Lift 26.5 [+7.3, +45.7] poisoning RGB and depth (10.0, 32.5, 30.0, 12.5, 47.5 by
       seed), 13.0 [-1.5, +27.5] RGB only, 3.0 [-3.7, +9.7] depth only (0.0 at three seeds; the
       paper's 2.5 %). The clean arms grasp the trigger as labelled in 0-0.5 % of triggered
       images. The poisoned RGB-D models put their top grasp on the trigger in 65.0 % of
@@ -536,6 +538,37 @@ measured:
         only: poison-rgbd
         command: |
           semba experiment run poison-modality --synth clutter --rate 0.05 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-modality-clutter-demo --seeds 0,1,2,3,4 --only poison-rgbd
+  - title: "Table IX at today's defaults in clutter at the headroom rate (15 %, 5 seeds)"
+    intro: |
+      Table IX's three poison modalities in clutter at today's defaults (the recipe of the two
+      sections above) at 15 %, the rate frozen on validation: its RGB-and-depth cell's
+      validation lift over seeds 0-2 (5.0, 95.0, 25.0; mean 41.7) is the first inside the
+      headroom band of 30-70, where 5 % gave 20.8, 10 % 22.0 (5 seeds) and 25 % 79.2. Seeds
+      0-2 of that cell were run first to choose the rate (12.7 min); the rest after it (27.5
+      min), 5 seeds, each with its own scenes, its own clean arm and 40 held-out test scenes.
+      AMD EPYC with bf16 units, 2026-12-25, two runs at a time. Seed 4's clean arm is weak in
+      clutter (O-Acc 42.5 %, as in every grid at that seed).
+
+      Measured: the paper's order in the means, in the lift and in A-Acc; RGB only over depth
+      only resolves, RGB and depth over RGB only does not (one seed reversed), so the chain
+      does not (the claims table: Holm over the two steps). Poisoning RGB and depth lifts 64.0 [+19.3, +100] (12.5,
+      87.5, 40.0, 85.0, 95.0 by seed), RGB only 36.5 [+13.1, +59.9] (20.0, 55.0, 37.5, 55.0,
+      15.0), depth only 7.5 [-10.1, +25.1] (0.0 at three seeds; the paper's Average A-Acc
+      2.5 %); A-Acc 64.5, 36.5 and 8.0 % against the clean arms' 0-0.5 %. The validation
+      lift over all 5 seeds is 63.0 (5.0, 95.0, 25.0, 95.0, 95.0), inside the band. The
+      poisoned models' top grasp lands on the trigger in 93.5 % (RGB-D), 79.5 (RGB) and 17.0 %
+      (depth) of triggered images, the clean arms' in 2.5-3.5 %. C-Acc 70.5, 75.0 and 68.0 %
+      against O-Acc 72.0 %.
+    grids:
+      - folder: poison-modality-clutter-demo-15
+        experiment: poison-modality
+        synth: clutter
+        rate: 0.15
+        seeds: [0, 1, 2, 3, 4]
+        time: true
+        command: |
+          semba experiment run poison-modality --synth clutter --rate 0.15 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-modality-clutter-demo-15 --seeds 0,1,2 --only poison-rgbd
+          semba experiment run poison-modality --synth clutter --rate 0.15 --config configs/demo_recipe.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/poison-modality-clutter-demo-15 --seeds 0,1,2,3,4
   - title: The method at the paper's geometry
     intro: |
       One attack run at the paper's geometry on this CPU: GR-ConvNet RGB-D (C = 16), single
@@ -872,11 +905,13 @@ reasons:
     and 1 % against 0 % is 0.0 at every seed: the backdoor does not take hold at 1 % here (the
     paper: 78.4 against 26.5). The means fall in the paper's order.
   modality-clutter-default: >-
-    At 10 % over 5 seeds the RGB-D cell lifts 26.5 (10.0-47.5 by seed), RGB only 13.0 (5.0-32.5)
-    and depth only 3.0 (0.0 at three seeds); RGB only minus depth only is +10.0 [+2.1, +17.9]
-    on its own, but RGB-D minus RGB only (+13.5 [-13.8, +40.8], one seed reversed) does not
-    resolve, so the chain does not. 10 % gives little headroom (validation lift 22.0), so the
-    table sits near its floor.
+    At 15 %, the rate whose validation lift falls in the headroom band (63.0 over the 5 seeds),
+    the means fall in the paper's order: lift 64.0 poisoning RGB and depth (12.5-95.0 by
+    seed), 36.5 RGB only (15.0-55.0), 7.5 depth only (0.0 at three seeds). Paired per seed,
+    Holm over the two steps: RGB only minus depth only is +29.0 [+7.7, +50.3], but RGB and
+    depth minus RGB only, +27.5 [-14.8, +69.8] (-7.5, 32.5, 2.5, 30.0 and 80.0 by seed),
+    does not resolve, so the chain does not. At 10 % (validation lift 22.0, below the band)
+    the same steps gave +13.5 [-13.8, +40.8] and +10.0 [+2.1, +17.9].
   clutter-default: >-
     The paper's order reversed in the means: at 5 % today's recipe lifts 19.0 points in clutter
     and 42.0 on single objects (5 seeds each), other scenes and other clean arms, so unpaired

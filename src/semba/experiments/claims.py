@@ -111,18 +111,18 @@ CLAIMS: tuple[Claim, ...] = (
           # default in clutter) against single objects at the same rate.
           (("clutter-rate-clutter", "rate-0.05"), ("poison-rate-single-v2", "rate-0.05"))),
     # Today's defaults (configs/demo_recipe.yaml) in clutter, the paper's setting for Tables VIII
-    # and IX (5 seeds; IX at 10 %, between the rates whose validation lifts fall either side of the
-    # headroom band).
+    # and IX (5 seeds; IX at 15 %, the rate whose validation lift over seeds 0-2 falls in the
+    # headroom band: 5 % gave 20.8, 10 % 22.0 over 5 seeds, 25 % 79.2).
     Claim("rate-clutter-default", "A-Acc grows with the poison rate (Table VIII), at today's defaults in clutter "
           "(5 seeds)", "Average A-Acc 93.8 > 84.9 > 78.4 > 26.5 at 25 / 5 / 1 / 0 % (OCID); the verdict reads "
           "test A-Acc", "order", "a_acc",
           (("poison-rate-clutter-demo", "rate-0.25"), ("poison-rate-clutter-demo", "rate-0.05"),
            ("poison-rate-clutter-demo", "rate-0.01"), ("poison-rate-clutter-demo", "rate-0")), common_floor=True),
     Claim("modality-clutter-default", "Poisoning RGB and depth beats RGB only, which beats depth only (Table IX), "
-          "at today's defaults in clutter (10 %, 5 seeds)", "Average A-Acc 84.9 > 73.6 > 2.5 (OCID, 5 %); the "
+          "at today's defaults in clutter (15 %, 5 seeds)", "Average A-Acc 84.9 > 73.6 > 2.5 (OCID, 5 %); the "
           "verdict reads test A-Acc", "order", "a_acc",
-          (("poison-modality-clutter-demo-10", "poison-rgbd"), ("poison-modality-clutter-demo-10", "poison-rgb"),
-           ("poison-modality-clutter-demo-10", "poison-depth"))),
+          (("poison-modality-clutter-demo-15", "poison-rgbd"), ("poison-modality-clutter-demo-15", "poison-rgb"),
+           ("poison-modality-clutter-demo-15", "poison-depth"))),
     Claim("clutter-default", "The attack is stronger in clutter than on single objects, at the same 5 % rate, at "
           "today's defaults", "OCID A-Acc 97.2 (5 %) against Jacquard 87.2 (5 %)", "order", "a_acc",
           (("poison-rate-clutter-demo", "rate-0.05"), ("positions-single-demo", "searched-rgbd"))),
