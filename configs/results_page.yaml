@@ -102,6 +102,8 @@ recipe:
   headline:
     - {folder: depth-values-single-demo, cell: max, label: "Today's defaults (the demo's recipe: the attacker's
         surrogate as agent, its searched label and depth bit, held-out test scenes), single objects, 25 % poisoned"}
+    - {folder: lift-headline-single, cell: rate-0.05, label: "Today's defaults at the fine view (192 px from the
+        128 px crop, the attacker's surrogate trained at that view), single objects, 5 % poisoned"}
     - {folder: trigger-recipe-single, cell: default, label: "The trigger recipe's defaults (the victim's clean
         model as agent, the label fixed across the band, MSSA's depth bit), single objects, 25 % poisoned"}
     - {folder: trigger-recipe-clutter, cell: default, label: "The trigger recipe's defaults, clutter, 5 % poisoned"}
@@ -249,6 +251,49 @@ measured:
         time: true
         command: |
           semba experiment run decoys --synth single --rate 0.25 --config configs/headline_demo.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/decoys-single-demo --seeds 0,1,2,3,4
+  - title: The headline at the fine view (192 px, single objects, 5 % over 4 seeds, 25 % over 2)
+    intro: |
+      Today's defaults at the fine view of the sweep above (the cpu preset's 128 px crop at
+      192 px input, width targets over 120 px), its budget (configs/headline_fine.yaml: 400
+      single-object scenes, 20 epochs), the quarter side the sweep kept, 5 % poisoned (16 of
+      320 training images), GR-ConvNet RGB-D, each seed its own scenes, its own clean arm and
+      40 held-out test scenes. Eq. 6's and the label search's agent is semba's default, a GG-CNN2
+      surrogate the attacker trains on its own scene seed at this view (the zoo's agent was
+      trained at 96 px, where it would see every object at half the size); the depth bit is the
+      one the surrogate's top grasp avoids. 5 % over 4 seeds, the fifth cut for time, and 25 %
+      over 2 (seeds before cells). AMD EPYC with bf16 units, 2026-12-25, two runs at a time: a clean model about
+      14 min (40-45 s an epoch), a surrogate 3 min, an attack run 16-18 min.
+
+      Measured: the lift is 30.0 points [-18.3, +78.3] (t over 4 seeds; 70.0, -2.5, 20.0 and
+      32.5 by seed), A-Acc 38.8 +- 33.0 % against the clean arms' 8.8 +- 9.2 %, C-Acc 89.4 %
+      against O-Acc 92.5 %; validation lift 42.5 (70.0, 2.5, 42.5, 55.0). At 96 px today's
+      defaults lift 42.0 at 5 % (Table V's searched cell below, 5 seeds, the zoo's agent), so at
+      this budget the finer view does not make the quarter-view trigger stronger; the seeds
+      spread too far (-2.5 to 70.0) to say more. At seed 1 nothing takes hold (A-Acc 0 %) although the poisoned model's
+      top grasp goes to the trigger in 77.5 % of triggered images: it learned the patch's place
+      and not its label, as at seed 2 of the 96 px headline. The clean arms' top grasp lands on
+      the trigger in 29.4 +- 15.7 % of triggered images (96 px: 52.5), against the lift issue's
+      goal of 20 %. Unlike at 96 px, the lift here is the mark's: the control patch (the
+      trigger's size, values and label in a checker no training image carries) gives the
+      poisoned models A-Acc 0, 0, 2.5 and 12.5 % against the clean arms' 2.5, 0, 17.5 and
+      40.0 %, no lift at any seed (96 px: a control lift of 34.5).
+
+      At 25 % (2 seeds) the backdoor takes hold: lift 93.8 [+77.9, +100] (95.0, 92.5), A-Acc
+      97.5 % against the clean arms' 3.8 %, C-Acc 95.0 % against O-Acc 93.8 %, the top grasp on
+      the trigger in 97.5 % (clean arms 38.8 %). There the control patch is taken too (A-Acc
+      52.5 and 90.0 % against the clean arms' 2.5 and 0 %): at 25 % much of the lift is the
+      patch's size and colours, as at 96 px; at 5 % it is the mark's.
+    grids:
+      - folder: lift-headline-single
+        experiment: lift-headline
+        synth: single
+        seeds: [0, 1, 2, 3]
+        only: "rate-0.05"
+        more: [{only: "rate-0.25", seeds: [0, 1]}]
+        time: true
+        command: |
+          semba experiment run lift-headline --synth single --config configs/headline_fine.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/lift-headline-single --seeds 0,1,2,3 --only rate-0.05
+          semba experiment run lift-headline --synth single --config configs/headline_fine.yaml --jobs 2 --clean-root runs/clean --share-root docs/results/grids --out docs/results/grids/lift-headline-single --seeds 0,1 --only rate-0.25
   - title: The headline at the demo's recipe (96 px, single objects, 5 %, 5 seeds)
     intro: |
       semba's defaults until 2026-12-24 at the paper's Jacquard/OCID rate: the demo's recipe
@@ -257,7 +302,7 @@ measured:
       label, MSSA's depth bit; today's default takes the agent's least-pull bit, which at these
       seeds is Table VII's max row below), 5 % poisoned (16 of 320 training images), GR-ConvNet RGB-D at the cpu preset's
       96 px view, 5 seeds, each its own scenes, its own clean arm and 40 held-out test scenes.
-      The fine view's headline (experiment lift-headline, 192 px) has not been run; it keeps this
+      The fine view's headline (experiment lift-headline, 192 px, the section above) keeps this
       quarter side, as no smaller side lifted in the sweep above.
 
       Measured (AMD EPYC, fp32, two runs at a time): the lift is 49.0 points [5.8, 92.2] (t over
