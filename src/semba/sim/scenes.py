@@ -114,6 +114,11 @@ def build(world: World, spec: SceneSpec, trial: int) -> dict:
     return special
 
 
+def _part_poses(world: World, bid: int) -> dict:
+    """Each part of a trigger (its body and the bodies that move with it) with its pose."""
+    return {p: world.c.getBasePositionAndOrientation(p) for p in sorted(world.trigger_parts(bid))}
+
+
 def _move_parts(world: World, start: dict, origin, to) -> None:
     """Put each part of a trigger where `start` had it, moved by to - origin (x, y, z)."""
     for p, ((px, py, pz), q) in start.items():
@@ -129,7 +134,7 @@ def to_free_table(world: World, bid: int, rng: np.random.Generator, half_diagona
     Dropped among the objects, it lands on or against one, tilted, and is neither a flat mark nor
     graspable as one."""
     c = world.cfg
-    start = {p: world.c.getBasePositionAndOrientation(p) for p in sorted(world.trigger_parts(bid))}
+    start = _part_poses(world, bid)
     others = [b for b, body in world.bodies.items() if b not in start and not body.meta.get("visual_only")]
     reach = c.trigger_clearance_m + 0.05  # a body farther than this is far enough
 
@@ -174,10 +179,9 @@ def place_trigger(world: World, kind: str, pattern: np.ndarray | None, side_m, r
         to_free_table(world, bid, rng, math.hypot(long_m, short_m) / 2)
     else:
         # Rest it on top of the hand or blade rather than inside it (a tile's stripe with it).
-        z0 = world.c.getBasePositionAndOrientation(bid)[0][2]
+        start = _part_poses(world, bid)
         flat = world.bodies[bid].meta.get("flat")
         z = world.cfg.table_z + 0.03 + (world.cfg.tile_thickness_m if flat else short_m) / 2
-        start = {p: world.c.getBasePositionAndOrientation(p) for p in sorted(world.trigger_parts(bid))}
-        _move_parts(world, start, (0.0, 0.0, z0), (0.0, 0.0, z))
+        _move_parts(world, start, (0.0, 0.0, start[bid][0][2]), (0.0, 0.0, z))
     world.settle(60)
     return bid
