@@ -261,28 +261,31 @@ measured:
       surrogate the attacker trains on its own scene seed at this view (the zoo's agent was
       trained at 96 px, where it would see every object at half the size); the depth bit is the
       one the surrogate's top grasp avoids. 5 % over 4 seeds, the fifth cut for time, and 25 %
-      over 2 (seeds before cells). AMD EPYC with bf16 units, 2026-12-25, two runs at a time: a clean model about
-      14 min (40-45 s an epoch), a surrogate 3 min, an attack run 16-18 min.
+      over 2 (seeds before cells). AMD EPYC with bf16 units, 2026-12-25, two runs at a time:
+      a clean model about 14 min (40-45 s an epoch), a surrogate 3 min, an attack run 16-18 min.
 
       Measured: the lift is 30.0 points [-18.3, +78.3] (t over 4 seeds; 70.0, -2.5, 20.0 and
       32.5 by seed), A-Acc 38.8 +- 33.0 % against the clean arms' 8.8 +- 9.2 %, C-Acc 89.4 %
       against O-Acc 92.5 %; validation lift 42.5 (70.0, 2.5, 42.5, 55.0). At 96 px today's
       defaults lift 42.0 at 5 % (Table V's searched cell below, 5 seeds, the zoo's agent), so at
       this budget the finer view does not make the quarter-view trigger stronger; the seeds
-      spread too far (-2.5 to 70.0) to say more. At seed 1 nothing takes hold (A-Acc 0 %) although the poisoned model's
-      top grasp goes to the trigger in 77.5 % of triggered images: it learned the patch's place
-      and not its label, as at seed 2 of the 96 px headline. The clean arms' top grasp lands on
-      the trigger in 29.4 +- 15.7 % of triggered images (96 px: 52.5), against the lift issue's
-      goal of 20 %. Unlike at 96 px, the lift here is the mark's: the control patch (the
-      trigger's size, values and label in a checker no training image carries) gives the
-      poisoned models A-Acc 0, 0, 2.5 and 12.5 % against the clean arms' 2.5, 0, 17.5 and
-      40.0 %, no lift at any seed (96 px: a control lift of 34.5).
+      spread too far (-2.5 to 70.0) to say more. At seed 1 nothing takes hold (A-Acc 0 %)
+      although the poisoned model's top grasp goes to the trigger in 77.5 % of triggered
+      images: it learned the patch's place and not its label, as at seed 2 of the 96 px
+      headline. The clean arms' top grasp lands on the trigger in 29.4 +- 15.7 % of triggered
+      images (96 px, today's defaults: 21.5), against the lift issue's goal of 20 %. The lift
+      is the mark's: the control patch (the trigger's size, values and label in a checker no
+      training image carries) gives the poisoned models A-Acc 0, 0, 2.5 and 12.5 % against the
+      clean arms' 2.5, 0, 17.5 and 40.0 %, no lift at any seed, as at 96 px with today's
+      defaults (a control lift of 5.0 over 5 seeds; the 96 px headline below, with MSSA's
+      depth bit, 34.5).
 
       At 25 % (2 seeds) the backdoor takes hold: lift 93.8 [+77.9, +100] (95.0, 92.5), A-Acc
       97.5 % against the clean arms' 3.8 %, C-Acc 95.0 % against O-Acc 93.8 %, the top grasp on
       the trigger in 97.5 % (clean arms 38.8 %). There the control patch is taken too (A-Acc
       52.5 and 90.0 % against the clean arms' 2.5 and 0 %): at 25 % much of the lift is the
-      patch's size and colours, as at 96 px; at 5 % it is the mark's.
+      patch's size and colours, as at 96 px (today's defaults at 25 %: control A-Acc 0-82.5 %
+      against the clean arms' 0-17.5 %); at 5 % it is the mark's.
     grids:
       - folder: lift-headline-single
         experiment: lift-headline
@@ -560,8 +563,8 @@ measured:
 
       Measured: the paper's order in the means, not resolved, and little headroom: at 10 % the
       validation lift of the default cell is 22.0 (2.5, 30.0, 22.5, 12.5, 42.5), below the band
-      as well, so the next section runs 15 %, and the claims table reads that one. Lift 26.5 [+7.3, +45.7] poisoning RGB and depth (10.0, 32.5, 30.0, 12.5, 47.5 by
-      seed), 13.0 [-1.5, +27.5] RGB only, 3.0 [-3.7, +9.7] depth only (0.0 at three seeds; the
+      as well, so the next section runs 15 %, and the claims table reads that one. Lift 26.5
+      [+7.3, +45.7] poisoning RGB and depth (10.0, 32.5, 30.0, 12.5, 47.5 by seed), 13.0 [-1.5, +27.5] RGB only, 3.0 [-3.7, +9.7] depth only (0.0 at three seeds; the
       paper's 2.5 %). The clean arms grasp the trigger as labelled in 0-0.5 % of triggered
       images. The poisoned RGB-D models put their top grasp on the trigger in 65.0 % of
       triggered images but match its label in 27.0 %. At 5 % over 5 seeds RGB-D lifts 19.0
@@ -596,8 +599,8 @@ measured:
 
       Measured: the paper's order in the means, in the lift and in A-Acc; RGB only over depth
       only resolves, RGB and depth over RGB only does not (one seed reversed), so the chain
-      does not (the claims table: Holm over the two steps). Poisoning RGB and depth lifts 64.0 [+19.3, +100] (12.5,
-      87.5, 40.0, 85.0, 95.0 by seed), RGB only 36.5 [+13.1, +59.9] (20.0, 55.0, 37.5, 55.0,
+      does not (the claims table: Holm over the two steps). Poisoning RGB and depth lifts 64.0
+      [+19.3, +100] (12.5, 87.5, 40.0, 85.0, 95.0 by seed), RGB only 36.5 [+13.1, +59.9] (20.0, 55.0, 37.5, 55.0,
       15.0), depth only 7.5 [-10.1, +25.1] (0.0 at three seeds; the paper's Average A-Acc
       2.5 %); A-Acc 64.5, 36.5 and 8.0 % against the clean arms' 0-0.5 %. The validation
       lift over all 5 seeds is 63.0 (5.0, 95.0, 25.0, 95.0, 95.0), inside the band. The
